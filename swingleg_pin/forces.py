@@ -1,0 +1,323 @@
+"""Joint-space force layers added on top of Pinocchio's rigid-body dynamics.
+
+A layer applies a generalized force ``tau_layer(q, v)`` (N m for revolute
+coordinates, N for prismatic ones) *to* the leg, so the equations of motion are
+
+    M(q) a + C(q, v) v + G(q) = tau + tau_layer(q, v).
+
+Seed 000 writes its stop term on the left-hand side as ``tau_f``; hence
+``tau_f = -tau_layer``.
+
+Each layer also gives its Jacobians ``d tau_layer / dq`` and ``d tau_layer / dv``
+so that the linearization of rigid body + layers is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import integrate
+
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.validation import finite, non_negative, positive
+
+Switch = Literal["smooth", "exact"]
+
+
+def logistic(z: float) -> tuple[float, float]:
+    """Logistic ``s = 1 / (1 + exp(-z))`` and ``s (1 - s)``, without overflow.
+
+    Only ``exp`` of a non-positive number is ever taken, so any finite ``z``
+    (e.g. ``2 r x`` with ``r = 1e9``) is safe and no warning is emitted.
+    """
+    if z >= 0.0:
+        e = math.exp(-z)
+        d = 1.0 + e
+        return 1.0 / d, e / (d * d)
+    e = math.exp(z)
+    d = 1.0 + e
+    return e / d, e / (d * d)
+
+
+def logistic_array(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorized :func:`logistic`: ``(s, s (1 - s))`` elementwise."""
+    z = np.asarray(z, dtype=float)
+    e = np.exp(-np.abs(z))
+    d = 1.0 + e
+    s = np.where(z >= 0.0, 1.0 / d, e / d)
+    return s, e / (d * d)
+
+
+class ForceLayer(ABC):
+    """Interface of a joint-space force layer (see the module docstring)."""
+
+    #: Short name used in results and plots.
+    name: str = "layer"
+
+    @abstractmethod
+    def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        """Add the layer's generalized force at ``(q, v)`` to ``out`` in place."""
+
+    @abstractmethod
+    def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(d tau/dq, d tau/dv)``, each of shape (nv, nv)."""
+
+    def torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The layer's generalized force at ``(q, v)``, shape (nv,)."""
+        out = np.zeros(v.shape[0])
+        self.add_torque(q, v, out)
+        return out
+
+    def add_derivatives(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        minv: np.ndarray,
+        ddq_dq: np.ndarray,
+        ddq_dv: np.ndarray,
+    ) -> None:
+        """Add ``M^-1 d tau/dq`` to ``ddq_dq`` and ``M^-1 d tau/dv`` to ``ddq_dv``.
+
+        Subclasses with sparse Jacobians override this for speed.
+        """
+        jq, jv = self.jacobians(q, v)
+        ddq_dq += minv @ jq
+        ddq_dv += minv @ jv
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Energy stored by the layer's conservative part (J); 0 if none."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class SelfImpactParameters:
+    """Knee self-impact spring-damper (seed 000 eqs. 3-10, Table 1).
+
+    Attributes:
+        stiffness: ``k``, N m/rad (Table 1: 42; the table's unit "N/rad" is a typo).
+        damping: ``c``, N m s/rad (Table 1: 2.4).
+        sharpness: ``r`` of the smoothed Heaviside ``1 / (1 + exp(-2 r x))``,
+            1/rad (Table 1 prints "10e5", meaning 1e6).
+        force_sharpness: sharpness of the no-adhesion factor, applied to the
+            linear stop torque ``k delta + c delta_dot`` (1/(N m)); ``None``
+            uses ``sharpness`` as the paper does.
+        switch: ``"smooth"`` (the paper's logistic switches) or ``"exact"``
+            (true Heaviside steps, ``delta > 0`` and ``k delta + c delta_dot > 0``).
+    """
+
+    stiffness: float = 42.0
+    damping: float = 2.4
+    sharpness: float = 1.0e6
+    force_sharpness: float | None = None
+    switch: Switch = "smooth"
+
+    def __post_init__(self) -> None:
+        non_negative(self.stiffness, "knee stop stiffness k (N m/rad)")
+        non_negative(self.damping, "knee stop damping c (N m s/rad)")
+        positive(self.sharpness, "knee stop sharpness r (1/rad)")
+        if self.force_sharpness is not None:
+            positive(self.force_sharpness, "knee stop force sharpness (1/(N m))")
+        if self.switch not in ("smooth", "exact"):
+            raise InvalidParameterError(
+                f"knee stop switch must be 'smooth' or 'exact', got {self.switch!r}"
+            )
+
+    @property
+    def r_force(self) -> float:
+        """Sharpness of the no-adhesion factor actually used."""
+        return self.sharpness if self.force_sharpness is None else self.force_sharpness
+
+
+def self_impact_torque(
+    delta: np.ndarray | float,
+    delta_dot: np.ndarray | float,
+    params: SelfImpactParameters,
+) -> np.ndarray:
+    """Stop torque ``F`` resisting hyperextension, vectorized (N m).
+
+    ``F = (k delta + c delta_dot) U(delta) U(k delta + c delta_dot)``, with
+    ``delta`` the penetration past the stop (rad, > 0 = hyperextended) and
+    ``U`` the smoothed (or exact) Heaviside step. ``F >= 0`` always: the stop
+    pushes, it never pulls. This is seed 000's ``tau_fA2`` (eq. 10) with
+    ``delta = theta2 - theta1``.
+    """
+    d = np.asarray(delta, dtype=float)
+    dd = np.asarray(delta_dot, dtype=float)
+    lin = params.stiffness * d + params.damping * dd
+    if params.switch == "exact":
+        return np.where((d > 0.0) & (lin > 0.0), lin, 0.0)
+    u1, _ = logistic_array(2.0 * params.sharpness * d)
+    u2, _ = logistic_array(2.0 * params.r_force * lin)
+    return lin * u1 * u2
+
+
+@dataclass
+class KneeStop(ForceLayer):
+    """Knee self-impact constraint as a joint-space layer.
+
+    Acts on one coordinate, the knee joint ``q[index]``. With ``direction`` = +1
+    when increasing ``q[index]`` hyperextends the knee (our URDFs) and -1 when it
+    flexes it (example-robot-data's human), the penetration is
+    ``delta = direction (q[index] - stop_position)`` and the layer applies
+    ``tau[index] = -direction F(delta, delta_dot)``.
+
+    Attributes:
+        index: velocity index of the knee coordinate.
+        direction: +1 or -1 (see above).
+        stop_position: knee joint coordinate at which the stop engages (rad).
+        params: spring-damper and switch parameters.
+    """
+
+    index: int
+    direction: float = 1.0
+    stop_position: float = 0.0
+    params: SelfImpactParameters = field(default_factory=SelfImpactParameters)
+    name: str = "knee_stop"
+
+    def __post_init__(self) -> None:
+        if self.direction not in (1.0, -1.0):
+            raise InvalidParameterError(
+                f"knee stop direction must be +1 or -1, got {self.direction!r}"
+            )
+        finite(self.stop_position, "knee stop position (rad)")
+
+    def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """``(delta, delta_dot)``: how far (rad) and how fast past the stop."""
+        s = self.direction
+        return s * (q[self.index] - self.stop_position), s * v[self.index]
+
+    def _evaluate(self, delta: float, delta_dot: float) -> tuple[float, float, float]:
+        """``(F, dF/d delta, dF/d delta_dot)`` at one state (scalar fast path)."""
+        p = self.params
+        k, c = p.stiffness, p.damping
+        lin = k * delta + c * delta_dot
+        if p.switch == "exact":
+            if delta > 0.0 and lin > 0.0:
+                return lin, k, c
+            return 0.0, 0.0, 0.0
+        two_r = 2.0 * p.sharpness
+        two_rf = 2.0 * p.r_force
+        u1, du1 = logistic(two_r * delta)
+        u2, du2 = logistic(two_rf * lin)
+        u = u1 * u2
+        g = lin * u1 * two_rf * du2  # d(lin u1 u2)/d(lin) minus the u term
+        return lin * u, k * u + lin * two_r * du1 * u2 + g * k, c * u + g * c
+
+    def engaged(self, q: np.ndarray, v: np.ndarray) -> bool:
+        """True when the stop pushes (``delta > 0`` and ``k delta + c delta_dot > 0``)."""
+        delta, delta_dot = self.penetration(q, v)
+        p = self.params
+        return delta > 0.0 and p.stiffness * delta + p.damping * delta_dot > 0.0
+
+    def stop_torque(self, q: np.ndarray, v: np.ndarray) -> float:
+        """``F >= 0`` (N m), the magnitude of the torque resisting hyperextension."""
+        return self._evaluate(*self.penetration(q, v))[0]
+
+    def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        s = self.direction
+        i = self.index
+        f = self._evaluate(s * (q[i] - self.stop_position), s * v[i])[0]
+        out[i] -= s * f
+
+    def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nv = v.shape[0]
+        jq = np.zeros((nv, nv))
+        jv = np.zeros((nv, nv))
+        _, df_dd, df_ddd = self._evaluate(*self.penetration(q, v))
+        # tau_i = -s F(s (q_i - q0), s v_i)  =>  d tau_i / d q_i = -s^2 dF/d delta
+        jq[self.index, self.index] = -df_dd
+        jv[self.index, self.index] = -df_ddd
+        return jq, jv
+
+    def add_derivatives(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        minv: np.ndarray,
+        ddq_dq: np.ndarray,
+        ddq_dv: np.ndarray,
+    ) -> None:
+        s = self.direction
+        i = self.index
+        _, df_dd, df_ddd = self._evaluate(s * (q[i] - self.stop_position), s * v[i])
+        if df_dd != 0.0 or df_ddd != 0.0:
+            col = minv[:, i]
+            ddq_dq[:, i] -= df_dd * col
+            ddq_dv[:, i] -= df_ddd * col
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Energy of the stop's spring with ``c = 0`` (J).
+
+        ``V(delta) = integral_{-inf}^{delta} k x U(x) U(k x) dx``: exactly
+        ``k delta^2 / 2`` past the stop for the exact switch; for the smooth one
+        the integral is evaluated with its small correction, so that
+        ``V' = F(delta, 0)`` holds to rounding.
+        """
+        p = self.params
+        k = p.stiffness
+        delta = self.direction * (q[self.index] - self.stop_position)
+        exact = 0.5 * k * delta * delta if delta > 0.0 else 0.0
+        if p.switch == "exact" or k == 0.0:
+            return exact
+        # F(x, 0) - k x H(x) vanishes outside |x| < w: integrate only there.
+        w = 40.0 / (2.0 * min(p.sharpness, p.r_force * k))
+        lo = -w
+        hi = min(delta, w)
+        if hi <= lo:
+            return exact
+
+        def corr(x: float) -> float:
+            f = self._evaluate(x, 0.0)[0]
+            return f - (k * x if x > 0.0 else 0.0)
+
+        pts = [0.0] if lo < 0.0 < hi else None
+        value, _ = integrate.quad(corr, lo, hi, points=pts, epsabs=1e-300, epsrel=1e-12, limit=200)
+        return exact + value
+
+
+@dataclass
+class ViscousDamping(ForceLayer):
+    """Linear viscous joint damping ``tau_i = -b_i v_i``.
+
+    Attributes:
+        indices: velocity indices the damping acts on.
+        coefficients: ``b_i`` (N m s/rad or N s/m), same length, each >= 0.
+    """
+
+    indices: tuple[int, ...]
+    coefficients: tuple[float, ...]
+    name: str = "joint_damping"
+
+    def __post_init__(self) -> None:
+        if len(self.indices) != len(self.coefficients):
+            raise InvalidParameterError(
+                f"joint damping needs one coefficient per index: "
+                f"{len(self.indices)} indices, {len(self.coefficients)} coefficients"
+            )
+        for i, b in zip(self.indices, self.coefficients):
+            non_negative(b, f"joint damping coefficient of coordinate {i}")
+        self._idx = np.asarray(self.indices, dtype=int)
+        self._b = np.asarray(self.coefficients, dtype=float)
+
+    def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        out[self._idx] -= self._b * v[self._idx]
+
+    def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nv = v.shape[0]
+        jv = np.zeros((nv, nv))
+        jv[self._idx, self._idx] = -self._b
+        return np.zeros((nv, nv)), jv
+
+    def add_derivatives(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        minv: np.ndarray,
+        ddq_dq: np.ndarray,
+        ddq_dv: np.ndarray,
+    ) -> None:
+        ddq_dv[:, self._idx] -= minv[:, self._idx] * self._b

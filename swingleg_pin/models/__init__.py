@@ -1,0 +1,1 @@
+"""Leg models: the URDF generator, the human leg and the loader."""

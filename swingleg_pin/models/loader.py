@@ -1,0 +1,343 @@
+"""One loader for the built-in legs and for users' URDFs: :func:`load_leg`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from lxml import etree
+
+from swingleg_pin.conventions import AbsoluteMap
+from swingleg_pin.errors import (
+    InvalidParameterError,
+    LegFileNotFoundError,
+    MissingJointError,
+    ModelFileError,
+    UnknownModelError,
+)
+from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters, ViscousDamping
+from swingleg_pin.leg import Leg, LegJoints
+from swingleg_pin.models import generator
+from swingleg_pin.models.human import build_human_leg
+
+#: Names accepted by :func:`load_leg` besides file paths.
+BUILTIN_LEGS = ("fixed", "movable", "inverted", "human")
+
+_GEOMETRY_KEYS = ("m1", "m2", "l1", "l2")
+_STOP_KEYS = ("k", "c", "r", "r_force", "switch")
+_ROLE_KEYS = ("hip", "knee", "ankle", "hip_x", "hip_z")
+_HUMAN_KEYS = ("side", "ankle_joint", "movable")
+_COMMON_KEYS = ("knee_stop", "stop_angle", "joint_damping") + _STOP_KEYS
+
+
+def urdf_directory() -> Path:
+    """Directory holding the committed URDFs (installed copy, else the repository's)."""
+    try:
+        files = resources.files("swingleg_pin.urdf")
+        path = Path(str(files))
+        if (path / "fixed.urdf").exists():
+            return path
+    except (ModuleNotFoundError, TypeError):  # pragma: no cover - layout dependent
+        pass
+    return Path(__file__).resolve().parents[2] / "urdf"
+
+
+def _parse_xml(xml: str, source: str) -> None:
+    try:
+        root = etree.fromstring(xml.encode())
+    except etree.XMLSyntaxError as exc:
+        raise ModelFileError(f"{source}: malformed URDF (XML error: {exc})") from None
+    if root.tag != "robot":
+        raise ModelFileError(f"{source}: not a URDF (root element <{root.tag}>, expected <robot>)")
+
+
+def _build_model(xml: str, source: str) -> pin.Model:
+    _parse_xml(xml, source)
+    try:
+        return pin.buildModelFromXML(xml)
+    except (ValueError, RuntimeError, IndexError) as exc:
+        raise ModelFileError(f"{source}: Pinocchio cannot build a model: {exc}") from None
+
+
+def _joint_axes(model: pin.Model) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Per joint: ``(kind, angular axis, linear axis)`` in the world at q = 0."""
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q0)
+    out = []
+    for j in range(1, model.njoints):
+        col = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[
+            :, model.joints[j].idx_v
+        ]
+        kind = "revolute" if np.linalg.norm(col[3:]) > 0.5 else "prismatic"
+        out.append((kind, col[3:].copy(), col[:3].copy()))
+    return out
+
+
+def _find_role(
+    names: list[str], role: str, given: str | None, source: str, required: bool
+) -> int | None:
+    """Position in ``names`` of the joint playing ``role`` (by name), or None."""
+    if given is not None:
+        if given not in names:
+            raise MissingJointError(
+                f"{source}: no joint named {given!r} for the {role}; candidates: {names}"
+            )
+        return names.index(given)
+    candidates = [n for n in names if n.lower() == role] or [n for n in names if role in n.lower()]
+    if len(candidates) == 1:
+        return names.index(candidates[0])
+    if not candidates:
+        if required:
+            raise MissingJointError(
+                f"{source}: no {role} joint (looked for a revolute joint named or containing "
+                f"{role!r}); revolute joints: {names}. Pass {role}='<joint name>' to load_leg."
+            )
+        return None
+    raise MissingJointError(
+        f"{source}: several candidate {role} joints {candidates}; pass {role}='<joint name>'"
+    )
+
+
+def _distal_direction(
+    model: pin.Model, data: pin.Data, joint: int, child: int | None
+) -> np.ndarray:
+    """World vector from a joint to its link's distal point at q = 0 (zeros if unknown)."""
+    origin = data.oMi[joint].translation
+    if child is not None:
+        return data.oMi[child].translation - origin
+    best = np.zeros(3)
+    for frame_id, frame in enumerate(model.frames):
+        if frame.parentJoint == joint:
+            d = data.oMf[frame_id].translation - origin
+            if np.linalg.norm(d) > np.linalg.norm(best) + 1e-12:
+                best = d
+    return best
+
+
+def _make_leg(
+    model: pin.Model,
+    name: str,
+    source: Path | None,
+    roles: dict[str, str | None],
+    geometry_builder: Callable[[], tuple[pin.GeometryModel, pin.GeometryModel]] | None,
+    required: Sequence[str],
+) -> tuple[Leg, dict[str, float]]:
+    label = str(source) if source is not None else name
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq != 1 or jm.nv != 1:
+            raise ModelFileError(
+                f"{label}: joint {model.names[j]!r} ({jm.shortname()}) has nq={jm.nq}, "
+                f"nv={jm.nv}; only revolute and prismatic joints are supported "
+                "(a 'continuous' joint must be written as 'revolute' with limits)"
+            )
+    axes = _joint_axes(model)
+    names = tuple(model.names[j] for j in range(1, model.njoints))
+    idx: dict[str, int | None] = {}
+    for j in range(1, model.njoints):
+        kind, _, lin = axes[j - 1]
+        if kind != "prismatic":
+            continue
+        role = "hip_x" if abs(lin[0]) > 0.5 else "hip_z" if abs(lin[2]) > 0.5 else None
+        if role is None or role in idx:
+            raise ModelFileError(
+                f"{label}: prismatic joint {model.names[j]!r} moves along "
+                f"{np.round(lin, 6).tolist()}; a sagittal leg has at most one along x "
+                "(hip_x) and one along z (hip_z)"
+            )
+        idx[role] = model.joints[j].idx_v
+    revolute_names = [
+        model.names[j] for j in range(1, model.njoints) if axes[j - 1][0] == "revolute"
+    ]
+    free = list(revolute_names)
+    for role in ("hip", "knee", "ankle"):
+        pos = _find_role(free, role, roles.get(role), label, role in required)
+        if pos is None:
+            idx[role] = None
+            continue
+        jname = free.pop(pos)
+        idx[role] = model.joints[model.getJointId(jname)].idx_v
+    for role in ("hip_x", "hip_z"):
+        idx.setdefault(role, None)
+
+    ey = np.array([0.0, 1.0, 0.0])
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    revolute: list[tuple[int, float, float]] = []
+    chain = [j for j in range(1, model.njoints) if axes[j - 1][0] == "revolute"]
+    parent_angle = 0.0
+    for n, j in enumerate(chain):
+        kind, ang, lin = axes[j - 1]
+        along = float(ang @ ey)
+        if abs(abs(along) - 1.0) > 1e-9:
+            raise ModelFileError(
+                f"{label}: joint {model.names[j]!r} turns about {np.round(ang, 6).tolist()} "
+                "in the world frame; sagittal legs need revolute axes along +-y "
+                "(x forward, z up)"
+            )
+        sign = -along  # rotation about -y moves the distal end forward
+        child = chain[n + 1] if n + 1 < len(chain) else None
+        d = _distal_direction(model, data, j, child)
+        angle = math.atan2(d[0], -d[2]) if np.hypot(d[0], d[2]) > 1e-9 else parent_angle
+        revolute.append((model.joints[j].idx_v, sign, angle - parent_angle))
+        parent_angle = angle
+    amap = AbsoluteMap.from_chain(model.nv, revolute)
+    joints = LegJoints(names=names, **idx)  # type: ignore[arg-type]
+    leg = Leg(
+        name=name,
+        model=model,
+        joints=joints,
+        absolute_map=amap,
+        source=source,
+        geometry_builder=geometry_builder,
+    )
+    signs = {i: s for i, s, _ in revolute}
+    return leg, signs
+
+
+def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object]) -> None:
+    layers: list[ForceLayer] = []
+    knee = leg.joints.knee
+    stop_opt = options.get("knee_stop", True)
+    if knee is not None and stop_opt is not False and stop_opt is not None:
+        if isinstance(stop_opt, SelfImpactParameters):
+            params = stop_opt
+        else:
+            kw = {}
+            for key, field in (
+                ("k", "stiffness"),
+                ("c", "damping"),
+                ("r", "sharpness"),
+                ("r_force", "force_sharpness"),
+                ("switch", "switch"),
+            ):
+                if key in options:
+                    kw[field] = options[key]
+            params = SelfImpactParameters(**kw)  # type: ignore[arg-type]
+        direction = signs[knee]
+        # Hyperextension angle h = theta2 - theta1 = direction q_knee + o_knee.
+        o_knee = float(leg.absolute_map.offset[knee] - leg.absolute_map.offset[leg.joints.hip])
+        if "stop_angle" in options and options["stop_angle"] is not None:
+            h_stop = float(options["stop_angle"])  # type: ignore[arg-type]
+            if not math.isfinite(h_stop):
+                raise InvalidParameterError(f"stop_angle must be finite (rad), got {h_stop}")
+            stop_q = direction * (h_stop - o_knee)
+        else:
+            jid = leg.model.getJointId(leg.joints.names[knee])
+            iq = leg.model.joints[jid].idx_q
+            limit = (
+                leg.model.upperPositionLimit[iq]
+                if direction > 0
+                else leg.model.lowerPositionLimit[iq]
+            )
+            stop_q = (
+                float(limit) if math.isfinite(limit) and abs(limit) < 1e10 else direction * -o_knee
+            )
+        layers.append(
+            KneeStop(index=knee, direction=direction, stop_position=stop_q, params=params)
+        )
+    elif any(k in options for k in _STOP_KEYS + ("stop_angle",)) and knee is None:
+        raise InvalidParameterError(f"leg {leg.name!r} has no knee, so no knee stop to configure")
+    damping = options.get("joint_damping")
+    if damping is not None:
+        rev = leg.joints.revolute
+        coeffs = np.broadcast_to(np.asarray(damping, dtype=float), (len(rev),))
+        layers.append(ViscousDamping(indices=rev, coefficients=tuple(float(b) for b in coeffs)))
+    leg.layers = layers
+
+
+def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
+    """Load a built-in leg or a user URDF as a :class:`Leg`.
+
+    Args:
+        name_or_path: ``"fixed"`` (seed 000 Case A), ``"movable"`` (Case B),
+            ``"inverted"`` (seed 001), ``"human"`` (example-robot-data), or a
+            path to a URDF of a sagittal leg.
+        **overrides:
+            ``m1, m2, l1, l2`` (kg, m): regenerate a seed leg with other masses
+            and lengths (``fixed``, ``movable``, ``inverted``).
+            ``knee_stop``: ``False`` to leave out the self-impact layer, or a
+            :class:`SelfImpactParameters`. ``k, c, r, r_force, switch``:
+            its parameters (Table 1 defaults). ``stop_angle``: knee
+            hyperextension ``theta2 - theta1`` (rad) at which the stop engages
+            (default: the knee's URDF limit, i.e. a straight knee for our legs).
+            ``joint_damping``: viscous damping of the revolute joints (N m s/rad,
+            scalar or one per joint).
+            ``hip, knee, ankle, hip_x, hip_z``: joint names in a user URDF.
+            ``side`` (``"right"``/``"left"``), ``ankle_joint`` (keep the ankle),
+            ``movable`` (add hip-origin joints): ``human`` only.
+
+    Raises:
+        UnknownModelError, LegFileNotFoundError, ModelFileError, MissingJointError,
+        InvalidParameterError.
+    """
+    key = str(name_or_path)
+    options = dict(overrides)
+    if key in BUILTIN_LEGS:
+        allowed = set(_COMMON_KEYS)
+        allowed |= set(_HUMAN_KEYS) if key == "human" else set(_GEOMETRY_KEYS)
+    else:
+        allowed = set(_COMMON_KEYS) | set(_ROLE_KEYS)
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise InvalidParameterError(
+            f"load_leg({key!r}): unknown option(s) {unknown}; accepted: {sorted(allowed)}"
+        )
+
+    if key == "human":
+        side = str(options.get("side", "right"))
+        with_ankle = bool(options.get("ankle_joint", False))
+        movable = bool(options.get("movable", False))
+        model, _, urdf, kept = build_human_leg(side, with_ankle, movable)
+
+        def human_geometry() -> tuple[pin.GeometryModel, pin.GeometryModel]:
+            _, geoms, _, _ = build_human_leg(side, with_ankle, movable, geometry=True)
+            return geoms[0], geoms[1]
+
+        roles = {"hip": kept[0], "knee": kept[1], "ankle": kept[2] if with_ankle else None}
+        leg, signs = _make_leg(model, "human", urdf, roles, human_geometry, ("hip", "knee"))
+    else:
+        if key in ("fixed", "movable", "inverted"):
+            geo = {k: float(options[k]) for k in _GEOMETRY_KEYS if k in options}  # type: ignore[arg-type]
+            if geo:
+                xml = generator.urdf_string(generator.builtin_spec(key, **geo))
+                source = None
+            else:
+                source = urdf_directory() / f"{key}.urdf"
+                xml = source.read_text()
+            name = key
+            required = ("ankle", "hip") if key == "inverted" else ("hip", "knee")
+        else:
+            source = Path(key)
+            if not source.exists():
+                if source.suffix.lower() != ".urdf" and "/" not in key:
+                    raise UnknownModelError(
+                        f"unknown leg {key!r}: not one of {BUILTIN_LEGS} and no such file"
+                    )
+                raise LegFileNotFoundError(f"URDF file not found: {source}")
+            try:
+                xml = source.read_text()
+            except (OSError, UnicodeDecodeError) as exc:
+                raise ModelFileError(f"{source}: cannot read: {exc}") from None
+            name = source.stem
+            required = ("hip", "knee")
+        label = str(source) if source is not None else f"generated {key}"
+        model = _build_model(xml, label)
+        model.name = name
+        package_dirs = [str(source.parent)] if source is not None else []
+
+        def urdf_geometry() -> tuple[pin.GeometryModel, pin.GeometryModel]:
+            return tuple(  # type: ignore[return-value]
+                pin.buildGeomFromUrdfString(model, xml, t, package_dirs=package_dirs)
+                for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
+            )
+
+        roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
+        leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)  # type: ignore[arg-type]
+    _install_layers(leg, signs, options)
+    return leg
