@@ -141,8 +141,10 @@ def self_impact_torque(
 
     ``F = (k delta + c delta_dot) U(delta) U(k delta + c delta_dot)``, with
     ``delta`` the penetration past the stop (rad, > 0 = hyperextended) and
-    ``U`` the smoothed (or exact) Heaviside step. ``F >= 0`` always: the stop
-    pushes, it never pulls. This is seed 000's ``tau_fA2`` (eq. 10) with
+    ``U`` the smoothed (or exact) Heaviside step. The no-adhesion factor keeps
+    the stop from pulling: exactly with the exact switch, and with the smooth
+    one up to ``min_x x sigmoid(x) / (2 r_force) = -0.2785 / (2 r_force)``
+    (-1.4e-7 N m at Table 1's r). This is seed 000's ``tau_fA2`` (eq. 10) with
     ``delta = theta2 - theta1``.
     """
     d = np.asarray(delta, dtype=float)

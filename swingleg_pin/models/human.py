@@ -34,11 +34,11 @@ def human_urdf_path() -> tuple[Path, Path]:
             "the 'human' leg needs example-robot-data (pip install example-robot-data "
             f"example-robot-data-loaders): {exc}"
         ) from None
-    robots = Path(erd.getModelPath("human_description/robots/human.urdf"))
+    robots = Path(erd.getModelPath("human_description/robots/human.urdf")).resolve()
     urdf = robots / "human_description" / "robots" / "human.urdf"
     if not urdf.exists():  # pragma: no cover - depends on the installed package
         raise ModelFileError(f"example-robot-data has no human model at {urdf}")
-    return urdf, robots.parent
+    return urdf, robots.parent.parent  # package://example-robot-data/... resolves here
 
 
 def human_joint_names(side: str, with_ankle: bool) -> list[str]:
@@ -58,11 +58,11 @@ def _carrier_model(movable: bool) -> tuple[pin.Model, pin.GeometryModel, int]:
     parent = 0
     if movable:
         for name, joint in (("hip_x", pin.JointModelPX()), ("hip_z", pin.JointModelPZ())):
-            parent = model.addJoint(parent, joint, pin.SE3.Identity(), name)
-            model.lowerPositionLimit[-1] = -100.0
-            model.upperPositionLimit[-1] = 100.0
-            model.effortLimit[-1] = 1000.0
-            model.velocityLimit[-1] = 20.0
+            one = np.ones(1)
+            parent = model.addJoint(
+                parent, joint, pin.SE3.Identity(), name, 1000.0 * one, 20.0 * one, -100.0 * one,
+                100.0 * one,
+            )
     frame = model.addFrame(
         pin.Frame("hip_mount", parent, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
     )
@@ -88,7 +88,9 @@ def build_human_leg(
     geoms: list[pin.GeometryModel] = []
     if geometry:
         for gtype in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
-            geoms.append(pin.buildGeomFromUrdf(full, str(urdf), gtype, [str(package_dir)]))
+            geoms.append(
+                pin.buildGeomFromUrdf(full, str(urdf), gtype, package_dirs=[str(package_dir)])
+            )
         reduced, geoms = pin.buildReducedModel(full, geoms, lock, q_ref)
         geoms = list(geoms)
     else:
