@@ -251,6 +251,18 @@ class KneeStop(ForceLayer):
             ddq_dq[:, i] -= df_dd * col
             ddq_dv[:, i] -= df_ddd * col
 
+    def dissipated_power(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Power the stop removes from the leg beyond its spring's storage (W), >= 0.
+
+        ``(F(delta, delta_dot) - F(delta, 0)) delta_dot``: the damper's
+        ``c delta_dot^2`` while engaged, plus, with the no-adhesion factor, the
+        spring energy given up when the stop releases before ``delta`` is back
+        to 0. With it, ``kinetic + gravity + potential_energy`` plus the time
+        integral of this power is constant for a passive leg.
+        """
+        delta, delta_dot = self.penetration(q, v)
+        return (self._evaluate(delta, delta_dot)[0] - self._evaluate(delta, 0.0)[0]) * delta_dot
+
     def potential_energy(self, q: np.ndarray) -> float:
         """Energy of the stop's spring with ``c = 0`` (J).
 

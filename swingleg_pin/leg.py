@@ -126,8 +126,10 @@ class Leg:
         flat = result.ravel()
         if math.isfinite(flat.dot(flat)):
             return result
+        labels = {"q": "configuration q", "v": "velocity v", "a": "acceleration a",
+                  "tau": "torque tau"}
         for what, arr in inputs.items():
-            require_finite(arr, f"{self.name}: {what}", list(self.joints.names))
+            require_finite(arr, f"{self.name}: {labels.get(what, what)}", list(self.joints.names))
         require_finite(np.ravel(result), f"{self.name}: result", None)
         return result
 

@@ -138,6 +138,15 @@ class LegSpec:
                 f"leg {self.name!r} needs one joint per link, got {len(self.links)} links "
                 f"and {len(self.joints)} joints"
             )
+        names = ["base", self.tip] + [link.name for link in self.links]
+        joints = [j.name for j in self.joints] + [f"{self.tip}_fixed"]
+        if self.movable:
+            names += ["hip_x_carriage", "hip_z_carriage"]
+            joints += ["hip_x", "hip_z"]
+        for kind, items in (("link", names), ("joint", joints)):
+            dup = sorted({n for n in items if items.count(n) > 1})
+            if dup:
+                raise InvalidParameterError(f"leg {self.name!r}: {kind} names not unique: {dup}")
 
 
 def _origin(xyz: np.ndarray) -> np.ndarray:

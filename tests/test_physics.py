@@ -1,0 +1,92 @@
+"""Physics of the knee stop: energy conservation, dissipation, coefficient of restitution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import reference as ref
+from scipy.integrate import solve_ivp
+
+import swingleg_pin as sl
+
+
+def simulate(leg, q0, v0, t_end, with_dissipation=False, events=None, max_step=np.inf):
+    nv = leg.nv
+    tau = np.zeros(nv)
+    stop = leg.stop
+
+    def rhs(_t, x):
+        q, v = x[:nv], x[nv : 2 * nv]
+        out = np.empty_like(x)
+        out[:nv] = v
+        out[nv : 2 * nv] = leg.forward_dynamics(q, v, tau)
+        if with_dissipation:
+            out[-1] = stop.dissipated_power(q, v)
+        return out
+
+    x0 = np.concatenate([q0, v0, [0.0] if with_dissipation else []])
+    return solve_ivp(rhs, (0.0, t_end), x0, method="DOP853", rtol=1e-11, atol=1e-12,
+                     dense_output=True, events=events, max_step=max_step)
+
+
+def count_impacts(leg, sol):
+    stop = leg.stop
+    ts = np.linspace(0, sol.t[-1], 20001)
+    xs = sol.sol(ts)
+    engaged = np.array([stop.engaged(xs[: leg.nv, i], xs[leg.nv : 2 * leg.nv, i])
+                        for i in range(ts.size)])
+    return int(np.sum(engaged[1:] & ~engaged[:-1]))
+
+
+@pytest.mark.parametrize("switch", ["smooth", "exact"])
+def test_energy_conserved_without_damping(switch):
+    leg = sl.load_leg("fixed", c=0.0, switch=switch)  # r = 1e6 (Table 1)
+    q0, v0 = np.array([0.6, -0.9]), np.zeros(2)
+    sol = simulate(leg, q0, v0, 2.0, max_step=2e-3)
+    assert sol.success
+    assert count_impacts(leg, sol) >= 3
+    e0 = leg.energy(q0, v0)
+    e = [leg.energy(x[:2], x[2:]) for x in sol.y.T]
+    swing = np.ptp([leg.kinetic_energy(x[:2], x[2:]) for x in sol.y.T])
+    assert swing > 0.1  # J: the leg really swings
+    assert np.max(np.abs(np.array(e) - e0)) < 1e-7 * max(1.0, swing)
+
+
+@pytest.mark.parametrize("switch", ["smooth", "exact"])
+def test_energy_lost_equals_energy_dissipated(switch):
+    leg = sl.load_leg("fixed", switch=switch)  # c = 2.4 (Table 1)
+    q0, v0 = np.array([0.6, -0.9]), np.zeros(2)
+    sol = simulate(leg, q0, v0, 2.0, with_dissipation=True, max_step=2e-3)
+    assert sol.success
+    assert count_impacts(leg, sol) >= 1
+    e0 = leg.energy(q0, v0)
+    lost = np.array([e0 - leg.energy(x[:2], x[2:4]) for x in sol.y.T])
+    dissipated = sol.y[-1]
+    assert dissipated[-1] > 0.05  # J
+    np.testing.assert_allclose(lost, dissipated, atol=1e-7)
+    assert np.all(np.diff(dissipated) >= -1e-12)  # never gives energy back
+
+
+@pytest.mark.parametrize("c", [0.1, 0.8, 2.4])
+@pytest.mark.parametrize("switch", ["smooth", "exact"])
+def test_coefficient_of_restitution(c, switch):
+    """A shank swung onto the stop (thigh held by its large inertia, no gravity)."""
+    leg = sl.load_leg("fixed", m1=1.0e4, c=c, switch=switch)
+    leg.model.gravity = pin.Motion.Zero()
+    inertia = 1.0 / leg.forward_dynamics_derivatives(np.zeros(2), np.zeros(2),
+                                                     np.zeros(2)).da_dtau[1, 1]
+    assert inertia == pytest.approx(0.1 * 0.55**2 / 3, rel=1e-4)
+    v_in = 1.0
+
+    def away(_t, x):
+        return x[1] + 0.01  # knee back to 0.01 rad of flexion
+
+    away.terminal = True
+    away.direction = -1
+    sol = simulate(leg, np.array([0.0, -0.01]), np.array([0.0, v_in]), 2.0, events=away,
+                   max_step=1e-3)
+    assert sol.status == 1, "the shank never came back off the stop"
+    v_out = sol.y_events[0][0][3]
+    e_expected = ref.restitution(42.0, c, inertia)
+    assert -v_out / v_in == pytest.approx(e_expected, rel=2e-3)
