@@ -15,6 +15,7 @@ so that the linearization of rigid body + layers is exact.
 from __future__ import annotations
 
 import math
+import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Literal
@@ -87,6 +88,22 @@ class ForceLayer(ABC):
         jq, jv = self.jacobians(q, v)
         ddq_dq += minv @ jq
         ddq_dv += minv @ jv
+
+    def add_torque_and_linearize(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> object:
+        """Add the torque to ``out`` and return what :meth:`apply_linearization` needs.
+
+        Lets a layer evaluate its torque and Jacobians in one pass; the default
+        simply defers to :meth:`add_torque` and :meth:`add_derivatives`.
+        """
+        self.add_torque(q, v, out)
+        return (q, v)
+
+    def apply_linearization(
+        self, token: object, minv: np.ndarray, ddq_dq: np.ndarray, ddq_dv: np.ndarray
+    ) -> None:
+        """Add ``M^-1`` times the Jacobians recorded in ``token`` (see above)."""
+        q, v = token  # type: ignore[misc]
+        self.add_derivatives(q, v, minv, ddq_dq, ddq_dv)
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Energy stored by the layer's conservative part (J); 0 if none."""
@@ -186,6 +203,13 @@ class KneeStop(ForceLayer):
                 f"knee stop direction must be +1 or -1, got {self.direction!r}"
             )
         finite(self.stop_position, "knee stop position (rad)")
+        p = self.params
+        # constants of the hot path (params is frozen)
+        self._k, self._c = p.stiffness, p.damping
+        self._r, self._rf = p.sharpness, p.r_force
+        self._exact = p.switch == "exact"
+        # below this penetration both switches are exactly 0 in double precision
+        self._cutoff = -400.0 / self._r
 
     def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
         """``(delta, delta_dot)``: how far (rad) and how fast past the stop."""
@@ -194,20 +218,38 @@ class KneeStop(ForceLayer):
 
     def _evaluate(self, delta: float, delta_dot: float) -> tuple[float, float, float]:
         """``(F, dF/d delta, dF/d delta_dot)`` at one state (scalar fast path)."""
-        p = self.params
-        k, c = p.stiffness, p.damping
+        k, c = self._k, self._c
         lin = k * delta + c * delta_dot
-        if p.switch == "exact":
+        if self._exact:
             if delta > 0.0 and lin > 0.0:
                 return lin, k, c
             return 0.0, 0.0, 0.0
-        two_r = 2.0 * p.sharpness
-        two_rf = 2.0 * p.r_force
-        u1, du1 = logistic(two_r * delta)
-        u2, du2 = logistic(two_rf * lin)
+        if delta < self._cutoff:
+            return 0.0, 0.0, 0.0
+        # logistic(2 r x) = (1 + tanh(r x)) / 2 and its slope factor s (1 - s) =
+        # (1 - tanh^2) / 4: tanh never overflows, whatever r.
+        t1 = math.tanh(self._r * delta)
+        t2 = math.tanh(self._rf * lin)
+        u1 = 0.5 + 0.5 * t1
+        u2 = 0.5 + 0.5 * t2
         u = u1 * u2
-        g = lin * u1 * two_rf * du2  # d(lin u1 u2)/d(lin) minus the u term
-        return lin * u, k * u + lin * two_r * du1 * u2 + g * k, c * u + g * c
+        g = lin * u1 * self._rf * 0.5 * (1.0 - t2 * t2)  # d(lin u1 u2)/d lin - u
+        return (
+            lin * u,
+            k * u + lin * self._r * 0.5 * (1.0 - t1 * t1) * u2 + g * k,
+            c * u + g * c,
+        )
+
+    def _force(self, delta: float, delta_dot: float) -> float:
+        """``F`` alone (the forward-dynamics hot path)."""
+        lin = self._k * delta + self._c * delta_dot
+        if self._exact:
+            return lin if delta > 0.0 and lin > 0.0 else 0.0
+        if delta < self._cutoff:
+            return 0.0
+        return lin * (0.5 + 0.5 * math.tanh(self._r * delta)) * (
+            0.5 + 0.5 * math.tanh(self._rf * lin)
+        )
 
     def engaged(self, q: np.ndarray, v: np.ndarray) -> bool:
         """True when the stop pushes (``delta > 0`` and ``k delta + c delta_dot > 0``)."""
@@ -217,13 +259,14 @@ class KneeStop(ForceLayer):
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> float:
         """``F >= 0`` (N m), the magnitude of the torque resisting hyperextension."""
-        return self._evaluate(*self.penetration(q, v))[0]
+        return self._force(*self.penetration(q, v))
 
     def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         s = self.direction
         i = self.index
-        f = self._evaluate(s * (q[i] - self.stop_position), s * v[i])[0]
-        out[i] -= s * f
+        f = self._force(s * (q.item(i) - self.stop_position), s * v.item(i))
+        if f != 0.0:
+            out[i] = out.item(i) - s * f
 
     def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nv = v.shape[0]
@@ -245,11 +288,28 @@ class KneeStop(ForceLayer):
     ) -> None:
         s = self.direction
         i = self.index
-        _, df_dd, df_ddd = self._evaluate(s * (q[i] - self.stop_position), s * v[i])
-        if df_dd != 0.0 or df_ddd != 0.0:
-            col = minv[:, i]
-            ddq_dq[:, i] -= df_dd * col
-            ddq_dv[:, i] -= df_ddd * col
+        _, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
+        self.apply_linearization((df_dd, df_ddd), minv, ddq_dq, ddq_dv)
+
+    def add_torque_and_linearize(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> object:
+        s = self.direction
+        i = self.index
+        f, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
+        if f != 0.0:
+            out[i] = out.item(i) - s * f
+        return (df_dd, df_ddd)
+
+    def apply_linearization(
+        self, token: object, minv: np.ndarray, ddq_dq: np.ndarray, ddq_dv: np.ndarray
+    ) -> None:
+        # d tau_i/dq_i = -dF/d delta, d tau_i/dv_i = -dF/d delta_dot: column i only
+        df_dd, df_ddd = token  # type: ignore[misc]
+        if df_dd == 0.0 and df_ddd == 0.0:
+            return
+        i = self.index
+        for r, m in enumerate(minv[:, i].tolist()):
+            ddq_dq[r, i] = ddq_dq.item(r, i) - df_dd * m
+            ddq_dv[r, i] = ddq_dv.item(r, i) - df_ddd * m
 
     def dissipated_power(self, q: np.ndarray, v: np.ndarray) -> float:
         """Power the stop removes from the leg beyond its spring's storage (W), >= 0.
@@ -289,7 +349,10 @@ class KneeStop(ForceLayer):
             return f - (k * x if x > 0.0 else 0.0)
 
         pts = [0.0] if lo < 0.0 < hi else None
-        value, _ = integrate.quad(corr, lo, hi, points=pts, epsabs=1e-300, epsrel=1e-12, limit=200)
+        with warnings.catch_warnings():  # tolerances far below what energy checks need
+            warnings.simplefilter("ignore", integrate.IntegrationWarning)
+            value, _ = integrate.quad(corr, lo, hi, points=pts, epsabs=1e-15, epsrel=1e-10,
+                                      limit=200)
         return exact + value
 
 

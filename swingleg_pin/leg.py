@@ -81,6 +81,12 @@ class Leg:
     def __post_init__(self) -> None:
         self.data = self.model.createData()
         self._geometry: tuple[pin.GeometryModel, pin.GeometryModel] | None = None
+        # Pinocchio's Python bindings return fresh arrays from aba, crba, rnea, ...
+        # (but references into data from computeABADerivatives). Whether crba
+        # fills the lower triangle depends on the version: find out once.
+        self._lower = np.tril_indices(self.model.nv, -1)
+        probe = pin.crba(self.model, self.data, pin.randomConfiguration(self.model))
+        self._crba_full = bool(np.array_equal(probe, probe.T))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -126,12 +132,15 @@ class Leg:
         flat = result.ravel()
         if math.isfinite(flat.dot(flat)):
             return result
+        self._raise_non_finite(result, inputs)
+        return result  # pragma: no cover - _raise_non_finite always raises
+
+    def _raise_non_finite(self, result: np.ndarray, inputs: dict[str, np.ndarray]) -> None:
         labels = {"q": "configuration q", "v": "velocity v", "a": "acceleration a",
                   "tau": "torque tau"}
         for what, arr in inputs.items():
             require_finite(arr, f"{self.name}: {labels.get(what, what)}", list(self.joints.names))
         require_finite(np.ravel(result), f"{self.name}: result", None)
-        return result
 
     # ----------------------------------------------------------------- layers
     def _layers_sum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -168,28 +177,29 @@ class Leg:
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia matrix ``M(q)`` (CRBA), full and symmetric, (nv, nv)."""
         q = self._q(q)
-        m = pin.crba(self.model, self.data, q)
-        m = np.triu(m) + np.triu(m, 1).T
+        m = pin.crba(self.model, self.data, q)  # a fresh array
+        if not self._crba_full:
+            m[self._lower] = m.T[self._lower]
         return self._check_result(m, q=q)
 
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Coriolis matrix ``C(q, v)`` with ``dM/dt - 2C`` skew-symmetric, (nv, nv)."""
         q = self._q(q)
         v = self._v(v)
-        c = pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+        c = pin.computeCoriolisMatrix(self.model, self.data, q, v)
         return self._check_result(c, q=q, v=v)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Generalized gravity ``G(q)`` (N m or N), shape (nv,)."""
         q = self._q(q)
-        g = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        g = pin.computeGeneralizedGravity(self.model, self.data, q)
         return self._check_result(g, q=q)
 
     def nonlinear_effects(self, q: np.ndarray, v: np.ndarray, layers: bool = True) -> np.ndarray:
         """``C(q, v) v + G(q) - tau_layers(q, v)``: ``tau`` for zero acceleration."""
         q = self._q(q)
         v = self._v(v)
-        h = pin.nonLinearEffects(self.model, self.data, q, v).copy()
+        h = pin.nonLinearEffects(self.model, self.data, q, v)
         if layers and self.layers:
             h -= self._layers_sum(q, v)
         return self._check_result(h, q=q, v=v)
@@ -201,7 +211,7 @@ class Leg:
         q = self._q(q)
         v = self._v(v)
         a = self._v(a, "acceleration a")
-        tau = pin.rnea(self.model, self.data, q, v, a).copy()
+        tau = pin.rnea(self.model, self.data, q, v, a)
         if layers and self.layers:
             tau -= self._layers_sum(q, v)
         return self._check_result(tau, q=q, v=v, a=a)
@@ -210,12 +220,19 @@ class Leg:
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool = True
     ) -> np.ndarray:
         """Acceleration (ABA) under motor torque ``tau`` plus the layers, shape (nv,)."""
-        q = self._q(q)
-        v = self._v(v)
-        tau = self._v(tau, "torque tau")
-        total = self._total_torque(q, v, tau) if layers else tau
-        a = pin.aba(self.model, self.data, q, v, total).copy()
-        return self._check_result(a, q=q, v=v, tau=tau)
+        try:  # fast path: float arrays of the right size; Pinocchio checks the sizes
+            total = tau.copy()
+            if layers:
+                for layer in self.layers:
+                    layer.add_torque(q, v, total)
+            a = pin.aba(self.model, self.data, q, v, total)
+        except (AttributeError, TypeError, ValueError, IndexError, RuntimeError):
+            q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
+            total = self._total_torque(q, v, tau) if layers else tau
+            a = pin.aba(self.model, self.data, q, v, total)
+        if not math.isfinite(a.dot(a)):
+            self._raise_non_finite(a, {"q": q, "v": v, "tau": tau})
+        return a
 
     def forward_dynamics_derivatives(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool = True
@@ -224,20 +241,26 @@ class Leg:
 
         ``da/dq = dABA/dq + M^-1 dtau_layers/dq``, ``da/dv`` likewise, and
         ``da/dtau = M^-1`` (Pinocchio's ``computeABADerivatives`` for the rigid
-        body, evaluated at the total torque).
+        body, evaluated at the total torque). Returns new arrays.
         """
-        q = self._q(q)
-        v = self._v(v)
-        tau = self._v(tau, "torque tau")
-        total = self._total_torque(q, v, tau) if layers else tau
-        dq, dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, total)
-        dq = dq.copy()
-        dv = dv.copy()
-        minv = minv.copy()
-        if layers:
-            for layer in self.layers:
-                layer.add_derivatives(q, v, minv, dq, dv)
-        self._check_result(dq, q=q, v=v, tau=tau)
+        model, data = self.model, self.data
+        active = self.layers if layers else ()
+        try:  # fast path, as in forward_dynamics
+            total = tau.copy()
+            tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
+            dq, dv, minv = pin.computeABADerivatives(model, data, q, v, total)
+        except (AttributeError, TypeError, ValueError, IndexError, RuntimeError):
+            q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
+            total = tau.copy()
+            tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
+            dq, dv, minv = pin.computeABADerivatives(model, data, q, v, total)
+        # computeABADerivatives returns views of `data`: copy before touching them
+        dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
+        for layer, token in zip(active, tokens, strict=True):
+            layer.apply_linearization(token, minv, dq, dv)
+        flat = dq.ravel()
+        if not math.isfinite(flat.dot(flat)):
+            self._raise_non_finite(dq, {"q": q, "v": v, "tau": tau})
         return ForwardDynamicsDerivatives(dq, dv, minv)
 
     # ----------------------------------------------------------------- energy

@@ -16,6 +16,8 @@ def as_vector(x: object, size: int, what: str) -> np.ndarray:
     paths check the result of a computation instead, which catches non-finite
     inputs for free.
     """
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (size,):
+        return x  # fast path for the simulator's own arrays
     try:
         arr = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as exc:
