@@ -37,15 +37,28 @@ def bench_leg(name: str, number: int, repeat: int) -> list[tuple[str, float, flo
     tau = rng.uniform(-1, 1, leg.nv)
     assert stop.engaged(q, v)
     cases = [
-        ("forward dynamics + layer / aba", lambda: leg.forward_dynamics(q, v, tau),
-         lambda: pin.aba(m, d, q, v, tau), 5.0),
-        ("M + C + G / crba + coriolis + gravity",
-         lambda: (leg.mass_matrix(q), leg.coriolis_matrix(q, v), leg.gravity(q)),
-         lambda: (pin.crba(m, d, q), pin.computeCoriolisMatrix(m, d, q, v),
-                  pin.computeGeneralizedGravity(m, d, q)), None),
-        ("derivatives + layer / computeABADerivatives",
-         lambda: leg.forward_dynamics_derivatives(q, v, tau),
-         lambda: pin.computeABADerivatives(m, d, q, v, tau), 3.0),
+        (
+            "forward dynamics + layer / aba",
+            lambda: leg.forward_dynamics(q, v, tau),
+            lambda: pin.aba(m, d, q, v, tau),
+            5.0,
+        ),
+        (
+            "M + C + G / crba + coriolis + gravity",
+            lambda: (leg.mass_matrix(q), leg.coriolis_matrix(q, v), leg.gravity(q)),
+            lambda: (
+                pin.crba(m, d, q),
+                pin.computeCoriolisMatrix(m, d, q, v),
+                pin.computeGeneralizedGravity(m, d, q),
+            ),
+            None,
+        ),
+        (
+            "derivatives + layer / computeABADerivatives",
+            lambda: leg.forward_dynamics_derivatives(q, v, tau),
+            lambda: pin.computeABADerivatives(m, d, q, v, tau),
+            3.0,
+        ),
     ]
     rows = []
     for label, ours, bare, target in cases:
@@ -64,8 +77,10 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
     ok = True
-    print(f"{'leg':9s} {'measurement':45s} {'ours (us)':>10s} {'bare (us)':>10s} "
-          f"{'ratio':>7s} {'target':>7s}")
+    print(
+        f"{'leg':9s} {'measurement':45s} {'ours (us)':>10s} {'bare (us)':>10s} "
+        f"{'ratio':>7s} {'target':>7s}"
+    )
     for name in args.legs:
         for label, t_ours, t_bare, target in bench_leg(name, args.number, args.repeat):
             ratio = t_ours / t_bare
@@ -74,8 +89,10 @@ def main() -> int:
                 passed = ratio <= target
                 ok &= passed
                 verdict = f"<= {target:.0f}x {'ok' if passed else 'MISSED'}"
-            print(f"{name:9s} {label:45s} {t_ours * 1e6:10.2f} {t_bare * 1e6:10.2f} "
-                  f"{ratio:6.2f}x {verdict}")
+            print(
+                f"{name:9s} {label:45s} {t_ours * 1e6:10.2f} {t_bare * 1e6:10.2f} "
+                f"{ratio:6.2f}x {verdict}"
+            )
     return 0 if ok else 1
 
 

@@ -15,8 +15,10 @@ theta1, theta2 = leg.to_absolute(q)
 # Appendix A, written out by hand
 b = m2 * l1 * l2 / 2
 M_hand = np.array(
-    [[(m1 + 3 * m2) * l1**2 / 3, b * np.cos(theta1 - theta2)],
-     [b * np.cos(theta1 - theta2), m2 * l2**2 / 3]]
+    [
+        [(m1 + 3 * m2) * l1**2 / 3, b * np.cos(theta1 - theta2)],
+        [b * np.cos(theta1 - theta2), m2 * l2**2 / 3],
+    ]
 )
 G_hand = np.array([(m1 + 2 * m2) * g * l1 * np.sin(theta1) / 2, m2 * g * l2 * np.sin(theta2) / 2])
 

@@ -36,7 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="load legs and print their dynamics summary")
     info.add_argument(
-        "--leg", action="append", metavar="NAME|URDF",
+        "--leg",
+        action="append",
+        metavar="NAME|URDF",
         help=f"a built-in leg {BUILTIN_LEGS} or a URDF path (repeatable; default: all built-in)",
     )
     info.set_defaults(func=_info)

@@ -247,8 +247,8 @@ class KneeStop(ForceLayer):
             return lin if delta > 0.0 and lin > 0.0 else 0.0
         if delta < self._cutoff:
             return 0.0
-        return lin * (0.5 + 0.5 * math.tanh(self._r * delta)) * (
-            0.5 + 0.5 * math.tanh(self._rf * lin)
+        return (
+            lin * (0.5 + 0.5 * math.tanh(self._r * delta)) * (0.5 + 0.5 * math.tanh(self._rf * lin))
         )
 
     def engaged(self, q: np.ndarray, v: np.ndarray) -> bool:
@@ -351,8 +351,9 @@ class KneeStop(ForceLayer):
         pts = [0.0] if lo < 0.0 < hi else None
         with warnings.catch_warnings():  # tolerances far below what energy checks need
             warnings.simplefilter("ignore", integrate.IntegrationWarning)
-            value, _ = integrate.quad(corr, lo, hi, points=pts, epsabs=1e-15, epsrel=1e-10,
-                                      limit=200)
+            value, _ = integrate.quad(
+                corr, lo, hi, points=pts, epsabs=1e-15, epsrel=1e-10, limit=200
+            )
         return exact + value
 
 
@@ -375,7 +376,7 @@ class ViscousDamping(ForceLayer):
                 f"joint damping needs one coefficient per index: "
                 f"{len(self.indices)} indices, {len(self.coefficients)} coefficients"
             )
-        for i, b in zip(self.indices, self.coefficients):
+        for i, b in zip(self.indices, self.coefficients, strict=True):
             non_negative(b, f"joint damping coefficient of coordinate {i}")
         self._idx = np.asarray(self.indices, dtype=int)
         self._b = np.asarray(self.coefficients, dtype=float)

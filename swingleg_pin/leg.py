@@ -136,8 +136,12 @@ class Leg:
         return result  # pragma: no cover - _raise_non_finite always raises
 
     def _raise_non_finite(self, result: np.ndarray, inputs: dict[str, np.ndarray]) -> None:
-        labels = {"q": "configuration q", "v": "velocity v", "a": "acceleration a",
-                  "tau": "torque tau"}
+        labels = {
+            "q": "configuration q",
+            "v": "velocity v",
+            "a": "acceleration a",
+            "tau": "torque tau",
+        }
         for what, arr in inputs.items():
             require_finite(arr, f"{self.name}: {labels.get(what, what)}", list(self.joints.names))
         require_finite(np.ravel(result), f"{self.name}: result", None)

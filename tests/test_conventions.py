@@ -52,7 +52,7 @@ def test_inverted_upright_and_swing_down():
     pin.framesForwardKinematics(leg.model, data, q)
     hip = data.oMi[2].translation
     foot = data.oMf[leg.model.getFrameId("foot")].translation
-    np.testing.assert_allclose(hip, [0, 0, 1.0], atol=1e-12)   # theta_A = pi: upright
+    np.testing.assert_allclose(hip, [0, 0, 1.0], atol=1e-12)  # theta_A = pi: upright
     np.testing.assert_allclose(foot, [0, 0, 0.0], atol=1e-12)  # theta_B = 0: hanging
     theta = np.array([np.pi - 0.2, 0.3])
     pin.framesForwardKinematics(leg.model, data, leg.from_absolute(theta))
@@ -60,8 +60,7 @@ def test_inverted_upright_and_swing_down():
     foot = data.oMf[leg.model.getFrameId("foot")].translation
     # eq. (23): x1 = l1 sin thA, y1 = -l1 cos thA; x2 = x1 + l2 sin thB, ...
     np.testing.assert_allclose(hip[[0, 2]], [np.sin(theta[0]), -np.cos(theta[0])], atol=1e-12)
-    np.testing.assert_allclose(foot[[0, 2]] - hip[[0, 2]], [np.sin(0.3), -np.cos(0.3)],
-                               atol=1e-12)
+    np.testing.assert_allclose(foot[[0, 2]] - hip[[0, 2]], [np.sin(0.3), -np.cos(0.3)], atol=1e-12)
 
 
 def test_clinical_round_trip():

@@ -55,10 +55,12 @@ def test_case_a_with_stop_equals_eqs_9_10(fixed, rng):
     for q, v, a in random_states(rng, 2, spread=0.3):
         th, dth, ddth = amap.to_absolute(q), amap.matrix @ v, amap.matrix @ a
         tau_abs = ref.case_a_equations(th, dth, ddth) + ref.stop_tau_f(th, dth, r=r)
-        np.testing.assert_allclose(leg.inverse_dynamics(q, v, a), amap.force_to_joint(tau_abs),
-                                   atol=TOL)
-        np.testing.assert_allclose(leg.forward_dynamics(q, v, amap.force_to_joint(tau_abs)), a,
-                                   atol=1e-8)
+        np.testing.assert_allclose(
+            leg.inverse_dynamics(q, v, a), amap.force_to_joint(tau_abs), atol=TOL
+        )
+        np.testing.assert_allclose(
+            leg.forward_dynamics(q, v, amap.force_to_joint(tau_abs)), a, atol=1e-8
+        )
     _ = fixed
 
 
@@ -74,8 +76,9 @@ def test_case_b_m_c_g_rnea_aba(movable, rng):
         tau_abs = M @ ddth + C @ dth + G
         tau_q = movable.inverse_dynamics(q, v, a, layers=False)
         np.testing.assert_allclose(tau_q, amap.force_to_joint(tau_abs), atol=TOL)
-        np.testing.assert_allclose(movable.forward_dynamics(q, v, tau_q, layers=False), a,
-                                   atol=1e-8)
+        np.testing.assert_allclose(
+            movable.forward_dynamics(q, v, tau_q, layers=False), a, atol=1e-8
+        )
 
 
 def test_case_b_stop_acts_on_the_knee_only(movable):

@@ -8,7 +8,10 @@ import reference as ref
 from conftest import random_states
 
 import swingleg_pin as sl
-from swingleg_pin.conventions import joint_torques_to_seed001_inputs, seed001_inputs_to_joint_torques
+from swingleg_pin.conventions import (
+    joint_torques_to_seed001_inputs,
+    seed001_inputs_to_joint_torques,
+)
 
 TOL = 1e-10
 
@@ -38,8 +41,9 @@ def test_m_c_g_rnea_against_a8_a13(leg, rng):
         np.testing.assert_allclose(Gp, G, atol=TOL)
         u = M @ ddth + C @ dth + G  # (T1, Tbar2)
         tau = leg.inverse_dynamics(q, v, a)
-        np.testing.assert_allclose(joint_torques_to_seed001_inputs(tau, leg.absolute_map), u,
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            joint_torques_to_seed001_inputs(tau, leg.absolute_map), u, atol=1e-9
+        )
 
 
 def test_aba_against_a16(leg, rng):
@@ -54,8 +58,9 @@ def test_aba_against_a16(leg, rng):
 
 def test_input_map(leg):
     """tau_ankle = T1 + Tbar2 and tau_hip = Tbar2 for the generated leg."""
-    np.testing.assert_allclose(seed001_inputs_to_joint_torques([3.0, 5.0], leg.absolute_map),
-                               [8.0, 5.0])
+    np.testing.assert_allclose(
+        seed001_inputs_to_joint_torques([3.0, 5.0], leg.absolute_map), [8.0, 5.0]
+    )
     assert sl.conventions.seed001_t2(3.0, 5.0) == -2.0
 
 
@@ -81,8 +86,11 @@ def test_eq35_input_matrix_is_nonsingular_everywhere(leg):
     """Eq. (35) (corrected: factor p, not 1/p): det > 0 for all angles since m1 > 0."""
     for delta in np.linspace(-np.pi, np.pi, 73):
         q = leg.from_absolute([np.pi, np.pi - delta])
-        B = leg.absolute_map.matrix @ leg.forward_dynamics_derivatives(
-            q, np.zeros(2), np.zeros(2)).da_dtau @ leg.absolute_map.matrix.T
+        B = (
+            leg.absolute_map.matrix
+            @ leg.forward_dynamics_derivatives(q, np.zeros(2), np.zeros(2)).da_dtau
+            @ leg.absolute_map.matrix.T
+        )
         p = 1.0 / (2.0 + 2.0 - 2.0 * np.cos(delta) ** 2)
         expected = p * np.array([[1.0, -np.cos(delta)], [-np.cos(delta), 2.0]])
         np.testing.assert_allclose(B, expected, atol=1e-12)

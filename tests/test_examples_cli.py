@@ -15,8 +15,7 @@ EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script):
-    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip()
 
@@ -36,7 +35,10 @@ def test_cli_bad_leg_is_one_line(capsys):
 
 
 def test_cli_entry_point_no_traceback():
-    out = subprocess.run([sys.executable, "-m", "swingleg_pin", "info", "--leg", "/x/missing.urdf"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "swingleg_pin", "info", "--leg", "/x/missing.urdf"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 2
     assert "Traceback" not in out.stderr and "missing.urdf" in out.stderr

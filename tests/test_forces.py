@@ -95,15 +95,17 @@ def test_stop_jacobians_finite_differences(switch, direction):
 
 def test_potential_energy_is_the_spring_integral():
     for switch in ["smooth", "exact"]:
-        stop = KneeStop(index=0, params=SelfImpactParameters(damping=0.0, sharpness=200.0,
-                                                              switch=switch))
+        stop = KneeStop(
+            index=0, params=SelfImpactParameters(damping=0.0, sharpness=200.0, switch=switch)
+        )
         grid = np.linspace(-0.2, 0.2, 400001)
         f = sl.self_impact_torque(grid, 0.0, stop.params)
         work = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(grid))])
         for d in [-0.1, -0.01, 0.0, 0.002, 0.01, 0.2]:
             i = int(np.argmin(np.abs(grid - d)))
             v = stop.potential_energy(np.array([grid[i]])) - stop.potential_energy(
-                np.array([grid[0]]))
+                np.array([grid[0]])
+            )
             assert v == pytest.approx(work[i], abs=1e-8)
         assert stop.potential_energy(np.array([-1.0])) == pytest.approx(0.0, abs=1e-15)
 

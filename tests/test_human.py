@@ -95,8 +95,9 @@ def test_movable_and_ankle_variants():
     g = leg.gravity(np.zeros(5))
     assert g[1] == pytest.approx(sum(i.mass for i in leg.model.inertias) * 9.81)
     left = sl.load_leg("human", side="left")
-    np.testing.assert_allclose(left.gravity([0.3, 0.2]), sl.load_leg("human").gravity([0.3, 0.2]),
-                               rtol=0.2)
+    np.testing.assert_allclose(
+        left.gravity([0.3, 0.2]), sl.load_leg("human").gravity([0.3, 0.2]), rtol=0.2
+    )
 
 
 def test_human_geometry_loads():

@@ -23,8 +23,17 @@ def test_committed_urdfs_are_generator_output(name):
 
 
 def test_generator_check_command():
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "generate_urdfs.py"), "--check",
-                          "--out", str(ROOT / "urdf")], capture_output=True, text=True)
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "generate_urdfs.py"),
+            "--check",
+            "--out",
+            str(ROOT / "urdf"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stderr
 
 
@@ -59,11 +68,16 @@ def test_overrides_regenerate_the_leg(rng):
 def test_user_urdf_three_links(tmp_path):
     spec = generator.LegSpec(
         "three",
-        links=(generator.LinkSpec.uniform_rod("thigh", 7.0, 0.42),
-               generator.LinkSpec.uniform_rod("shank", 3.2, 0.43),
-               generator.LinkSpec("foot", 0.2, 1.0, 0.1, 0.004)),
-        joints=(generator.JointSpec("hip", -1.5, 1.5), generator.JointSpec("knee", -2.5, 0.0),
-                generator.JointSpec("ankle", -1.0, 1.0)),
+        links=(
+            generator.LinkSpec.uniform_rod("thigh", 7.0, 0.42),
+            generator.LinkSpec.uniform_rod("shank", 3.2, 0.43),
+            generator.LinkSpec("foot", 0.2, 1.0, 0.1, 0.004),
+        ),
+        joints=(
+            generator.JointSpec("hip", -1.5, 1.5),
+            generator.JointSpec("knee", -2.5, 0.0),
+            generator.JointSpec("ankle", -1.0, 1.0),
+        ),
         tip="toe",
     )
     path = tmp_path / "three.urdf"
@@ -75,8 +89,11 @@ def test_user_urdf_three_links(tmp_path):
 
 def test_duplicate_names_refused():
     with pytest.raises(sl.InvalidParameterError, match="link names not unique"):
-        generator.LegSpec("x", (generator.LinkSpec.uniform_rod("foot", 1.0, 0.2),),
-                          (generator.JointSpec("hip", -1, 1),))
+        generator.LegSpec(
+            "x",
+            (generator.LinkSpec.uniform_rod("foot", 1.0, 0.2),),
+            (generator.JointSpec("hip", -1, 1),),
+        )
 
 
 def test_stop_angle_override():
@@ -111,8 +128,11 @@ def test_bad_files(tmp_path):
     sl.load_leg(noknee, knee="elbow")  # naming it works
     with pytest.raises(sl.MissingJointError, match="no joint named 'shin'"):
         sl.load_leg(noknee, knee="shin")
-    tilted = _write(tmp_path, text.replace('<axis xyz="0.0 -1.0 0.0"/>',
-                                           '<axis xyz="1.0 0.0 0.0"/>', 1), "tilted.urdf")
+    tilted = _write(
+        tmp_path,
+        text.replace('<axis xyz="0.0 -1.0 0.0"/>', '<axis xyz="1.0 0.0 0.0"/>', 1),
+        "tilted.urdf",
+    )
     with pytest.raises(sl.ModelFileError, match=r"tilted.urdf: joint 'hip' turns about"):
         sl.load_leg(tilted)
     cont = _write(tmp_path, text.replace('type="revolute"', 'type="continuous"', 1), "c.urdf")
@@ -140,10 +160,22 @@ def test_bad_overrides_and_parameters():
     [
         (lambda leg: leg.mass_matrix([0.1]), r"fixed: configuration q must have shape \(2,\)"),
         (lambda leg: leg.gravity([0.1, np.nan]), "configuration q is not finite at 'knee'"),
-        (lambda leg: leg.forward_dynamics([0, 0], [np.inf, 0], [0, 0]), "velocity v is not finite at 'hip'"),
-        (lambda leg: leg.forward_dynamics([0, 0], [0, 0], [0, 0, 0]), r"torque tau must have shape"),
-        (lambda leg: leg.inverse_dynamics([0, 0], [0, 0], [0, np.nan]), "acceleration a is not finite"),
-        (lambda leg: leg.forward_dynamics_derivatives([0, 0], [0, 0], [np.nan, 0]), "torque tau is not finite"),
+        (
+            lambda leg: leg.forward_dynamics([0, 0], [np.inf, 0], [0, 0]),
+            "velocity v is not finite at 'hip'",
+        ),
+        (
+            lambda leg: leg.forward_dynamics([0, 0], [0, 0], [0, 0, 0]),
+            r"torque tau must have shape",
+        ),
+        (
+            lambda leg: leg.inverse_dynamics([0, 0], [0, 0], [0, np.nan]),
+            "acceleration a is not finite",
+        ),
+        (
+            lambda leg: leg.forward_dynamics_derivatives([0, 0], [0, 0], [np.nan, 0]),
+            "torque tau is not finite",
+        ),
         (lambda leg: leg.coriolis_matrix("ab", [0, 0]), "configuration q must be a vector"),
         (lambda leg: leg.to_absolute([1, 2, 3]), "shape"),
     ],
@@ -155,6 +187,12 @@ def test_bad_states(call, match):
 
 
 def test_all_errors_are_swinglegerrors():
-    for exc in (sl.ModelFileError, sl.MissingJointError, sl.InvalidStateError,
-                sl.InvalidParameterError, sl.UnknownModelError, sl.LegFileNotFoundError):
+    for exc in (
+        sl.ModelFileError,
+        sl.MissingJointError,
+        sl.InvalidStateError,
+        sl.InvalidParameterError,
+        sl.UnknownModelError,
+        sl.LegFileNotFoundError,
+    ):
         assert issubclass(exc, sl.SwingLegError)

@@ -26,16 +26,26 @@ def simulate(leg, q0, v0, t_end, with_dissipation=False, events=None, max_step=n
         return out
 
     x0 = np.concatenate([q0, v0, [0.0] if with_dissipation else []])
-    return solve_ivp(rhs, (0.0, t_end), x0, method="DOP853", rtol=1e-11, atol=1e-12,
-                     dense_output=True, events=events, max_step=max_step)
+    return solve_ivp(
+        rhs,
+        (0.0, t_end),
+        x0,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+        dense_output=True,
+        events=events,
+        max_step=max_step,
+    )
 
 
 def count_impacts(leg, sol):
     stop = leg.stop
     ts = np.linspace(0, sol.t[-1], 20001)
     xs = sol.sol(ts)
-    engaged = np.array([stop.engaged(xs[: leg.nv, i], xs[leg.nv : 2 * leg.nv, i])
-                        for i in range(ts.size)])
+    engaged = np.array(
+        [stop.engaged(xs[: leg.nv, i], xs[leg.nv : 2 * leg.nv, i]) for i in range(ts.size)]
+    )
     return int(np.sum(engaged[1:] & ~engaged[:-1]))
 
 
@@ -74,8 +84,9 @@ def test_coefficient_of_restitution(c, switch):
     """A shank swung onto the stop (thigh held by its large inertia, no gravity)."""
     leg = sl.load_leg("fixed", m1=1.0e4, c=c, switch=switch)
     leg.model.gravity = pin.Motion.Zero()
-    inertia = 1.0 / leg.forward_dynamics_derivatives(np.zeros(2), np.zeros(2),
-                                                     np.zeros(2)).da_dtau[1, 1]
+    inertia = (
+        1.0 / leg.forward_dynamics_derivatives(np.zeros(2), np.zeros(2), np.zeros(2)).da_dtau[1, 1]
+    )
     assert inertia == pytest.approx(0.1 * 0.55**2 / 3, rel=1e-4)
     v_in = 1.0
 
@@ -84,8 +95,9 @@ def test_coefficient_of_restitution(c, switch):
 
     away.terminal = True
     away.direction = -1
-    sol = simulate(leg, np.array([0.0, -0.01]), np.array([0.0, v_in]), 2.0, events=away,
-                   max_step=1e-3)
+    sol = simulate(
+        leg, np.array([0.0, -0.01]), np.array([0.0, v_in]), 2.0, events=away, max_step=1e-3
+    )
     assert sol.status == 1, "the shank never came back off the stop"
     v_out = sol.y_events[0][0][3]
     e_expected = ref.restitution(42.0, c, inertia)

@@ -188,7 +188,7 @@ def build_urdf(spec: LegSpec) -> yourdfpy.URDF:
             )
             parent = child
     offset = np.zeros(3)
-    for i, (link, joint) in enumerate(zip(spec.links, spec.joints)):
+    for i, (link, joint) in enumerate(zip(spec.links, spec.joints, strict=True)):
         color = spec.colors[i % len(spec.colors)]
         d = link.direction
         # Rod inertia tensor: `inertia` about the joint axis (y) and x, ~0 about the rod.

@@ -8,8 +8,9 @@ one leg's sagittal hip and knee (and optionally ankle) with
 ``pinocchio.buildReducedModel`` and mount it under a frame rotated by +90 deg
 about x, which maps a file vector (x, y, z) to the world vector (x, -z, y):
 the file's up axis y becomes the world's z and its joint axes (+-z) become
-the world's -+y. Gravity then acts in the leg's sagittal plane. The pelvis and the rest of the body, locked, belong to the
-"upper body" and are dropped from the swing leg.
+the world's -+y. Gravity then acts in the leg's sagittal plane. The pelvis
+and the rest of the body, locked, belong to the "upper body" and are dropped
+from the swing leg.
 """
 
 from __future__ import annotations
@@ -60,7 +61,13 @@ def _carrier_model(movable: bool) -> tuple[pin.Model, pin.GeometryModel, int]:
         for name, joint in (("hip_x", pin.JointModelPX()), ("hip_z", pin.JointModelPZ())):
             one = np.ones(1)
             parent = model.addJoint(
-                parent, joint, pin.SE3.Identity(), name, 1000.0 * one, 20.0 * one, -100.0 * one,
+                parent,
+                joint,
+                pin.SE3.Identity(),
+                name,
+                1000.0 * one,
+                20.0 * one,
+                -100.0 * one,
                 100.0 * one,
             )
     frame = model.addFrame(
