@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -35,15 +34,16 @@ _COMMON_KEYS = ("knee_stop", "stop_angle", "joint_damping") + _STOP_KEYS
 
 
 def urdf_directory() -> Path:
-    """Directory holding the committed URDFs (installed copy, else the repository's)."""
-    try:
-        files = resources.files("swingleg_pin.urdf")
-        path = Path(str(files))
-        if (path / "fixed.urdf").exists():
-            return path
-    except (ModuleNotFoundError, TypeError):  # pragma: no cover - layout dependent
-        pass
-    return Path(__file__).resolve().parents[2] / "urdf"
+    """Directory holding the committed URDFs.
+
+    ``pip install .`` installs them as ``swingleg_pin/urdf``; in a source tree
+    (or an editable install) they are the repository's top-level ``urdf/``.
+    """
+    package = Path(__file__).resolve().parents[1]
+    installed = package / "urdf"
+    if (installed / "fixed.urdf").exists():
+        return installed
+    return package.parent / "urdf"
 
 
 def _parse_xml(xml: str, source: str) -> None:
