@@ -29,23 +29,12 @@ from swingleg_pin.validation import finite, non_negative, positive
 Switch = Literal["smooth", "exact"]
 
 
-def logistic(z: float) -> tuple[float, float]:
-    """Logistic ``s = 1 / (1 + exp(-z))`` and ``s (1 - s)``, without overflow.
-
-    Only ``exp`` of a non-positive number is ever taken, so any finite ``z``
-    (e.g. ``2 r x`` with ``r = 1e9``) is safe and no warning is emitted.
-    """
-    if z >= 0.0:
-        e = math.exp(-z)
-        d = 1.0 + e
-        return 1.0 / d, e / (d * d)
-    e = math.exp(z)
-    d = 1.0 + e
-    return e / d, e / (d * d)
-
-
 def logistic_array(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vectorized :func:`logistic`: ``(s, s (1 - s))`` elementwise."""
+    """Logistic ``s = 1 / (1 + exp(-z))`` and ``s (1 - s)``, elementwise.
+
+    Only ``exp`` of non-positive numbers is taken, so any finite ``z`` (e.g.
+    ``2 r x`` with ``r = 1e9``) is safe and emits no warning.
+    """
     z = np.asarray(z, dtype=float)
     e = np.exp(-np.abs(z))
     d = 1.0 + e
