@@ -18,7 +18,7 @@ def test_logistic_safe_for_any_sharpness():
         for r in [1.0, 1e3, 1e6, 1e9]:
             for x in [-1.0, -1e-3, -1e-9, 0.0, 1e-9, 1e-3, 1.0, 10.0]:
                 s, ds = (float(a) for a in logistic_array(np.array(2 * r * x)))
-                assert 0.0 <= s <= 1.0 and 0.0 <= ds <= 0.25
+                assert 0.0 <= s <= 1.0 and 0.0 <= ds <= 0.25 + 1e-15  # rounding
                 assert np.isfinite(s) and np.isfinite(ds)
         s, _ = sl.forces.logistic_array(np.array([-1e12, 0.0, 1e12]))
         np.testing.assert_array_equal(s, [0.0, 0.5, 1.0])
