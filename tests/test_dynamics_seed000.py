@@ -61,7 +61,6 @@ def test_case_a_with_stop_equals_eqs_9_10(fixed, rng):
         np.testing.assert_allclose(
             leg.forward_dynamics(q, v, amap.force_to_joint(tau_abs)), a, atol=1e-8
         )
-    _ = fixed
 
 
 def test_case_b_m_c_g_rnea_aba(movable, rng):

@@ -25,7 +25,7 @@ def test_logistic_safe_for_any_sharpness():
 
 
 def test_stop_matches_paper_eq10_and_vectorized_form():
-    params = SelfImpactParameters(r=None) if False else SelfImpactParameters(sharpness=5.0)
+    params = SelfImpactParameters(sharpness=5.0)
     stop = KneeStop(index=1, params=params)
     rng = np.random.default_rng(1)
     for _ in range(200):
