@@ -220,20 +220,25 @@ class Leg:
             tau -= self._layers_sum(q, v)
         return self._check_result(tau, q=q, v=v, a=a)
 
+    # Hot paths take arrays as given and let Pinocchio check their sizes; only
+    # when that fails are the inputs validated (and then errors name them).
+    _FAST_PATH_ERRORS = (AttributeError, TypeError, ValueError, IndexError, RuntimeError)
+
     def forward_dynamics(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool = True
     ) -> np.ndarray:
         """Acceleration (ABA) under motor torque ``tau`` plus the layers, shape (nv,)."""
-        try:  # fast path: float arrays of the right size; Pinocchio checks the sizes
-            total = tau.copy()
-            if layers:
-                for layer in self.layers:
-                    layer.add_torque(q, v, total)
-            a = pin.aba(self.model, self.data, q, v, total)
-        except (AttributeError, TypeError, ValueError, IndexError, RuntimeError):
+        try:
+            return self._forward_dynamics(q, v, tau, layers)
+        except self._FAST_PATH_ERRORS:
             q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
-            total = self._total_torque(q, v, tau) if layers else tau
-            a = pin.aba(self.model, self.data, q, v, total)
+            return self._forward_dynamics(q, v, tau, layers)
+
+    def _forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool
+    ) -> np.ndarray:
+        total = self._total_torque(q, v, tau) if layers else tau
+        a = pin.aba(self.model, self.data, q, v, total)  # a fresh array
         if not math.isfinite(a.dot(a)):
             self._raise_non_finite(a, {"q": q, "v": v, "tau": tau})
         return a
@@ -247,17 +252,19 @@ class Leg:
         ``da/dtau = M^-1`` (Pinocchio's ``computeABADerivatives`` for the rigid
         body, evaluated at the total torque). Returns new arrays.
         """
-        model, data = self.model, self.data
-        active = self.layers if layers else ()
-        try:  # fast path, as in forward_dynamics
-            total = tau.copy()
-            tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
-            dq, dv, minv = pin.computeABADerivatives(model, data, q, v, total)
-        except (AttributeError, TypeError, ValueError, IndexError, RuntimeError):
+        try:
+            return self._derivatives(q, v, tau, layers)
+        except self._FAST_PATH_ERRORS:
             q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
-            total = tau.copy()
-            tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
-            dq, dv, minv = pin.computeABADerivatives(model, data, q, v, total)
+            return self._derivatives(q, v, tau, layers)
+
+    def _derivatives(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool
+    ) -> ForwardDynamicsDerivatives:
+        active = self.layers if layers else ()
+        total = tau.copy()
+        tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
+        dq, dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, total)
         # computeABADerivatives returns views of `data`: copy before touching them
         dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
         for layer, token in zip(active, tokens, strict=True):
