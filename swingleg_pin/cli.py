@@ -1,4 +1,4 @@
-"""Command line: ``swingleg info`` (the main job for now).
+"""Command line: ``swingleg info | track | demo``.
 
 Bad input gives a one-line error on stderr and exit code 2, never a traceback.
 """
@@ -7,11 +7,21 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
 from swingleg_pin.errors import SwingLegError
 from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (no usage dump)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -31,9 +41,180 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Progress:
+    """A one-line progress bar on stderr, shown only once a run has taken 2 s."""
+
+    def __init__(self, label: str, enabled: bool = True) -> None:
+        self.label = label
+        self.enabled = enabled and sys.stderr.isatty()
+        self.start = time.perf_counter()
+        self.shown = False
+        self.last = 0.0
+
+    def __call__(self, t: float, duration: float) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self.start < 2.0 or now - self.last < 0.2:
+            return
+        self.last = now
+        frac = min(1.0, t / duration)
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  t = {t:.3f} s")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
+    from swingleg_pin.simulation.simulate import IntegratorOptions
+    from swingleg_pin.tracking import TrackingSetup
+
+    return TrackingSetup(
+        case=case,  # type: ignore[arg-type]
+        leg=args.leg,
+        gait=args.gait,
+        strides=args.strides,
+        stride_s=args.stride_s,
+        speed=args.speed,
+        stop_deg=None if args.leg_stop else args.stop_deg,
+        impact_compensation=not args.no_impact_compensation,
+        mismatch=args.mismatch,
+        natural_frequency=args.omega,
+        damping_ratio=args.zeta,
+        torque_limit=args.torque_limit,
+        sharpness=args.r,
+        switch=args.switch,
+        integrator=IntegratorOptions(rtol=args.rtol, atol=args.atol, output_dt=args.dt),
+    )
+
+
+def _run_cases(args: argparse.Namespace, cases: list[str]) -> int:
+    from swingleg_pin.plots import tracking_figures
+    from swingleg_pin.tracking import metrics_table, run_tracking, save_run
+
+    if args.strides <= 0 or not np.isfinite(args.strides):
+        raise SwingLegError(f"--strides must be > 0, got {args.strides}")
+    out_root = Path(args.out)
+    summaries, written = [], []
+    for case in cases:
+        setup = _setup_from_args(args, case)
+        bar = _Progress(f"case {case}", enabled=not args.quiet)
+        try:
+            run = run_tracking(setup, progress=bar)
+        finally:
+            bar.close()
+        out = out_root / f"case_{case}" if len(cases) > 1 else out_root
+        paths = save_run(run, out)
+        figures = []
+        if not args.no_figures:
+            formats = ("png", "svg") if args.svg else ("png",)
+            figures = tracking_figures(run.plant, run.result, out / "figures", case, formats)
+        summaries.append(run.summary)
+        written.append((case, paths, figures, out, run.summary))
+    print(metrics_table(summaries))
+    print()
+    for case, paths, figures, out, summary in written:
+        solver = summary["solver"]
+        print(
+            f"case {case}: {solver['rhs_evaluations']} right-hand sides, "
+            f"{1e3 * solver['wall_time_s']:.1f} ms integrating "
+            f"({solver['real_time_factor']:.0f}x real time); results in {paths['result']}, "
+            f"summary in {paths['summary']}"
+            + (f", {len(figures)} figures in {out / 'figures'}" if figures else "")
+        )
+    return 0
+
+
+def _track(args: argparse.Namespace) -> int:
+    return _run_cases(args, [args.case])
+
+
+def _demo(args: argparse.Namespace) -> int:
+    print("swingleg-pin demo: seed 000's swing leg tracking normal gait by computed torque,")
+    print(
+        f"knee stop at {args.stop_deg:g} deg of flexion (k = 42 N m/rad, c = 2.4 N m s/rad, "
+        f"r = {args.r:g} 1/rad), {args.strides:g} stride(s)\n"
+    )
+    return _run_cases(args, ["A", "B"])
+
+
+def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
+    from swingleg_pin.control.computed_torque import (
+        DEFAULT_DAMPING_RATIO,
+        DEFAULT_NATURAL_FREQUENCY,
+    )
+    from swingleg_pin.reference.gait import DEFAULT_SPEED
+    from swingleg_pin.tracking import DEFAULT_STOP_DEG
+
+    p.add_argument("--leg", metavar="NAME|URDF", help="leg (default: fixed for A, movable for B)")
+    p.add_argument("--gait", default="normal", metavar="normal|FILE", help="gait reference")
+    p.add_argument("--strides", type=float, default=1.0, help="strides to simulate (default 1)")
+    p.add_argument(
+        "--stride-s", type=float, help="stride duration in s (default: the gait's, else 1.1)"
+    )
+    p.add_argument(
+        "--speed", type=float, default=DEFAULT_SPEED, help="hip-origin speed, case B (m/s)"
+    )
+    p.add_argument(
+        "--stop-deg",
+        type=float,
+        default=DEFAULT_STOP_DEG,
+        help=f"knee flexion (deg) at which the stop engages (default {DEFAULT_STOP_DEG})",
+    )
+    p.add_argument(
+        "--leg-stop", action="store_true", help="keep the leg's own stop angle (straight knee)"
+    )
+    p.add_argument(
+        "--no-impact-compensation",
+        action="store_true",
+        help="leave the knee stop out of the controller's model",
+    )
+    p.add_argument(
+        "--mismatch",
+        type=float,
+        default=0.0,
+        help="controller model masses and lengths off by this fraction (e.g. 0.1)",
+    )
+    p.add_argument(
+        "--omega",
+        type=float,
+        default=DEFAULT_NATURAL_FREQUENCY,
+        help=f"error dynamics natural frequency, rad/s (default {DEFAULT_NATURAL_FREQUENCY:g})",
+    )
+    p.add_argument(
+        "--zeta",
+        type=float,
+        default=DEFAULT_DAMPING_RATIO,
+        help=f"error dynamics damping ratio (default {DEFAULT_DAMPING_RATIO:g})",
+    )
+    p.add_argument("--torque-limit", type=_torque_limit, help="'urdf' or a limit in N m (and N)")
+    p.add_argument("--r", type=float, default=1e6, help="stop sharpness r, 1/rad (default 1e6)")
+    p.add_argument("--switch", choices=("smooth", "exact"), default="smooth")
+    p.add_argument("--rtol", type=float, default=1e-8, help="integrator rtol (default 1e-8)")
+    p.add_argument("--atol", type=float, default=1e-10, help="integrator atol (default 1e-10)")
+    p.add_argument("--dt", type=float, default=1e-3, help="output sample spacing, s")
+    p.add_argument("--out", default=out_default, metavar="DIR", help="output directory")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--svg", action="store_true", help="also write SVG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _torque_limit(text: str) -> str | float:
+    if text == "urdf":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not 'urdf' or a number: {text!r}") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="swingleg", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="swingleg", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     info = sub.add_parser("info", help="load legs and print their dynamics summary")
     info.add_argument(
         "--leg",
@@ -42,6 +223,15 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"a built-in leg {BUILTIN_LEGS} or a URDF path (repeatable; default: all built-in)",
     )
     info.set_defaults(func=_info)
+
+    track = sub.add_parser("track", help="computed-torque gait tracking with the knee stop")
+    track.add_argument("--case", choices=("A", "B"), default="A", help="A fixed hip, B movable")
+    _add_tracking_options(track, "runs/track")
+    track.set_defaults(func=_track)
+
+    demo = sub.add_parser("demo", help="the main job: cases A and B on the default leg and gait")
+    _add_tracking_options(demo, "runs/demo")
+    demo.set_defaults(func=_demo)
     return parser
 
 
@@ -53,9 +243,12 @@ def main(argv: list[str] | None = None) -> int:
     except SwingLegError as exc:
         print(f"swingleg: error: {exc}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # output piped into `head` and closed early
-        sys.stderr.close()
-        return 0
+    except OSError as exc:  # an unwritable output directory, ...
+        if isinstance(exc, BrokenPipeError):  # output piped into `head` and closed early
+            sys.stderr.close()
+            return 0
+        print(f"swingleg: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

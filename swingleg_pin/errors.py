@@ -35,3 +35,11 @@ class InvalidParameterError(SwingLegError, ValueError):
 
 class InvalidStateError(SwingLegError, ValueError):
     """A state, velocity or torque vector has the wrong length or is not finite."""
+
+
+class GaitDataError(SwingLegError, ValueError):
+    """A gait data file or reference is unusable (missing columns, NaN, bad time, ...)."""
+
+
+class SimulationError(SwingLegError, RuntimeError):
+    """A simulation diverged or could not reach its end time."""

@@ -36,11 +36,18 @@ def require_finite(arr: np.ndarray, what: str, names: list[str] | None = None) -
         raise InvalidStateError(f"{what} is not finite at {label}: {arr[i]}")
 
 
+def _show(value: object) -> str:
+    """``value`` for an error message: numpy scalars shown as plain numbers."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
 def positive(value: float, what: str) -> float:
     """Return ``value`` as a float if finite and > 0, else raise."""
     v = float(value)
     if not math.isfinite(v) or v <= 0.0:
-        raise InvalidParameterError(f"{what} must be a finite number > 0, got {value!r}")
+        raise InvalidParameterError(f"{what} must be a finite number > 0, got {_show(value)}")
     return v
 
 
@@ -48,7 +55,7 @@ def non_negative(value: float, what: str) -> float:
     """Return ``value`` as a float if finite and >= 0, else raise."""
     v = float(value)
     if not math.isfinite(v) or v < 0.0:
-        raise InvalidParameterError(f"{what} must be a finite number >= 0, got {value!r}")
+        raise InvalidParameterError(f"{what} must be a finite number >= 0, got {_show(value)}")
     return v
 
 
@@ -56,5 +63,5 @@ def finite(value: float, what: str) -> float:
     """Return ``value`` as a float if finite, else raise."""
     v = float(value)
     if not math.isfinite(v):
-        raise InvalidParameterError(f"{what} must be a finite number, got {value!r}")
+        raise InvalidParameterError(f"{what} must be a finite number, got {_show(value)}")
     return v

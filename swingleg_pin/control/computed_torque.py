@@ -1,0 +1,178 @@
+"""Computed-torque (feedback-linearization) tracking, seed 000 section 3.
+
+The control law, in joint coordinates, with the controller's own model of the
+leg (which may differ from the plant):
+
+    tau = M(q) (a_d - Kd (v - v_d) - Kp (q - q_d)) + C(q, v) v + G(q) - tau_layers(q, v)
+
+evaluated as one RNEA call. ``tau_layers`` are the model's force layers; with
+``compensate_impact=False`` the knee stop is left out of them, so the stop acts
+on the plant as an unmodelled disturbance. When model and plant agree and the
+stop is compensated, the tracking error obeys ``e'' + Kd e' + Kp e = 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.forces import KneeStop
+from swingleg_pin.leg import Leg
+from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.validation import positive
+
+#: Default closed-loop natural frequency (rad/s) and damping ratio of every coordinate.
+DEFAULT_NATURAL_FREQUENCY = 30.0
+DEFAULT_DAMPING_RATIO = 1.0
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """PD gains on the tracking error, per coordinate.
+
+    Attributes:
+        kp: stiffness gains, 1/s^2, shape (nv,).
+        kd: damping gains, 1/s, shape (nv,).
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+
+    def __post_init__(self) -> None:
+        kp = np.atleast_1d(np.asarray(self.kp, dtype=float))
+        kd = np.atleast_1d(np.asarray(self.kd, dtype=float))
+        if kp.shape != kd.shape or kp.ndim != 1:
+            raise InvalidParameterError(
+                f"gains kp and kd must be vectors of one length, got {kp.shape} and {kd.shape}"
+            )
+        for name, g in (("kp", kp), ("kd", kd)):
+            bad = np.flatnonzero(~np.isfinite(g) | (g < 0.0))
+            if bad.size:
+                raise InvalidParameterError(
+                    f"gain {name}[{bad[0]}] must be finite and >= 0, got {g[bad[0]]}"
+                )
+        if np.any(kp + kd == 0.0):
+            raise InvalidParameterError("each coordinate needs kp > 0 or kd > 0")
+        object.__setattr__(self, "kp", kp)
+        object.__setattr__(self, "kd", kd)
+
+    @classmethod
+    def from_frequency(
+        cls,
+        nv: int,
+        natural_frequency: float | np.ndarray = DEFAULT_NATURAL_FREQUENCY,
+        damping_ratio: float | np.ndarray = DEFAULT_DAMPING_RATIO,
+    ) -> TrackingGains:
+        """``kp = w^2``, ``kd = 2 zeta w``: error dynamics with natural frequency w (rad/s)."""
+        w = np.broadcast_to(np.asarray(natural_frequency, dtype=float), (nv,)).copy()
+        z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), (nv,)).copy()
+        for name, arr in (("natural frequency (rad/s)", w), ("damping ratio", z)):
+            for x in arr:
+                positive(x, name)
+        return cls(w * w, 2.0 * z * w)
+
+
+def perturbed_leg(leg: Leg, fraction: float) -> Leg:
+    """A copy of ``leg`` with every mass and length off by ``fraction``.
+
+    Masses scale by ``1 + fraction``, lengths (joint offsets, centres of mass)
+    by ``1 + fraction``, rotational inertias by ``(1 + fraction)^3``. Force
+    layers are kept as they are. For model-mismatch studies.
+    """
+    f = 1.0 + float(fraction)
+    if not np.isfinite(f) or f <= 0.0:
+        raise InvalidParameterError(f"model mismatch must be a fraction > -1, got {fraction!r}")
+    model = pin.Model(leg.model)
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        model.inertias[j] = pin.Inertia(inertia.mass * f, inertia.lever * f, inertia.inertia * f**3)
+        placement = model.jointPlacements[j]
+        model.jointPlacements[j] = pin.SE3(placement.rotation, placement.translation * f)
+    return replace(leg, model=model, layers=list(leg.layers), name=f"{leg.name} (x{f:g})")
+
+
+@dataclass
+class ComputedTorque:
+    """Computed-torque tracking controller.
+
+    Attributes:
+        model: the controller's leg model (its dynamics and force layers).
+        reference: desired trajectory.
+        gains: PD gains on the tracking error.
+        compensate_impact: include the knee stop in the compensation.
+        torque_limit: symmetric actuator limits, (nv,) N m or N; ``None`` = none.
+        saturations: number of evaluations in which some torque was clipped.
+    """
+
+    model: Leg
+    reference: JointReference
+    gains: TrackingGains
+    compensate_impact: bool = True
+    torque_limit: np.ndarray | None = None
+    saturations: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        nv = self.model.nv
+        if self.gains.kp.shape != (nv,):
+            raise InvalidParameterError(
+                f"gains have {self.gains.kp.shape[0]} entries, the leg {self.model.name!r} "
+                f"has {nv} coordinates"
+            )
+        if self.reference.series.channels != nv:
+            raise InvalidParameterError(
+                f"the reference has {self.reference.series.channels} coordinates, the leg "
+                f"{self.model.name!r} has {nv}"
+            )
+        if self.torque_limit is not None:
+            lim = np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (nv,)).copy()
+            for i, x in enumerate(lim):
+                if not x > 0.0:
+                    raise InvalidParameterError(
+                        f"torque limit of {self.model.joints.names[i]!r} must be > 0, got {x}"
+                    )
+            self.torque_limit = lim
+        self._layers = [
+            layer
+            for layer in self.model.layers
+            if self.compensate_impact or not isinstance(layer, KneeStop)
+        ]
+        self._kp, self._kd = self.gains.kp, self.gains.kd
+        self._m, self._d = self.model.model, self.model.model.createData()
+
+    def unsaturated_torque(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """The control law's torque before any limit, (nv,).
+
+        ``desired`` is ``reference.evaluate(t)`` when the caller already has it.
+        """
+        qd, vd, ad = self.reference.evaluate(t) if desired is None else desired
+        tau = pin.rnea(self._m, self._d, q, v, ad - self._kd * (v - vd) - self._kp * (q - qd))
+        if self._layers:
+            layer_tau = np.zeros(tau.shape[0])
+            for layer in self._layers:
+                layer.add_torque(q, v, layer_tau)
+            tau -= layer_tau
+        return tau
+
+    def __call__(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """Motor torque at time ``t`` (s) and state ``(q, v)``, limits applied, (nv,)."""
+        tau = self.unsaturated_torque(t, q, v, desired)
+        lim = self.torque_limit
+        if lim is not None and np.any(np.abs(tau) > lim):
+            self.saturations += 1
+            np.clip(tau, -lim, lim, out=tau)
+        return tau

@@ -1,0 +1,403 @@
+"""Closed-loop simulation of a leg with its force layers, knee-stop events included.
+
+Integrator, chosen deliberately (:mod:`swingleg_pin.simulation.integrator`):
+
+* An explicit adaptive Dormand-Prince 5(4) pair with error control. With
+  Table 1's stop the closed loop is only mildly stiff (the stop's damper on
+  the light seed legs gives an eigenvalue near -1.1e3 1/s, inside the explicit
+  method's stability region at the steps accuracy asks for anyway), but it is
+  *nearly discontinuous*: with r = 1e6 the stop torque switches on within
+  about 1e-6 rad, i.e. microseconds.
+* So the stop's switching surface is an event: ``g = min(k delta, k delta +
+  c delta_dot)`` is positive exactly while the stop pushes; its zeros are the
+  engagement (``delta = 0``) and the no-adhesion release (``k delta + c
+  delta_dot = 0``). Integration stops on each, records it, and restarts there
+  with a small first step, so no step straddles a switch.
+* When a :class:`~swingleg_pin.reference.JointReference` is given, the
+  integrated state is the tracking error ``(q - q_d(t), v - v_d(t))``. The
+  plant is still evaluated in full at ``q = q_d + e`` (Pinocchio's forward
+  dynamics plus every layer); only the step size now follows the error
+  rather than the reference motion, which is known analytically.
+
+Outputs are sampled on a uniform grid from the integrator's dense output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from swingleg_pin.errors import InvalidParameterError, SimulationError, SwingLegError
+from swingleg_pin.forces import KneeStop
+from swingleg_pin.leg import Leg
+from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.simulation.integrator import IntegrationStats, StepSizeUnderflowError, integrate
+from swingleg_pin.validation import positive
+
+Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+class Controller(Protocol):
+    """Motor torque as a function of time and state: ``tau = controller(t, q, v, desired)``."""
+
+    def __call__(
+        self, t: float, q: np.ndarray, v: np.ndarray, desired: Desired | None = None
+    ) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class IntegratorOptions:
+    """How to integrate.
+
+    Attributes:
+        rtol, atol: error tolerances of the integrated state (rad, rad/s, m, m/s).
+        max_step: largest step (s).
+        event_spacing: the stop's switching function is checked at least this
+            often (s) on the dense output; an engagement shorter than this
+            may go unseen.
+        output_dt: spacing of the output grid (s).
+        stop_events: stop and restart at the knee stop's switching surface.
+        error_coordinates: integrate the tracking error (needs a reference).
+        first_step_after_event: first step after a restart (s).
+    """
+
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    max_step: float = 0.1
+    event_spacing: float = 2e-3
+    output_dt: float = 1e-3
+    stop_events: bool = True
+    error_coordinates: bool = True
+    first_step_after_event: float = 1e-6
+
+    def __post_init__(self) -> None:
+        positive(self.rtol, "rtol")
+        positive(self.atol, "atol")
+        positive(self.max_step, "max_step (s)")
+        positive(self.event_spacing, "event_spacing (s)")
+        positive(self.output_dt, "output_dt (s)")
+        positive(self.first_step_after_event, "first_step_after_event (s)")
+
+
+@dataclass
+class SimulationResult:
+    """A run on a uniform time grid (arrays have one row per sample).
+
+    Attributes:
+        leg: name of the plant leg.
+        names: coordinate names.
+        t: times (s), (m,).
+        q, v: plant state, (m, nv).
+        q_des, v_des, a_des: reference (NaN when none), (m, nv).
+        tau: motor torque applied, (m, nv); tau_layers: force layers' torque, (m, nv).
+        stop_engaged: whether the knee stop pushes, (m,); stop_torque (N m), (m,);
+            penetration past the stop (rad), (m,).
+        activations: ``(start, end)`` of each interval with the stop engaged (s),
+            from the events (to the integrator's accuracy).
+        events: ``(time, kind)`` of every switching event.
+        stats: solver statistics and wall time.
+    """
+
+    leg: str
+    names: tuple[str, ...]
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_des: np.ndarray
+    v_des: np.ndarray
+    a_des: np.ndarray
+    tau: np.ndarray
+    tau_layers: np.ndarray
+    stop_engaged: np.ndarray
+    stop_torque: np.ndarray
+    penetration: np.ndarray
+    activations: list[tuple[float, float]] = field(default_factory=list)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    stats: dict[str, object] = field(default_factory=dict)
+
+    def save(self, path: str) -> None:
+        """Write all arrays and the activation intervals to an ``.npz`` file."""
+        np.savez(
+            path,
+            leg=np.array(self.leg),
+            names=np.array(self.names),
+            t=self.t,
+            q=self.q,
+            v=self.v,
+            q_des=self.q_des,
+            v_des=self.v_des,
+            a_des=self.a_des,
+            tau=self.tau,
+            tau_layers=self.tau_layers,
+            stop_engaged=self.stop_engaged,
+            stop_torque=self.stop_torque,
+            penetration=self.penetration,
+            activations=np.array(self.activations, dtype=float).reshape(-1, 2),
+        )
+
+
+def _stop_event(
+    stop: KneeStop, reference: JointReference | None, nv: int
+) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``g = min(k delta, k delta + c delta_dot)``: positive exactly while the stop pushes.
+
+    Vectorized over times (m,) and states (m, 2 nv). Zero crossings are the
+    engagements (``delta = 0`` with the knee moving in) and the releases (the
+    no-adhesion surface ``k delta + c delta_dot = 0``, or ``delta = 0`` when
+    ``c = 0``).
+    """
+    i, s, q0 = stop.index, stop.direction, stop.stop_position
+    k, c = stop.params.stiffness, stop.params.damping
+    if reference is not None:
+        knee = reference.series.linear_map(np.eye(nv)[[i]])
+
+    def g(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        qi, vi = y[:, i], y[:, nv + i]
+        if reference is not None:
+            qk, vk, _ = knee.sample_all(t)
+            qi = qi + qk[0] + reference.drift[i] * t
+            vi = vi + vk[0] + reference.drift[i]
+        delta = s * (qi - q0)
+        if k == 0.0:
+            return delta
+        return np.minimum(k * delta, k * delta + c * s * vi)
+
+    return g
+
+
+def simulate(
+    plant: Leg,
+    controller: Controller | None,
+    duration: float,
+    reference: JointReference | None = None,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    options: IntegratorOptions | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Integrate ``M a + C v + G = tau + tau_layers`` in closed loop.
+
+    Args:
+        plant: the simulated leg (with its force layers).
+        controller: motor torque ``controller(t, q, v, desired)``; ``None`` = passive.
+        duration: end time (s), starting at 0.
+        reference: desired trajectory, used for error coordinates and outputs.
+        q0, v0: initial state; default the reference at t = 0 (else zero).
+        options: integrator settings.
+        progress: called with the simulated time after each step.
+
+    Raises:
+        SimulationError: if the run diverges (non-finite state or the solver
+            fails), naming the time and the state.
+    """
+    opts = options or IntegratorOptions()
+    positive(duration, "simulation duration (s)")
+    nv = plant.nv
+    use_err = opts.error_coordinates and reference is not None
+    if reference is not None and reference.series.channels != nv:
+        raise InvalidParameterError(
+            f"reference has {reference.series.channels} coordinates, leg {plant.name!r} has {nv}"
+        )
+    if q0 is None or v0 is None:
+        qr, vr, _ = reference.evaluate(0.0) if reference is not None else (np.zeros(nv),) * 3
+        q0 = qr if q0 is None else q0
+        v0 = vr if v0 is None else v0
+    q0 = plant._q(q0).copy()
+    v0 = plant._v(v0, "initial velocity v0").copy()
+    for what, x in (("q0", q0), ("v0", v0)):
+        if not np.all(np.isfinite(x)):
+            raise InvalidParameterError(f"initial state {what} is not finite: {x}")
+
+    fd = plant.forward_dynamics
+    zero = np.zeros(nv)
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        if use_err:
+            desired = reference.evaluate(t)  # type: ignore[union-attr]
+            q = desired[0] + y[:nv]
+            v = desired[1] + y[nv:]
+            tau = controller(t, q, v, desired) if controller is not None else zero
+            return np.concatenate((y[nv:], fd(q, v, tau) - desired[2]))
+        else:
+            q, v = y[:nv], y[nv:]
+            tau = controller(t, q, v) if controller is not None else zero
+            return np.concatenate((v, fd(q, v, tau)))
+
+    def to_state(t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if use_err:
+            qd, vd, _ = reference.evaluate(t)  # type: ignore[union-attr]
+            return qd + y[:nv], vd + y[nv:]
+        return y[:nv], y[nv:]
+
+    y = np.concatenate((q0, v0))
+    if use_err:
+        qd, vd, _ = reference.evaluate(0.0)  # type: ignore[union-attr]
+        y = np.concatenate((q0 - qd, v0 - vd))
+
+    stop = plant.stop
+    event = _stop_event(stop, reference if use_err else None, nv) if stop else None
+    if not opts.stop_events:
+        event = None
+
+    n_out = int(math.floor(duration / opts.output_dt + 1e-9)) + 1
+    grid = np.arange(n_out) * opts.output_dt
+    ys = np.empty((n_out, 2 * nv))
+    filled = 0
+    t = 0.0
+    first_step: float | None = None
+    event_log: list[tuple[float, str]] = []
+    activations: list[tuple[float, float]] = []
+    engaged_since: float | None = None
+    if event is not None and event(np.zeros(1), y[None, :])[0] > 0.0:
+        engaged_since = 0.0
+    segments = 0
+    stats = IntegrationStats()
+    start_wall = time.perf_counter()
+    while True:
+        segments += 1
+        try:
+            with np.errstate(over="raise", divide="raise", invalid="raise"):
+                result = integrate(
+                    rhs,
+                    t,
+                    y,
+                    duration,
+                    grid[filled:],
+                    ys[filled:],
+                    rtol=opts.rtol,
+                    atol=opts.atol,
+                    max_step=opts.max_step,
+                    first_step=first_step,
+                    event=event,
+                    # the only crossing possible is out of the current side
+                    event_direction=-1.0 if engaged_since is not None else 1.0,
+                    event_spacing=opts.event_spacing,
+                    stats=stats,
+                    on_step=progress,
+                )
+        except (SwingLegError, FloatingPointError, StepSizeUnderflowError) as exc:
+            t_fail, y_fail = (exc.t, exc.y) if isinstance(exc, StepSizeUnderflowError) else (t, y)
+            q, v = to_state(t_fail, y_fail)
+            raise SimulationError(
+                f"{plant.name}: simulation diverged near t = {t_fail:.6g} s (state q = "
+                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): "
+                f"{exc}"
+            ) from None
+        filled += result.filled
+        t, y = result.t, result.y
+        if not result.event:
+            break
+        # the stop engaged or released: log it and restart exactly there
+        if engaged_since is None:
+            event_log.append((t, "engage"))
+            engaged_since = t
+        else:
+            event_log.append((t, "release"))
+            activations.append((engaged_since, t))
+            engaged_since = None
+        first_step = opts.first_step_after_event
+    if engaged_since is not None:
+        activations.append((engaged_since, float(duration)))
+    wall = time.perf_counter() - start_wall
+
+    if filled != n_out:
+        raise SimulationError(
+            f"{plant.name}: produced {filled} of {n_out} output samples (event handling error)"
+        )
+    if not np.all(np.isfinite(ys)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(ys), axis=1))[0])
+        raise SimulationError(f"{plant.name}: state is not finite at t = {grid[bad]:.6g} s")
+
+    return _assemble(
+        plant,
+        controller,
+        reference,
+        grid,
+        ys,
+        use_err,
+        event_log,
+        activations,
+        opts,
+        stats,
+        segments,
+        wall,
+    )
+
+
+def _assemble(
+    plant: Leg,
+    controller: Controller | None,
+    reference: JointReference | None,
+    grid: np.ndarray,
+    ys: np.ndarray,
+    use_err: bool,
+    event_log: list[tuple[float, str]],
+    activations: list[tuple[float, float]],
+    opts: IntegratorOptions,
+    counters: IntegrationStats,
+    segments: int,
+    wall: float,
+) -> SimulationResult:
+    nv = plant.nv
+    if reference is not None:
+        q_des, v_des, a_des = reference.sample(grid)
+    else:
+        q_des = v_des = a_des = np.full((grid.size, nv), np.nan)
+    q = ys[:, :nv] + (q_des if use_err else 0.0)
+    v = ys[:, nv:] + (v_des if use_err else 0.0)
+    tau = np.zeros((grid.size, nv))
+    tau_layers = np.zeros((grid.size, nv))
+    saturations_before = getattr(controller, "saturations", None)
+    for n in range(grid.size):
+        if controller is not None:
+            desired = (q_des[n], v_des[n], a_des[n]) if reference is not None else None
+            tau[n] = controller(grid[n], q[n], v[n], desired)
+        tau_layers[n] = plant._layers_sum(q[n], v[n])
+    if saturations_before is not None:
+        controller.saturations = saturations_before  # type: ignore[union-attr]
+    stop = plant.stop
+    if stop is not None:
+        pen = stop.direction * (q[:, stop.index] - stop.stop_position)
+        lin = stop.params.stiffness * pen + stop.params.damping * stop.direction * v[:, stop.index]
+        engaged = (pen > 0.0) & (lin > 0.0)
+        stop_torque = np.array([stop.stop_torque(q[n], v[n]) for n in range(grid.size)])
+    else:
+        pen = np.full(grid.size, np.nan)
+        engaged = np.zeros(grid.size, dtype=bool)
+        stop_torque = np.zeros(grid.size)
+    stats = {
+        "method": "dopri5 (adaptive Dormand-Prince 5(4), stop events)",
+        "rtol": opts.rtol,
+        "atol": opts.atol,
+        "rhs_evaluations": counters.rhs_evaluations,
+        "accepted_steps": counters.accepted_steps,
+        "rejected_steps": counters.rejected_steps,
+        "segments": segments,
+        "events": len(event_log),
+        "error_coordinates": use_err,
+        "wall_time_s": wall,
+        "real_time_factor": float(grid[-1] / wall) if wall > 0 else math.inf,
+    }
+    return SimulationResult(
+        plant.name,
+        plant.joints.names,
+        grid,
+        q,
+        v,
+        q_des,
+        v_des,
+        a_des,
+        tau,
+        tau_layers,
+        engaged,
+        stop_torque,
+        pen,
+        activations,
+        event_log,
+        stats,
+    )

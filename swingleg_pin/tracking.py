@@ -1,0 +1,325 @@
+"""Seed 000's experiment end to end: a swing leg tracking gait by computed torque.
+
+:func:`run_tracking` loads the plant, builds the gait reference and the
+controller (with its own, possibly mismatched, model), simulates, and returns
+the result with a summary of the metrics. :func:`save_run` writes the
+``.npz`` results and the JSON summary.
+
+Stop placement. The normal-gait cycle never straightens the knee fully (its
+least flexion is 2.1 deg, in terminal swing and in mid-stance), so a stop at a
+straight knee would never engage on it. By default the stop is put at 3 deg of
+knee flexion (``stop_deg=3``), which makes it engage twice per stride, as the
+paper's Fig. 6 shows it engaging once; the measured trial, which hyperextends
+to +1.06 deg, engages a stop at a straight knee (``stop_deg=0``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from swingleg_pin.control.computed_torque import (
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_NATURAL_FREQUENCY,
+    ComputedTorque,
+    TrackingGains,
+    perturbed_leg,
+)
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.leg import Leg
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.reference.gait import (
+    DEFAULT_SPEED,
+    DEFAULT_STRIDE_S,
+    ClinicalGait,
+    JointReference,
+    gait_reference,
+    load_gait,
+)
+from swingleg_pin.simulation.simulate import IntegratorOptions, SimulationResult, simulate
+from swingleg_pin.validation import finite, positive
+
+Case = Literal["A", "B"]
+
+#: Default knee flexion (deg) at which the stop engages in tracking runs (see module doc).
+DEFAULT_STOP_DEG = 3.0
+
+
+@dataclass(frozen=True)
+class TrackingSetup:
+    """Everything that defines a tracking run.
+
+    Attributes:
+        case: ``"A"`` (fixed hip) or ``"B"`` (hip origin moves).
+        leg: built-in name or URDF path; ``None`` = ``fixed`` for A, ``movable`` for B.
+            ``human`` gets hip-origin joints for case B.
+        gait: ``"normal"`` or a gait file (``.mot``/``.sto``/``.csv``) or coefficient ``.json``.
+        strides: number of strides simulated.
+        stride_s: stride duration (s); ``None`` = the file's own (or 1.1 s).
+        speed: forward speed of the hip origin in case B (m/s).
+        stop_deg: knee flexion at which the stop engages (deg); ``None`` = the
+            leg's own stop (a straight knee).
+        impact_compensation: include the stop in the controller's model.
+        mismatch: fractional error of the controller model's masses and lengths.
+        natural_frequency, damping_ratio: error dynamics of every coordinate (rad/s, 1).
+        torque_limit: ``None``, ``"urdf"`` (the URDF effort limits) or N m / N.
+        sharpness: the stop's r (1/rad); ``switch``: ``"smooth"`` or ``"exact"``.
+        integrator: integration settings.
+    """
+
+    case: Case = "A"
+    leg: str | None = None
+    gait: str = "normal"
+    strides: float = 1.0
+    stride_s: float | None = None
+    speed: float = DEFAULT_SPEED
+    stop_deg: float | None = DEFAULT_STOP_DEG
+    impact_compensation: bool = True
+    mismatch: float = 0.0
+    natural_frequency: float = DEFAULT_NATURAL_FREQUENCY
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    torque_limit: float | str | None = None
+    sharpness: float = 1.0e6
+    switch: Literal["smooth", "exact"] = "smooth"
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+
+    def __post_init__(self) -> None:
+        if self.case not in ("A", "B"):
+            raise InvalidParameterError(f"case must be 'A' or 'B', got {self.case!r}")
+        positive(self.strides, "number of strides")
+        if self.stride_s is not None:
+            positive(self.stride_s, "stride duration (s)")
+        finite(self.speed, "walking speed (m/s)")
+        if self.stop_deg is not None:
+            finite(self.stop_deg, "stop angle (deg of knee flexion)")
+        if not (math.isfinite(self.mismatch) and -0.9 < self.mismatch < 10.0):
+            raise InvalidParameterError(
+                f"model mismatch must be a fraction in (-0.9, 10), got {self.mismatch!r}"
+            )
+        if isinstance(self.torque_limit, str) and self.torque_limit != "urdf":
+            raise InvalidParameterError(
+                f"torque_limit must be a number, 'urdf' or None, got {self.torque_limit!r}"
+            )
+
+    @property
+    def leg_name(self) -> str:
+        """The leg actually loaded."""
+        return self.leg or ("fixed" if self.case == "A" else "movable")
+
+
+@dataclass
+class TrackingRun:
+    """A finished tracking run."""
+
+    setup: TrackingSetup
+    plant: Leg
+    reference: JointReference
+    gait: ClinicalGait
+    result: SimulationResult
+    summary: dict[str, object]
+
+
+def load_plant(setup: TrackingSetup) -> Leg:
+    """The simulated leg of a setup, with its knee stop."""
+    name = setup.leg_name
+    options: dict[str, object] = {"r": setup.sharpness, "switch": setup.switch}
+    if setup.stop_deg is not None:
+        options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
+    if name == "human" and setup.case == "B":
+        options["movable"] = True
+    leg = load_leg(name, **options)
+    has_origin = leg.joints.hip_x is not None and leg.joints.hip_z is not None
+    if setup.case == "A" and has_origin:
+        raise InvalidParameterError(
+            f"case A needs a fixed hip, but leg {name!r} has hip-origin joints (use case B)"
+        )
+    if setup.case == "B" and not has_origin:
+        raise InvalidParameterError(
+            f"case B needs hip-origin joints (hip_x, hip_z), leg {name!r} has none (use case A)"
+        )
+    if leg.stop is None:
+        raise InvalidParameterError(f"leg {name!r} has no knee stop")
+    return leg
+
+
+def _torque_limit(setup: TrackingSetup, leg: Leg) -> np.ndarray | None:
+    if setup.torque_limit is None:
+        return None
+    if setup.torque_limit == "urdf":
+        lim = np.array([leg.model.effortLimit[leg.model.joints[j].idx_v] for j in _joint_ids(leg)])
+        return lim
+    return np.full(leg.nv, positive(float(setup.torque_limit), "torque limit"))
+
+
+def _joint_ids(leg: Leg) -> list[int]:
+    return [leg.model.getJointId(n) for n in leg.joints.names]
+
+
+def run_tracking(
+    setup: TrackingSetup | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    **kwargs: object,
+) -> TrackingRun:
+    """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
+
+    ``progress(t, duration)`` is called as the simulation advances.
+    """
+    setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
+    start = time.perf_counter()
+    plant = load_plant(setup)
+    gait = load_gait(setup.gait)
+    stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
+    reference = gait_reference(plant, gait, stride_s, setup.strides, setup.speed)
+    model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
+    gains = TrackingGains.from_frequency(plant.nv, setup.natural_frequency, setup.damping_ratio)
+    controller = ComputedTorque(
+        model,
+        reference,
+        gains,
+        compensate_impact=setup.impact_compensation,
+        torque_limit=_torque_limit(setup, plant),
+    )
+    duration = reference.duration
+    report = None if progress is None else (lambda t: progress(t, duration))
+    result = simulate(
+        plant, controller, duration, reference, options=setup.integrator, progress=report
+    )
+    result.stats["saturated_evaluations"] = controller.saturations
+    result.stats["total_wall_time_s"] = time.perf_counter() - start
+    summary = summarize(setup, plant, result, stride_s, gait.name)
+    return TrackingRun(setup, plant, reference, gait, result, summary)
+
+
+def summarize(
+    setup: TrackingSetup, plant: Leg, result: SimulationResult, stride_s: float, gait_name: str
+) -> dict[str, object]:
+    """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
+    names = list(result.names)
+    units = [
+        "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
+    ]
+    coords: dict[str, dict[str, float | str]] = {}
+    for i, name in enumerate(names):
+        e = result.q[:, i] - result.q_des[:, i]
+        ev = result.v[:, i] - result.v_des[:, i]
+        span = float(np.ptp(result.q_des[:, i]))
+        vspan = float(np.ptp(result.v_des[:, i]))
+        coords[name] = {
+            "unit": units[i],
+            "max_error": float(np.max(np.abs(e))),
+            "rms_error": float(np.sqrt(np.mean(e**2))),
+            "max_error_percent_of_range": 100.0 * float(np.max(np.abs(e))) / span if span else 0.0,
+            "max_velocity_error": float(np.max(np.abs(ev))),
+            "rms_velocity_error": float(np.sqrt(np.mean(ev**2))),
+            "max_velocity_error_percent_of_range": (
+                100.0 * float(np.max(np.abs(ev))) / vspan if vspan else 0.0
+            ),
+            "range": span,
+            "peak_torque": float(np.max(np.abs(result.tau[:, i]))),
+            "peak_layer_torque": float(np.max(np.abs(result.tau_layers[:, i]))),
+        }
+    limit_hits = None
+    if setup.torque_limit is not None:
+        lim = _torque_limit(setup, plant)
+        limit_hits = {
+            n: float(np.mean(np.abs(result.tau[:, i]) >= lim[i] * (1 - 1e-12)))  # type: ignore[index]
+            for i, n in enumerate(names)
+        }
+    stop = plant.stop
+    assert stop is not None
+    return {
+        "case": setup.case,
+        "leg": plant.name,
+        "gait": gait_name,
+        "strides": setup.strides,
+        "stride_s": stride_s,
+        "duration_s": float(result.t[-1]),
+        "impact_compensation": setup.impact_compensation,
+        "mismatch": setup.mismatch,
+        "gains": {
+            "natural_frequency_rad_s": setup.natural_frequency,
+            "damping_ratio": setup.damping_ratio,
+        },
+        "stop": {
+            "knee_flexion_deg": setup.stop_deg,
+            "stiffness": stop.params.stiffness,
+            "damping": stop.params.damping,
+            "sharpness": stop.params.sharpness,
+            "switch": stop.params.switch,
+            "activations_s": [list(a) for a in result.activations],
+            "engaged_time_s": float(sum(b - a for a, b in result.activations)),
+            "peak_stop_torque": float(np.max(result.stop_torque)),
+        },
+        "coordinates": coords,
+        "saturation_fraction": limit_hits,
+        "solver": {k: v for k, v in result.stats.items()},
+    }
+
+
+def save_run(run: TrackingRun, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``result.npz`` and ``summary.json`` into ``out_dir``; return their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"result": out / "result.npz", "summary": out / "summary.json"}
+    run.result.save(str(paths["result"]))
+    doc = dict(run.summary)
+    setup = asdict(run.setup)
+    setup["integrator"] = asdict(run.setup.integrator)
+    doc["setup"] = setup
+    paths["summary"].write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    return paths
+
+
+def _json_default(x: object) -> object:
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    raise TypeError(f"not JSON serializable: {type(x)}")
+
+
+def metrics_table(summaries: list[dict[str, object]]) -> str:
+    """A plain-text table of the main metrics of one or more runs."""
+    rows = [
+        (
+            "run",
+            "coordinate",
+            "max err",
+            "max err %",
+            "max vel err %",
+            "peak torque",
+            "stop engaged (s)",
+        )
+    ]
+    for s in summaries:
+        label = f"case {s['case']} {s['leg']}" + ("" if s["impact_compensation"] else " no-comp")
+        if s["mismatch"]:
+            label += f" mismatch {100 * float(s['mismatch']):g}%"  # type: ignore[arg-type]
+        stop = s["stop"]
+        engaged = "; ".join(f"{a:.3f}-{b:.3f}" for a, b in stop["activations_s"]) or "never"  # type: ignore[index]
+        for j, (name, c) in enumerate(s["coordinates"].items()):  # type: ignore[union-attr]
+            unit = "N" if c["unit"] == "m" else "N m"
+            rows.append(
+                (
+                    label if j == 0 else "",
+                    name,
+                    f"{c['max_error']:.2e} {c['unit']}",
+                    f"{c['max_error_percent_of_range']:.2e}",
+                    f"{c['max_velocity_error_percent_of_range']:.2e}",
+                    f"{c['peak_torque']:.3g} {unit}",
+                    engaged if j == 0 else "",
+                )
+            )
+    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
