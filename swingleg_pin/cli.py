@@ -1,4 +1,4 @@
-"""Command line: ``swingleg info | track | demo``.
+"""Command line: ``swingleg info | track | demo | study``.
 
 Bad input gives a one-line error on stderr and exit code 2, never a traceback.
 """
@@ -142,6 +142,15 @@ def _demo(args: argparse.Namespace) -> int:
     return _run_cases(args, ["A", "B"])
 
 
+def _study(args: argparse.Namespace) -> int:
+    from swingleg_pin.studies import run_all
+
+    doc = run_all(args.out)
+    print("\n\n".join(doc["_tables"]))  # type: ignore[arg-type]
+    print(f"\nstudies.json, studies.txt and comparison figures in {args.out}")
+    return 0
+
+
 def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     from swingleg_pin.control.computed_torque import (
         DEFAULT_DAMPING_RATIO,
@@ -232,6 +241,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="the main job: cases A and B on the default leg and gait")
     _add_tracking_options(demo, "runs/demo")
     demo.set_defaults(func=_demo)
+
+    study = sub.add_parser(
+        "study",
+        help="beyond seed 000: human leg, no compensation, 10/20 %% mismatch, r sweep",
+    )
+    study.add_argument("--out", default="runs/study", metavar="DIR", help="output directory")
+    study.set_defaults(func=_study)
     return parser
 
 

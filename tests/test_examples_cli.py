@@ -42,3 +42,59 @@ def test_cli_entry_point_no_traceback():
     )
     assert out.returncode == 2
     assert "Traceback" not in out.stderr and "missing.urdf" in out.stderr
+
+
+def test_cli_track_writes_results_summary_and_figures(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    out = tmp_path / "run"
+    assert main(["track", "--case", "A", "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "case A fixed" in text and "stop engaged" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop"]["activations_s"] and summary["case"] == "A"
+    assert summary["setup"]["stop_deg"] == 3.0
+    data = np.load(out / "result.npz")
+    assert data["q"].shape == (1101, 2) and data["activations"].shape == (2, 2)
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert figures[0].startswith("fig06") and "fig19_knee_torque.png" in figures
+    assert len(figures) == 10
+
+
+def test_cli_track_options_reach_the_run(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "b"
+    args = ["track", "--case", "B", "--strides", "0.5", "--stop-deg", "2.5", "--mismatch", "0.1"]
+    args += ["--no-impact-compensation", "--no-figures", "--out", str(out), "--quiet"]
+    assert main(args) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["duration_s"] == pytest.approx(0.55)
+    assert s["mismatch"] == 0.1 and not s["impact_compensation"]
+    assert s["stop"]["knee_flexion_deg"] == 2.5
+    assert not (out / "figures").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--leg", "nope"], "unknown leg 'nope'"),
+        (["--gait", "/no/such/file.mot"], "gait file not found"),
+        (["--strides", "0"], "--strides must be > 0"),
+        (["--omega", "-2"], "natural frequency"),
+        (["--case", "B", "--leg", "fixed"], "case B needs hip-origin joints"),
+        (["--omega", "fast"], "invalid float value"),
+    ],
+)
+def test_cli_track_bad_input_is_one_line(tmp_path, capsys, args, message):
+    argv = ["track", "--out", str(tmp_path), "--no-figures", *args]
+    if "fast" in args:  # rejected by the argument parser itself
+        with pytest.raises(SystemExit) as exit_info:
+            main(argv)
+        assert exit_info.value.code == 2
+    else:
+        assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err and "Traceback" not in err

@@ -74,7 +74,7 @@ class ClinicalGait:
 
         A trial timed as a cycle fraction (``cycle_percent``) is one cycle. A
         trial in seconds has its stride duration estimated from the data (the
-        period whose Fourier fit leaves the least residual, within 0.7-1.3 of
+        period whose Fourier fit leaves the least residual, within 0.8-1.25 of
         the trial's span) unless ``stride_s`` is given. The cycle then starts
         at the trial's first sample.
         """
@@ -91,7 +91,7 @@ class ClinicalGait:
             period_data = (
                 positive(stride_s, "stride duration (s)")
                 if stride_s is not None
-                else estimate_period(t, angles, (0.7 * span, 1.3 * span))
+                else estimate_period(t, angles, (0.8 * span, 1.25 * span))
             )
             stride = period_data
         n = min(harmonics, (t.size - 1) // 2)

@@ -55,7 +55,7 @@ class Outcome:
         t, y: final time and state (the event point if ``event`` is True).
         event: True if it stopped on the event.
         filled: number of output rows written.
-        last_step: the last accepted step size (s), to continue with.
+        last_step: the step size the error control proposed last (s), to continue with.
     """
 
     t: float
@@ -103,8 +103,9 @@ def integrate(
             ``y(t_out[i])`` for each ``t_out[i]`` reached.
         out: array of shape (len(t_out), n) to fill.
         event: ``g(t, y)``, vectorized: times (m,) and states (m, n) give (m,)
-            values. The run stops where ``g`` crosses zero in ``event_direction``
-            (+1 upward, -1 downward, 0 either).
+            values (it may carry ``g.scalar(t, y) -> float``, the same function
+            for one state, used in root finding). The run stops where ``g``
+            crosses zero in ``event_direction`` (+1 upward, -1 downward, 0 either).
         event_spacing: ``g`` is checked on the interpolant at least this often (s),
             besides each step's end.
         on_step: called with the time after each accepted step (progress display).
@@ -123,6 +124,7 @@ def integrate(
     g_old = float(event(np.array([t]), y[None, :])[0]) if event is not None else 0.0
     last = h
     landings = 0
+    h_free = h  # the step size the error control wanted before landing on an event
     while t < t_end:
         h = min(h, max_step, t_end - t)
         if h <= 1e-15 * max(1.0, abs(t)):
@@ -148,6 +150,8 @@ def integrate(
             return Outcome(t, y, True, filled, last)
         if hit is not None and t_new - hit > 1e-12 + 1e-9 * h and landings < _MAX_LANDINGS:
             # an event inside the step: redo the step, error-controlled, to end on it
+            if landings == 0:
+                h_free = h
             landings += 1
             h = hit - t
             continue
@@ -161,8 +165,8 @@ def integrate(
         if hit is not None:
             if t_new - hit > 1e-12 + 1e-9 * h:  # landing did not converge: interpolate
                 x = np.array([(hit - t) / h])
-                return Outcome(hit, (y + h * (_powers(x) @ Q.T))[0], True, filled, hit - t)
-            return Outcome(t_new, y_new, True, filled, h)
+                return Outcome(hit, (y + h * (_powers(x) @ Q.T))[0], True, filled, h_free)
+            return Outcome(t_new, y_new, True, filled, h_free if landings else h)
         landings = 0
         factor = _MAX_FACTOR if en == 0.0 else min(_MAX_FACTOR, _SAFETY * en**_ORDER_EXP)
         t, y = t_new, y_new
@@ -224,9 +228,14 @@ def _find_event(
     j = int(hits[0])
     lo = 0.0 if j == 0 else float(x[j - 1])
 
+    scalar = getattr(event, "scalar", None)
+
     def g_at(s: float) -> float:
-        ys = y + h * (_powers(np.array([s])) @ Q.T)
-        return float(event(np.array([t + s * h]), ys)[0])
+        s2 = s * s
+        ys = y + h * (Q @ np.array((s, s2, s2 * s, s2 * s2)))
+        if scalar is not None:  # an optional scalar fast path of the same function
+            return scalar(t + s * h, ys)
+        return float(event(np.array([t + s * h]), ys[None, :])[0])
 
     hi = float(x[j])
     g_lo, g_hi = g_at(lo), g_at(hi)

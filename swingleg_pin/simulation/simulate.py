@@ -63,7 +63,8 @@ class IntegratorOptions:
         output_dt: spacing of the output grid (s).
         stop_events: stop and restart at the knee stop's switching surface.
         error_coordinates: integrate the tracking error (needs a reference).
-        first_step_after_event: first step after a restart (s).
+        first_step_after_event: first step after a restart (s); ``None`` continues
+            with the step size the error control used before the event.
     """
 
     rtol: float = 1e-9
@@ -73,7 +74,7 @@ class IntegratorOptions:
     output_dt: float = 1e-3
     stop_events: bool = True
     error_coordinates: bool = True
-    first_step_after_event: float = 1e-6
+    first_step_after_event: float | None = None
 
     def __post_init__(self) -> None:
         positive(self.rtol, "rtol")
@@ -81,7 +82,8 @@ class IntegratorOptions:
         positive(self.max_step, "max_step (s)")
         positive(self.event_spacing, "event_spacing (s)")
         positive(self.output_dt, "output_dt (s)")
-        positive(self.first_step_after_event, "first_step_after_event (s)")
+        if self.first_step_after_event is not None:
+            positive(self.first_step_after_event, "first_step_after_event (s)")
 
 
 @dataclass
@@ -167,6 +169,20 @@ def _stop_event(
             return delta
         return np.minimum(k * delta, k * delta + c * s * vi)
 
+    def scalar(t: float, y: np.ndarray) -> float:
+        qi, vi = y.item(i), y.item(nv + i)
+        if reference is not None:
+            qk, vk, _ = knee.evaluate(t)
+            drift = reference.drift[i]
+            qi += qk.item(0) + drift * t
+            vi += vk.item(0) + drift
+        delta = s * (qi - q0)
+        if k == 0.0:
+            return delta
+        kd = k * delta
+        return min(kd, kd + c * s * vi)
+
+    g.scalar = scalar  # type: ignore[attr-defined]
     return g
 
 
@@ -216,7 +232,10 @@ def simulate(
     fd = plant.forward_dynamics
     zero = np.zeros(nv)
 
+    last = [0.0, None]  # time and state of the latest evaluation, for error messages
+
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        last[0], last[1] = t, y
         if use_err:
             desired = reference.evaluate(t)  # type: ignore[union-attr]
             q = desired[0] + y[:nv]
@@ -281,7 +300,10 @@ def simulate(
                     on_step=progress,
                 )
         except (SwingLegError, FloatingPointError, StepSizeUnderflowError) as exc:
-            t_fail, y_fail = (exc.t, exc.y) if isinstance(exc, StepSizeUnderflowError) else (t, y)
+            if isinstance(exc, StepSizeUnderflowError):
+                t_fail, y_fail = exc.t, exc.y
+            else:
+                t_fail, y_fail = last[0], last[1] if last[1] is not None else y
             q, v = to_state(t_fail, y_fail)
             raise SimulationError(
                 f"{plant.name}: simulation diverged near t = {t_fail:.6g} s (state q = "
@@ -300,7 +322,9 @@ def simulate(
             event_log.append((t, "release"))
             activations.append((engaged_since, t))
             engaged_since = None
-        first_step = opts.first_step_after_event
+        first_step = (
+            result.last_step if opts.first_step_after_event is None else opts.first_step_after_event
+        )
     if engaged_since is not None:
         activations.append((engaged_since, float(duration)))
     wall = time.perf_counter() - start_wall

@@ -1,0 +1,287 @@
+"""Gait references: Fourier series, file readers, clinical -> joint mapping."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import swingleg_pin as sl
+from swingleg_pin.conventions import clinical_to_absolute
+from swingleg_pin.errors import GaitDataError
+from swingleg_pin.reference import (
+    ClinicalGait,
+    FourierSeries,
+    GaitColumns,
+    estimate_period,
+    fit_fourier,
+    gait_reference,
+    load_gait,
+    normal_gait,
+    read_gait_file,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+
+
+def random_series(rng, n=3, harmonics=5, period=1.3) -> FourierSeries:
+    return FourierSeries(
+        period,
+        rng.normal(size=n),
+        rng.normal(size=(n, harmonics)) / np.arange(1, harmonics + 1),
+        rng.normal(size=(n, harmonics)) / np.arange(1, harmonics + 1),
+    )
+
+
+def test_series_derivatives_match_finite_differences(rng):
+    s = random_series(rng)
+    h = 1e-6
+    for t in rng.uniform(-3, 3, 20):
+        y, yd, ydd = s.evaluate(t)
+        yp, ydp, _ = s.evaluate(t + h)
+        ym, ydm, _ = s.evaluate(t - h)
+        np.testing.assert_allclose(yd, (yp - ym) / (2 * h), atol=1e-7)
+        np.testing.assert_allclose(ydd, (ydp - ydm) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(y, s.sample([t])[:, 0], atol=1e-14)
+
+
+def test_series_is_periodic_and_matches_its_formula(rng):
+    s = random_series(rng, n=1, harmonics=3, period=0.7)
+    t = 0.123
+    k = np.arange(1, 4)
+    w = 2 * math.pi / 0.7
+    by_hand = s.mean[0] + s.cos[0] @ np.cos(k * w * t) + s.sin[0] @ np.sin(k * w * t)
+    assert s.evaluate(t)[0][0] == pytest.approx(by_hand, abs=1e-14)
+    np.testing.assert_allclose(s.evaluate(t + 0.7 * 5)[0], s.evaluate(t)[0], atol=1e-12)
+
+
+def test_shift_stretch_and_linear_map(rng):
+    s = random_series(rng)
+    t = np.linspace(0, 2, 9)
+    np.testing.assert_allclose(s.shifted(0.31).sample(t), s.sample(t + 0.31), atol=1e-12)
+    np.testing.assert_allclose(s.with_period(2.6).sample(2 * t), s.sample(t), atol=1e-12)
+    A = rng.normal(size=(2, 3))
+    b = rng.normal(size=2)
+    np.testing.assert_allclose(s.linear_map(A, b).sample(t, 1), A @ s.sample(t, 1), atol=1e-12)
+    np.testing.assert_allclose(
+        s.linear_map(A, b).sample(t), A @ s.sample(t) + b[:, None], atol=1e-12
+    )
+
+
+def test_fit_recovers_a_series_and_its_period(rng):
+    s = random_series(rng, n=2, harmonics=4, period=1.17)
+    t = np.linspace(0, 1.3, 80)
+    fit = fit_fourier(t, s.sample(t), 1.17, 4)
+    np.testing.assert_allclose(fit.cos, s.cos, atol=1e-10)
+    np.testing.assert_allclose(fit.sin, s.sin, atol=1e-10)
+    assert estimate_period(t, s.sample(t), (0.9, 1.5), harmonics=4) == pytest.approx(1.17, abs=2e-4)
+
+
+def test_fit_refuses_too_few_samples():
+    with pytest.raises(GaitDataError, match="cannot determine 5 harmonics"):
+        fit_fourier(np.arange(6.0), np.zeros(6), 6.0, 5)
+
+
+def test_shipped_coefficients_state_their_fit_error():
+    doc = json.loads((ROOT / "swingleg_pin/reference/data/normal_gait.json").read_text())
+    for name in ("hip_flexion", "knee_flexion"):
+        assert doc["fit_error_deg"][name]["max"] < 0.2
+        assert doc["fit_error_deg"][name]["rms"] < 0.05
+    assert 1.0 < doc["trial_stride_s"] < 1.4
+
+
+@pytest.mark.skipif(not DATA.exists(), reason="shared gait data not available")
+def test_normal_gait_reproduces_the_data_file():
+    trial = read_gait_file(DATA / "normal_gait_cycle.csv")
+    gait = normal_gait()
+    fitted = gait.angles.sample(trial.time)
+    err = np.rad2deg(fitted - np.vstack([trial.hip_flexion, trial.knee_flexion]))
+    assert np.abs(err).max() < 0.15
+    # the file's own numbers, read by hand: 40 % of the cycle
+    row = trial.time.tolist().index(0.40)
+    assert np.rad2deg(trial.hip_flexion[row]) == pytest.approx(-10.06)
+    assert np.rad2deg(trial.knee_flexion[row]) == pytest.approx(2.37)  # knee_angle -2.37
+
+
+@pytest.mark.skipif(not DATA.exists(), reason="shared gait data not available")
+def test_fit_script_is_up_to_date():
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/fit_gait.py"), "--check", "--data-dir", str(DATA)],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_fixed_leg_reference_follows_the_clinical_mapping():
+    leg = sl.load_leg("fixed")
+    gait = normal_gait()
+    ref = gait_reference(leg, gait, stride_s=1.25)
+    t = np.linspace(0, 2.5, 37)
+    q, v, a = ref.sample(t)
+    hip, knee = gait.angles.sample(t / 1.25)
+    th1, th2 = clinical_to_absolute(hip, knee)
+    theta = np.array([leg.to_absolute(qi) for qi in q])
+    np.testing.assert_allclose(theta[:, 0], th1, atol=1e-12)
+    np.testing.assert_allclose(theta[:, 1], th2, atol=1e-12)
+    # velocity and acceleration are the derivatives of position
+    h = 1e-6
+    qp, qm = ref.sample(t + h)[0], ref.sample(t - h)[0]
+    np.testing.assert_allclose(v, (qp - qm) / (2 * h), atol=1e-6)
+    vp, vm = ref.sample(t + h)[1], ref.sample(t - h)[1]
+    np.testing.assert_allclose(a, (vp - vm) / (2 * h), atol=1e-4)
+    for i, ti in enumerate(t[:5]):
+        np.testing.assert_allclose(ref.evaluate(ti)[0], q[i], atol=1e-13)
+
+
+def test_human_leg_gets_the_same_absolute_angles():
+    fixed = sl.load_leg("fixed")
+    human = sl.load_leg("human")
+    t = np.linspace(0, 1.1, 23)
+    qf = gait_reference(fixed).sample(t)[0]
+    qh = gait_reference(human).sample(t)[0]
+    for a, b in zip(qf, qh, strict=True):
+        np.testing.assert_allclose(fixed.to_absolute(a), human.to_absolute(b), atol=1e-12)
+    # human knee coordinate is positive in flexion: opposite sign to ours
+    assert np.all(np.sign(qh[:, 1]) == -np.sign(qf[:, 1]))
+
+
+def test_movable_leg_hip_origin_progresses_and_oscillates():
+    leg = sl.load_leg("movable")
+    ref = gait_reference(leg, speed=1.4, strides=2)
+    t = np.linspace(0, 2.2, 441)
+    q, v, _ = ref.sample(t)
+    ix, iz = leg.joints.hip_x, leg.joints.hip_z
+    assert (q[-1, ix] - q[0, ix]) / 2.2 == pytest.approx(1.4, abs=1e-12)  # whole strides
+    osc = q[:, ix] - 1.4 * t
+    assert 0.005 < np.ptp(osc) < 0.05  # centimetre-scale sway, as measured
+    assert 0.02 < np.ptp(q[:, iz]) < 0.06  # vertical excursion of walking, 2-6 cm
+    assert abs(np.mean(q[:, iz])) < 1e-3
+    # vertical motion has two bumps per stride: dominant second harmonic
+    z = gait_reference(leg).series
+    amp = np.hypot(z.cos[iz], z.sin[iz])
+    assert int(np.argmax(amp)) == 1
+
+
+def test_reference_refuses_a_leg_without_knee():
+    with pytest.raises(GaitDataError, match="no knee"):
+        gait_reference(sl.load_leg("inverted"))
+
+
+# ------------------------------------------------------------------- files
+MOT = """Coordinates
+version=1
+nRows=10
+nColumns=3
+inDegrees=yes
+endheader
+time\thip_flexion_r\tknee_angle_r
+"""
+
+
+def write_mot(path: Path, rows: list[tuple[float, float, float]], header: str = MOT) -> Path:
+    path.write_text(header + "".join(f"{a}\t{b}\t{c}\n" for a, b, c in rows))
+    return path
+
+
+def sample_rows(n=12, t0=0.0):
+    return [(t0 + 0.1 * i, 20.0 * math.sin(i / 2), -30.0 + 10 * math.cos(i / 3)) for i in range(n)]
+
+
+def test_read_opensim_mot(tmp_path):
+    f = write_mot(tmp_path / "walk.mot", sample_rows())
+    trial = read_gait_file(f)
+    assert trial.time.shape == (12,)
+    assert trial.hip_flexion[1] == pytest.approx(math.radians(20 * math.sin(0.5)))
+    # OpenSim knee_angle is negative in flexion: flexion = -angle
+    assert trial.knee_flexion[0] == pytest.approx(math.radians(20.0))
+
+
+def test_read_mot_in_radians_and_custom_signs(tmp_path):
+    f = write_mot(tmp_path / "r.mot", sample_rows(), MOT.replace("inDegrees=yes", "inDegrees=no"))
+    trial = read_gait_file(f, GaitColumns(knee_sign=1.0, hip_sign=-1.0))
+    assert trial.hip_flexion[1] == pytest.approx(-20 * math.sin(0.5))
+    assert trial.knee_flexion[0] == pytest.approx(-20.0)
+
+
+def test_read_csv_named_columns(tmp_path):
+    f = tmp_path / "lab.csv"
+    lines = ["# my lab", "t_s,thigh,knee_flex"]
+    lines += [f"{0.05 * i},{i},{2 * i}" for i in range(10)]
+    f.write_text("\n".join(lines) + "\n")
+    cols = GaitColumns(hip_flexion="thigh", knee="knee_flex", time="t", knee_sign=1.0, degrees=True)
+    trial = read_gait_file(f, cols)
+    assert trial.knee_flexion[3] == pytest.approx(math.radians(6))
+    assert not trial.cycle_time
+
+
+def test_csv_without_units_needs_them(tmp_path):
+    f = tmp_path / "x.csv"
+    f.write_text("time,hip_flexion_r,knee_angle_r\n" + "".join(f"{i},{i},{i}\n" for i in range(9)))
+    with pytest.raises(GaitDataError, match="degrees or radians"):
+        read_gait_file(f)
+
+
+def test_missing_column_lists_the_columns_found(tmp_path):
+    f = write_mot(tmp_path / "a.mot", sample_rows())
+    with pytest.raises(GaitDataError, match=r"no column 'hip_flexion_l'.*columns found: time, hip"):
+        read_gait_file(f, GaitColumns(hip_flexion="hip_flexion_l"))
+
+
+def test_non_monotonic_time_is_named(tmp_path):
+    rows = sample_rows()
+    rows[5] = (rows[4][0], *rows[5][1:])
+    f = write_mot(tmp_path / "b.mot", rows)
+    with pytest.raises(GaitDataError, match="not strictly increasing.*rows 5 and 6"):
+        read_gait_file(f)
+
+
+def test_nan_is_named(tmp_path):
+    rows = sample_rows()
+    rows[3] = (rows[3][0], float("nan"), rows[3][2])
+    f = write_mot(tmp_path / "c.mot", rows)
+    with pytest.raises(GaitDataError, match="'hip_flexion_r' has a non-finite value.*row 4"):
+        read_gait_file(f)
+
+
+def test_too_few_samples(tmp_path):
+    f = write_mot(tmp_path / "d.mot", sample_rows(n=5))
+    with pytest.raises(GaitDataError, match="5 samples, too few"):
+        read_gait_file(f)
+
+
+def test_bad_cells_and_missing_files(tmp_path):
+    f = tmp_path / "e.mot"
+    f.write_text(MOT + "0\t1\tabc\n")
+    with pytest.raises(GaitDataError, match="not a number: 'abc'"):
+        read_gait_file(f)
+    with pytest.raises(GaitDataError, match="not found"):
+        read_gait_file(tmp_path / "none.mot")
+    with pytest.raises(GaitDataError, match="not found"):
+        load_gait(tmp_path / "none.csv")
+    g = tmp_path / "f.mot"
+    g.write_text("time\thip\n0\t1\n")
+    with pytest.raises(GaitDataError, match="endheader"):
+        read_gait_file(g)
+
+
+def test_trial_in_seconds_gets_its_period_estimated(tmp_path):
+    period = 1.08
+    t = np.arange(0, 1.2, 1 / 60)
+    hip = 20 * np.sin(2 * np.pi * t / period) + 5
+    knee = -30 - 25 * np.cos(2 * np.pi * t / period + 0.4) + 3 * np.sin(4 * np.pi * t / period)
+    f = tmp_path / "g.csv"
+    f.write_text(
+        "time_s,hip_flexion_r_deg,knee_angle_r_deg\n"
+        + "".join(f"{a},{b},{c}\n" for a, b, c in zip(t, hip, knee, strict=True))
+    )
+    gait = ClinicalGait.from_trial(read_gait_file(f))
+    assert gait.stride_s == pytest.approx(period, abs=1e-3)
+    s = t / period
+    np.testing.assert_allclose(np.rad2deg(gait.angles.sample(s)[0]), hip, atol=1e-2)
