@@ -1,4 +1,4 @@
-"""Command line: ``swingleg info | track | demo | study``.
+"""Command line: ``swingleg info | track | demo | study | consensus | seed001``.
 
 Bad input gives a one-line error on stderr and exit code 2, never a traceback.
 """
@@ -151,6 +151,65 @@ def _study(args: argparse.Namespace) -> int:
     return 0
 
 
+def _consensus(args: argparse.Namespace) -> int:
+    from swingleg_pin.consensus_runs import ConsensusSetup, consensus_table, run_consensus
+    from swingleg_pin.plots_consensus import consensus_figures
+
+    setup = ConsensusSetup(
+        leg=args.leg,
+        graph=args.graph,
+        alpha=args.alpha,
+        beta=args.beta,
+        scenario=args.scenario,
+        mode=args.mode,
+        duration=args.duration,
+        initial=args.initial,
+        agents=args.agents,
+        control_period=args.control_period,
+        torque_limit=args.torque_limit,
+        ankle=args.ankle,
+        stop_deg=args.stop_deg,
+    )
+    run = run_consensus(setup)
+    paths = run.save(args.out)
+    figures = [] if args.no_figures else consensus_figures(run, Path(args.out) / "figures")
+    print(consensus_table([run.summary]))
+    solver = run.summary["solver"]
+    extra = ""
+    if "real_time_factor" in solver:  # type: ignore[operator]
+        extra = (
+            f"; {solver['gain_updates']} gain updates, "  # type: ignore[index]
+            f"{solver['real_time_factor']:.1f}x real time"  # type: ignore[index]
+        )
+    print(
+        f"\nresults in {paths['result']}, summary in {paths['summary']}"
+        + (f", {len(figures)} figures in {Path(args.out) / 'figures'}" if figures else "")
+        + extra
+    )
+    return 0
+
+
+def _seed001(args: argparse.Namespace) -> int:
+    from swingleg_pin.consensus_runs import consensus_table, reproduce_seed001
+
+    doc = reproduce_seed001(args.out)
+    for key in ("linear_step", "nonlinear_step", "exact_vs_relinearize", "graphs", "three_joints"):
+        print(f"{key}:")
+        print(consensus_table(doc[key]))  # type: ignore[arg-type]
+        print()
+    for key in ("gait_comparison_case_A", "gait_comparison_case_B"):
+        print(f"{key} (max error per agent, rad; peak torque):")
+        for name, row in doc[key].items():  # type: ignore[union-attr]
+            if "diverged" in row:
+                print(f"  {name:<24} diverged: {row['diverged']}")
+            else:
+                err = ", ".join(f"{e:.2e}" for e in row["max_error"])
+                tau = ", ".join(f"{e:.3g}" for e in row["peak_torque"])
+                print(f"  {name:<24} error [{err}]  torque [{tau}]")
+    print(f"\n{len(doc['figures'])} figures and seed001_summary.json in {args.out}")  # type: ignore[arg-type]
+    return 0
+
+
 def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     from swingleg_pin.control.computed_torque import (
         DEFAULT_DAMPING_RATIO,
@@ -248,6 +307,33 @@ def build_parser() -> argparse.ArgumentParser:
     )
     study.add_argument("--out", default="runs/study", metavar="DIR", help="output directory")
     study.set_defaults(func=_study)
+
+    cons = sub.add_parser("consensus", help="leader-follower consensus control (seed 001)")
+    cons.add_argument("--leg", default="inverted", metavar="NAME|URDF")
+    cons.add_argument("--graph", default="path", metavar="path|complete|FILE")
+    cons.add_argument("--alpha", type=float, default=0.3, help="velocity coupling (default 0.3)")
+    cons.add_argument("--beta", type=float, default=200.0, help="Laplacian scale (default 200)")
+    cons.add_argument("--scenario", choices=("step", "sine", "gait"), default="step")
+    cons.add_argument("--mode", choices=("linear", "relinearize", "exact"), default="relinearize")
+    cons.add_argument("--duration", type=float, help="s (default 5, or one stride for gait)")
+    cons.add_argument(
+        "--initial",
+        choices=("rest", "offset"),
+        default="rest",
+        help="start at the default point, or seed 001's initial condition 1",
+    )
+    cons.add_argument("--agents", choices=("absolute", "joint"), default="absolute")
+    cons.add_argument("--control-period", type=float, default=1e-3, help="s (default 1e-3)")
+    cons.add_argument("--torque-limit", type=float, help="symmetric limit, N m")
+    cons.add_argument("--ankle", action="store_true", help="human leg: keep the ankle (3 agents)")
+    cons.add_argument("--stop-deg", type=float, default=3.0, help="knee stop flexion, gait (deg)")
+    cons.add_argument("--out", default="runs/consensus", metavar="DIR")
+    cons.add_argument("--no-figures", action="store_true")
+    cons.set_defaults(func=_consensus)
+
+    seed = sub.add_parser("seed001", help="reproduce seed 001 (Figs. 3-10, 12) and compare")
+    seed.add_argument("--out", default="runs/seed001", metavar="DIR")
+    seed.set_defaults(func=_seed001)
     return parser
 
 

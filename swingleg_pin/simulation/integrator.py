@@ -55,7 +55,7 @@ class Outcome:
         t, y: final time and state (the event point if ``event`` is True).
         event: True if it stopped on the event.
         filled: number of output rows written.
-        last_step: the step size the error control proposed last (s), to continue with.
+        last_step: the step size the error control proposes next (s), to continue with.
     """
 
     t: float
@@ -70,6 +70,15 @@ class StepSizeUnderflowError(SimulationError):
 
     def __init__(self, t: float, y: np.ndarray) -> None:
         super().__init__(f"step size underflow at t = {t:.9g}")
+        self.t = t
+        self.y = y
+
+
+class DivergenceError(StepSizeUnderflowError):
+    """The state left the allowed bound: the run diverged."""
+
+    def __init__(self, t: float, y: np.ndarray, bound: float) -> None:
+        SimulationError.__init__(self, f"|state| exceeded {bound:g} at t = {t:.9g}")
         self.t = t
         self.y = y
 
@@ -95,6 +104,7 @@ def integrate(
     event_spacing: float = math.inf,
     stats: IntegrationStats | None = None,
     on_step: Callable[[float], None] | None = None,
+    bound: float = math.inf,
 ) -> Outcome:
     """Integrate ``y' = rhs(t, y)`` from ``t0`` to ``t_end`` or the first event.
 
@@ -109,6 +119,7 @@ def integrate(
         event_spacing: ``g`` is checked on the interpolant at least this often (s),
             besides each step's end.
         on_step: called with the time after each accepted step (progress display).
+        bound: largest allowed ``max |y|``; beyond it :class:`DivergenceError`.
     Returns:
         an :class:`Outcome`. Raises :class:`StepSizeUnderflowError` if the step
         collapses (divergence or a singular right-hand side).
@@ -126,7 +137,9 @@ def integrate(
     landings = 0
     h_free = h  # the step size the error control wanted before landing on an event
     while t < t_end:
+        h_wanted = h
         h = min(h, max_step, t_end - t)
+        lands_on_end = h == t_end - t
         if h <= 1e-15 * max(1.0, abs(t)):
             raise StepSizeUnderflowError(t, y)
         y_new, err = _step(rhs, t, y, h, K, st)
@@ -140,10 +153,11 @@ def integrate(
             st.rejected_steps += 1
             h *= max(_MIN_FACTOR, _SAFETY * en**_ORDER_EXP)
             continue
-        Q = K.T @ _P  # dense output: y(t + x h) = y + h Q [x, x^2, x^3, x^4]
-        t_new = t + h
+        t_new = t_end if lands_on_end else t + h
+        Q = None  # dense output, y(t + x h) = y + h Q [x, x^2, x^3, x^4], built when needed
         hit, g_end = None, 0.0
         if event is not None:
+            Q = K.T @ _P
             hit, g_end = _find_event(event, event_direction, event_spacing, t, y, h, Q, g_old)
         if hit is not None and hit - t <= 1e-12 * max(1.0, abs(t)):
             # the surface is crossed right where the step starts: the event is here
@@ -159,8 +173,13 @@ def integrate(
         t_stop = t_new if hit is None else hit
         stop = int(np.searchsorted(t_out, t_stop, side="right"))
         if stop > filled:
-            x = (t_out[filled:stop] - t) / h
-            out[filled:stop] = y + h * (_powers(x) @ Q.T)
+            if hit is None and stop == filled + 1 and t_out[filled] == t_new:
+                out[filled] = y_new  # the one output is the step's end
+            else:
+                if Q is None:
+                    Q = K.T @ _P
+                x = (t_out[filled:stop] - t) / h
+                out[filled:stop] = y + h * (_powers(x) @ Q.T)
             filled = stop
         if hit is not None:
             if t_new - hit > 1e-12 + 1e-9 * h:  # landing did not converge: interpolate
@@ -170,12 +189,15 @@ def integrate(
         landings = 0
         factor = _MAX_FACTOR if en == 0.0 else min(_MAX_FACTOR, _SAFETY * en**_ORDER_EXP)
         t, y = t_new, y_new
+        if np.abs(y).max() > bound:
+            raise DivergenceError(t, y, bound)
         K[0] = K[6]
         g_old = g_end
-        last = h
         if on_step is not None:
             on_step(t)
-        h *= factor
+        # a step shortened to end on t_end does not shrink the error control's proposal
+        h = max(h * factor, h_wanted) if h < h_wanted and factor >= 1.0 else h * factor
+        last = h
     return Outcome(t, y, False, filled, last)
 
 

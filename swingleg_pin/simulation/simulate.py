@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from swingleg_pin.errors import InvalidParameterError, SimulationError, SwingLegError
 from swingleg_pin.forces import KneeStop
@@ -65,6 +66,8 @@ class IntegratorOptions:
         error_coordinates: integrate the tracking error (needs a reference).
         first_step_after_event: first step after a restart (s); ``None`` continues
             with the step size the error control used before the event.
+        state_bound: a run whose (error) state exceeds this anywhere (rad, rad/s,
+            m, m/s) has diverged and stops with :class:`SimulationError`.
     """
 
     rtol: float = 1e-9
@@ -75,6 +78,7 @@ class IntegratorOptions:
     stop_events: bool = True
     error_coordinates: bool = True
     first_step_after_event: float | None = None
+    state_bound: float = 1e4
 
     def __post_init__(self) -> None:
         positive(self.rtol, "rtol")
@@ -195,8 +199,13 @@ def simulate(
     v0: np.ndarray | None = None,
     options: IntegratorOptions | None = None,
     progress: Callable[[float], None] | None = None,
+    control_period: float | None = None,
 ) -> SimulationResult:
     """Integrate ``M a + C v + G = tau + tau_layers`` in closed loop.
+
+    With ``control_period`` the controller is sampled: it is called at
+    ``t = 0, T, 2T, ...`` and its torque held until the next sample (zero-order
+    hold), as a digital controller runs; otherwise it is evaluated continuously.
 
     Args:
         plant: the simulated leg (with its force layers).
@@ -206,6 +215,7 @@ def simulate(
         q0, v0: initial state; default the reference at t = 0 (else zero).
         options: integrator settings.
         progress: called with the simulated time after each step.
+        control_period: sampling period of the controller (s), or None.
 
     Raises:
         SimulationError: if the run diverges (non-finite state or the solver
@@ -231,11 +241,32 @@ def simulate(
 
     fd = plant.forward_dynamics
     zero = np.zeros(nv)
+    sampled = control_period is not None
+    if sampled:
+        positive(control_period, "control period (s)")  # type: ignore[arg-type]
+    held = [zero]  # the torque held by a sampled controller
+    samples: list[tuple[float, np.ndarray]] = []
 
     last = [0.0, None]  # time and state of the latest evaluation, for error messages
 
+    if not plant.layers:  # no layer: straight to Pinocchio (a NaN makes the step fail)
+        model, data = plant.model, plant.data
+
+        def accel(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+            return pin.aba(model, data, q, v, tau)
+    else:
+        accel = fd
+
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         last[0], last[1] = t, y
+        if sampled:
+            if not use_err:
+                return np.concatenate((y[nv:], accel(y[:nv], y[nv:], held[0])))
+            q, v = to_state(t, y)
+            a = accel(q, v, held[0])
+            if use_err:
+                return np.concatenate((y[nv:], a - reference.evaluate(t)[2]))  # type: ignore[union-attr]
+            return np.concatenate((v, a))
         if use_err:
             desired = reference.evaluate(t)  # type: ignore[union-attr]
             q = desired[0] + y[:nv]
@@ -265,6 +296,7 @@ def simulate(
 
     n_out = int(math.floor(duration / opts.output_dt + 1e-9)) + 1
     grid = np.arange(n_out) * opts.output_dt
+    grid[-1] = min(grid[-1], duration)  # no sample past the end by round-off
     ys = np.empty((n_out, 2 * nv))
     filled = 0
     t = 0.0
@@ -277,15 +309,38 @@ def simulate(
     segments = 0
     stats = IntegrationStats()
     start_wall = time.perf_counter()
+    n_control = 0
+
+    def sample_controller(t: float, y: np.ndarray) -> None:
+        q, v = to_state(t, y)
+        try:
+            tau = controller(t, q, v) if controller is not None else zero
+        except SwingLegError as exc:
+            raise SimulationError(
+                f"{plant.name}: controller failed at t = {t:.6g} s (q = "
+                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
+            ) from None
+        if not np.all(np.isfinite(tau)):
+            raise SimulationError(
+                f"{plant.name}: controller torque is not finite at t = {t:.6g} s: {tau}"
+            )
+        held[0] = np.array(tau, dtype=float)
+        samples.append((t, held[0]))
+
+    if sampled:
+        sample_controller(0.0, y)
     while True:
         segments += 1
+        t_end = duration
+        if sampled:
+            t_end = min(duration, (n_control + 1) * control_period)  # type: ignore[operator]
         try:
             with np.errstate(over="raise", divide="raise", invalid="raise"):
                 result = integrate(
                     rhs,
                     t,
                     y,
-                    duration,
+                    t_end,
                     grid[filled:],
                     ys[filled:],
                     rtol=opts.rtol,
@@ -298,6 +353,7 @@ def simulate(
                     event_spacing=opts.event_spacing,
                     stats=stats,
                     on_step=progress,
+                    bound=opts.state_bound,
                 )
         except (SwingLegError, FloatingPointError, StepSizeUnderflowError) as exc:
             if isinstance(exc, StepSizeUnderflowError):
@@ -313,7 +369,13 @@ def simulate(
         filled += result.filled
         t, y = result.t, result.y
         if not result.event:
-            break
+            if t >= duration:
+                break
+            # a control instant: sample the controller, keep the step size
+            n_control += 1
+            sample_controller(t, y)
+            first_step = result.last_step
+            continue
         # the stop engaged or released: log it and restart exactly there
         if engaged_since is None:
             event_log.append((t, "engage"))
@@ -339,7 +401,7 @@ def simulate(
 
     return _assemble(
         plant,
-        controller,
+        controller if not sampled else _Held(samples),
         reference,
         grid,
         ys,
@@ -351,6 +413,20 @@ def simulate(
         segments,
         wall,
     )
+
+
+class _Held:
+    """The torques a sampled controller held, as a function of time (for outputs)."""
+
+    def __init__(self, samples: list[tuple[float, np.ndarray]]) -> None:
+        self.times = np.array([t for t, _ in samples])
+        self.torques = [tau for _, tau in samples]
+
+    def __call__(
+        self, t: float, q: np.ndarray, v: np.ndarray, desired: object = None
+    ) -> np.ndarray:
+        k = int(np.searchsorted(self.times, t + 1e-12, side="right")) - 1
+        return self.torques[max(k, 0)]
 
 
 def _assemble(

@@ -1,0 +1,169 @@
+"""Communication graphs of leader-follower consensus (seed 001, section 2.1).
+
+``n`` follower agents (the leg's coordinates) plus one virtual leader, node
+index ``n``. For an undirected graph: adjacency ``A`` (eq. 1), degree ``D``
+(eq. 2), Laplacian ``L = D - A`` (eq. 3), and the grounded Laplacian ``F``: ``L``
+without the leader's row and column (eq. 9), scaled by ``beta`` (eq. 37).
+``-F`` is Hurwitz exactly when every agent can reach the leader.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from swingleg_pin.errors import InvalidParameterError
+
+
+class GraphError(InvalidParameterError):
+    """A graph is malformed, or some agent cannot reach the leader."""
+
+
+@dataclass(frozen=True)
+class Graph:
+    """An undirected graph over ``n`` followers and a leader (node ``n``).
+
+    Attributes:
+        n: number of followers.
+        edges: pairs of node indices, 0..n (n = leader), without self-loops.
+        names: follower names (for messages), length n.
+    """
+
+    n: int
+    edges: tuple[tuple[int, int], ...]
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.n < 1:
+            raise GraphError(f"a graph needs at least one follower, got {self.n}")
+        names = self.names or tuple(f"agent {i}" for i in range(self.n))
+        if len(names) != self.n:
+            raise GraphError(f"{len(names)} names for {self.n} followers")
+        object.__setattr__(self, "names", tuple(names))
+        clean = set()
+        for e in self.edges:
+            if len(e) != 2:
+                raise GraphError(f"an edge joins two nodes, got {e!r}")
+            i, j = int(e[0]), int(e[1])
+            for k in (i, j):
+                if not 0 <= k <= self.n:
+                    raise GraphError(f"edge {e!r}: node {k} is not 0..{self.n} ({self.n} = leader)")
+            if i == j:
+                raise GraphError(f"edge {e!r} is a self-loop")
+            clean.add((min(i, j), max(i, j)))
+        object.__setattr__(self, "edges", tuple(sorted(clean)))
+        unreachable = self.unreachable()
+        if unreachable:
+            who = ", ".join(repr(self.names[i]) for i in unreachable)
+            raise GraphError(f"agents {who} cannot reach the leader: -F would not be Hurwitz")
+
+    def _label(self, k: int) -> str:
+        return "leader" if k == self.n else self.names[k]
+
+    def unreachable(self) -> list[int]:
+        """Followers with no path to the leader."""
+        neighbours: dict[int, set[int]] = {k: set() for k in range(self.n + 1)}
+        for i, j in self.edges:
+            neighbours[i].add(j)
+            neighbours[j].add(i)
+        seen, stack = {self.n}, [self.n]
+        while stack:
+            for m in neighbours[stack.pop()] - seen:
+                seen.add(m)
+                stack.append(m)
+        return [k for k in range(self.n) if k not in seen]
+
+    @property
+    def adjacency(self) -> np.ndarray:
+        """``A``, (n+1, n+1), leader last."""
+        a = np.zeros((self.n + 1, self.n + 1))
+        for i, j in self.edges:
+            a[i, j] = a[j, i] = 1.0
+        return a
+
+    @property
+    def degree(self) -> np.ndarray:
+        """``D``, (n+1, n+1)."""
+        return np.diag(self.adjacency.sum(axis=1))
+
+    @property
+    def laplacian(self) -> np.ndarray:
+        """``L = D - A``, (n+1, n+1)."""
+        return self.degree - self.adjacency
+
+    def grounded(self, beta: float = 1.0) -> np.ndarray:
+        """``F = beta L[:n, :n]`` (leader's row and column removed), (n, n)."""
+        if not (np.isfinite(beta) and beta > 0.0):
+            raise GraphError(f"beta must be > 0, got {beta!r}")
+        return float(beta) * self.laplacian[: self.n, : self.n]
+
+    # ---------------------------------------------------------- constructors
+    @classmethod
+    def path(cls, n: int, names: Sequence[str] = ()) -> Graph:
+        """Leader - agent 0 - agent 1 - ... - agent n-1 (seed 001's Fig. 2a for n = 2)."""
+        edges = [(n, 0)] + [(i, i + 1) for i in range(n - 1)]
+        return cls(n, tuple(edges), tuple(names))
+
+    @classmethod
+    def complete(cls, n: int, names: Sequence[str] = ()) -> Graph:
+        """Every pair of nodes joined, leader included (Fig. 2b for n = 2)."""
+        edges = [(i, j) for i in range(n + 1) for j in range(i + 1, n + 1)]
+        return cls(n, tuple(edges), tuple(names))
+
+    @classmethod
+    def from_file(cls, path: str | Path, names: Sequence[str]) -> Graph:
+        """Read ``{"edges": [[a, b], ...]}`` (JSON) or lines ``a b`` (text).
+
+        Nodes are follower names (``names``), follower indices, or ``leader``.
+        """
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise GraphError(f"{path}: cannot read graph file: {exc}") from None
+        try:
+            if path.suffix.lower() == ".json":
+                raw = json.loads(text)["edges"]
+            else:
+                raw = [
+                    ln.split() for ln in text.splitlines() if ln.strip() and not ln.startswith("#")
+                ]
+        except (ValueError, KeyError, TypeError) as exc:
+            raise GraphError(f"{path}: not a graph file ({exc!r}); expected 'edges'") from None
+        n = len(names)
+        lookup = {name: i for i, name in enumerate(names)} | {"leader": n}
+
+        def node(x: object) -> int:
+            key = str(x)
+            if key in lookup:
+                return lookup[key]
+            try:
+                return int(key)
+            except ValueError:
+                raise GraphError(
+                    f"{path}: unknown node {key!r} (agents: {', '.join(names)}, or 'leader')"
+                ) from None
+
+        try:
+            edges = tuple((node(e[0]), node(e[1])) for e in raw if len(e) == 2)
+        except TypeError as exc:
+            raise GraphError(f"{path}: malformed edge list ({exc})") from None
+        if len(edges) != len(raw):
+            raise GraphError(f"{path}: every edge needs exactly two nodes")
+        return cls(n, edges, tuple(names))
+
+
+def make_graph(kind: str, names: Sequence[str]) -> Graph:
+    """``"path"``, ``"complete"`` or a graph file, over the agents ``names``."""
+    n = len(names)
+    if kind == "path":
+        return Graph.path(n, names)
+    if kind == "complete":
+        return Graph.complete(n, names)
+    if Path(kind).exists():
+        return Graph.from_file(kind, names)
+    raise GraphError(f"unknown graph {kind!r}: 'path', 'complete' or an existing file")
