@@ -200,6 +200,8 @@ def _seed001(args: argparse.Namespace) -> int:
     for key in ("gait_comparison_case_A", "gait_comparison_case_B"):
         print(f"{key} (max error per agent, rad; peak torque):")
         for name, row in doc[key].items():  # type: ignore[union-attr]
+            if name == "figure":
+                continue
             if "diverged" in row:
                 print(f"  {name:<24} diverged: {row['diverged']}")
             else:

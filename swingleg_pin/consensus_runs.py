@@ -319,8 +319,13 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
     return ConsensusRun(setup, leg, agents, t, x, xdot, delta, gamma, tau, activations, summary)
 
 
-def compare_with_computed_torque(case: str = "A") -> dict[str, object]:
-    """The two papers joined: consensus (exact and relinearize) vs computed torque on gait."""
+def compare_with_computed_torque(case: str = "A", figure: Path | None = None) -> dict[str, object]:
+    """The two papers joined: consensus (exact and relinearize) vs computed torque on gait.
+
+    Same leg, reference, stop (3 deg) and stride; ``figure``: where to draw the
+    knee (shank) angle error of each controller.
+    """
+    from swingleg_pin.plots import STYLE, _save, plt, shade_activations
     from swingleg_pin.tracking import run_tracking
 
     leg = "fixed" if case == "A" else "movable"
@@ -334,6 +339,7 @@ def compare_with_computed_torque(case: str = "A") -> dict[str, object]:
         "peak_torque": [float(e) for e in np.abs(res.tau).max(axis=0)],
         "stop_activations_s": res.activations,
     }
+    curves = [("computed torque", res.t, th - th_d, res.activations)]
     for mode in ("exact", "relinearize"):
         try:
             run = run_consensus(leg=leg, scenario="gait", mode=mode, alpha=0.3, beta=200.0)
@@ -345,6 +351,21 @@ def compare_with_computed_torque(case: str = "A") -> dict[str, object]:
             "peak_torque": run.summary["peak_torque"],
             "stop_activations_s": run.activations,
         }
+        curves.append((f"consensus, {mode}", run.t, run.x - run.delta, run.activations))
+    if figure is not None:
+        knee = ct.plant.joints.knee
+        with plt.rc_context(STYLE):
+            fig, ax = plt.subplots()
+            for label, t, err, _ in curves:
+                ax.plot(t, np.rad2deg(err[:, knee]), label=label, lw=1.3)
+            shade_activations(ax, curves[1][3] if len(curves) > 1 else res.activations)
+            ax.set(
+                xlabel="time (s)",
+                ylabel="shank angle error (deg)",
+                title=f"case {case}: computed torque vs consensus (alpha 0.3, beta 200)",
+            )
+            ax.legend(fontsize=8)
+            rows["figure"] = [str(f) for f in _save(fig, figure, ("png",))]
     return rows
 
 
@@ -402,8 +423,8 @@ def reproduce_seed001(out_dir: str | Path) -> dict[str, object]:
     for key, group in runs.items():
         if key != "saturation":
             doc[key] = [r.summary for r in group]  # type: ignore[union-attr]
-    doc["gait_comparison_case_A"] = compare_with_computed_torque("A")
-    doc["gait_comparison_case_B"] = compare_with_computed_torque("B")
+    doc["gait_comparison_case_A"] = compare_with_computed_torque("A", out / "gait_comparison_A")
+    doc["gait_comparison_case_B"] = compare_with_computed_torque("B", out / "gait_comparison_B")
     doc["figures"] = [str(p) for p in seed001_figures(runs, out)]  # type: ignore[arg-type]
     (out / "seed001_summary.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
     return doc

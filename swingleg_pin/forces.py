@@ -56,6 +56,14 @@ class ForceLayer(ABC):
     def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(d tau/dq, d tau/dv)``, each of shape (nv, nv)."""
 
+    def subtract_jacobians(
+        self, q: np.ndarray, v: np.ndarray, out_q: np.ndarray, out_v: np.ndarray
+    ) -> None:
+        """``out_q -= d tau/dq`` and ``out_v -= d tau/dv`` in place (sparse layers override)."""
+        jq, jv = self.jacobians(q, v)
+        out_q -= jq
+        out_v -= jv
+
     def torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The layer's generalized force at ``(q, v)``, shape (nv,)."""
         out = np.zeros(v.shape[0])
@@ -266,6 +274,16 @@ class KneeStop(ForceLayer):
         jq[self.index, self.index] = -df_dd
         jv[self.index, self.index] = -df_ddd
         return jq, jv
+
+    def subtract_jacobians(
+        self, q: np.ndarray, v: np.ndarray, out_q: np.ndarray, out_v: np.ndarray
+    ) -> None:
+        s = self.direction
+        i = self.index
+        _, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
+        if df_dd != 0.0 or df_ddd != 0.0:  # d tau_i/dq_i = -dF/d delta, likewise for v
+            out_q[i, i] = out_q.item(i, i) + df_dd
+            out_v[i, i] = out_v.item(i, i) + df_ddd
 
     def add_derivatives(
         self,

@@ -149,3 +149,21 @@ def test_bad_layer_parameters():
         sl.load_leg("fixed", r=0.0)
     with pytest.raises(sl.InvalidParameterError, match="stiffness"):
         sl.load_leg("fixed", k=-3.0)
+
+
+def test_subtract_jacobians_matches_the_dense_jacobians(rng):
+    from swingleg_pin.forces import KneeStop, ViscousDamping
+
+    layers = [
+        KneeStop(index=1, direction=-1.0, stop_position=0.05),
+        ViscousDamping((0, 1), (0.3, 0.7)),
+    ]
+    for layer in layers:
+        for _ in range(20):
+            q = np.array([0.1, 0.05 + rng.uniform(-0.02, 0.02)])
+            v = rng.uniform(-1, 1, 2)
+            jq, jv = layer.jacobians(q, v)
+            out_q, out_v = np.ones((2, 2)), np.ones((2, 2))
+            layer.subtract_jacobians(q, v, out_q, out_v)
+            np.testing.assert_allclose(out_q, 1.0 - jq, atol=1e-12)
+            np.testing.assert_allclose(out_v, 1.0 - jv, atol=1e-12)

@@ -218,6 +218,7 @@ class ConsensusController:
         self._TiF = self._Ti @ np.hstack((self.F, self.alpha * self.F))
         self._m, self._d = self.leg.model, self.leg.model.createData()
         self._identity = bool(np.array_equal(T, np.eye(n)))
+        self._Ti2 = np.kron(np.eye(2), self._Ti)  # blockdiag(T^-1, T^-1)
         probe = pin.computeRNEADerivatives(self._m, self._d, q_ref + 0.1, np.ones(n), np.ones(n))[2]
         self._rnea_m_full = bool(np.array_equal(probe, probe.T))
         if self.torque_limit is not None:
@@ -249,20 +250,13 @@ class ConsensusController:
         if not self._rnea_m_full:
             M = np.triu(M) + np.triu(M, 1).T
         W = M @ self._TiF
-        n = q.shape[0]
+        both = np.concatenate((dq, dv), axis=1)  # a new array: Pinocchio's stay untouched
         if layers:
-            dq, dv = dq.copy(), dv.copy()
+            n = q.shape[0]
+            bq, bv = both[:, :n], both[:, n:]
             for layer in layers:
-                jq, jv = layer.jacobians(q, v)
-                dq -= jq
-                dv -= jv
-        K = W.copy()
-        if self._identity:
-            K[:, :n] -= dq
-            K[:, n:] -= dv
-        else:
-            K[:, :n] -= dq @ self._Ti
-            K[:, n:] -= dv @ self._Ti
+                layer.subtract_jacobians(q, v, bq, bv)
+        K = W - (both if self._identity else both @ self._Ti2)
         self.gain_updates += 1
         return K, W
 
