@@ -1,4 +1,4 @@
-"""Command line: ``swingleg info | track | demo | study | consensus | seed001``.
+"""Command line: ``swingleg info | track | demo | study | consensus | seed001 | view | figures``.
 
 Bad input gives a one-line error on stderr and exit code 2, never a traceback.
 """
@@ -130,7 +130,10 @@ def _run_cases(args: argparse.Namespace, cases: list[str]) -> int:
 
 
 def _track(args: argparse.Namespace) -> int:
-    return _run_cases(args, [args.case])
+    code = _run_cases(args, [args.case])
+    if args.play or args.html:
+        _play(Path(args.out) / "result.npz", args)
+    return code
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -186,6 +189,8 @@ def _consensus(args: argparse.Namespace) -> int:
         + (f", {len(figures)} figures in {Path(args.out) / 'figures'}" if figures else "")
         + extra
     )
+    if args.play or args.html:
+        _play(paths["result"], args)
     return 0
 
 
@@ -209,6 +214,108 @@ def _seed001(args: argparse.Namespace) -> int:
                 tau = ", ".join(f"{e:.3g}" for e in row["peak_torque"])
                 print(f"  {name:<24} error [{err}]  torque [{tau}]")
     print(f"\n{len(doc['figures'])} figures and seed001_summary.json in {args.out}")  # type: ignore[arg-type]
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from swingleg_pin.visualization import load_run
+    from swingleg_pin.visualization.replay import animation_html, pose_html, write_html
+
+    if args.result is None and args.leg is None:
+        raise SwingLegError("give --leg NAME|URDF or --result RUN.npz")
+    if not (args.replay_speed > 0 and np.isfinite(args.replay_speed)):
+        raise SwingLegError(f"--speed must be > 0, got {args.replay_speed}")
+    run = load_run(args.result, args.leg) if args.result else None
+    leg = run.leg if run is not None else load_leg(args.leg)
+    if args.html:
+        html = (
+            animation_html(leg, run.frames, fps=args.fps, speed=args.replay_speed)
+            if run is not None
+            else pose_html(leg)
+        )
+        path = write_html(html, args.html)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB, opens offline in a browser)")
+        return 0
+    return _serve(leg, run, args)
+
+
+def _serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
+    from swingleg_pin.visualization import LegScene, LocalViewer
+
+    with LocalViewer(port=args.port) as live:
+        scene = LegScene(leg, live.viewer)
+        if run is not None:
+            scene.animate(run.frames, fps=args.fps, speed=args.replay_speed)
+            replay = float(run.frames.t[-1] - run.frames.t[0]) / args.replay_speed
+        else:
+            scene.show(np.zeros(leg.nq))
+            replay = 0.0
+        serve = args.serve_s if args.serve_s is not None else max(replay + 2.0, 10.0)
+        print(f"meshcat viewer: {live.url}  (127.0.0.1 only)", flush=True)
+        try:
+            if args.keep_serving:
+                print("serving until Ctrl-C", flush=True)
+                while live.running:
+                    time.sleep(0.5)
+            else:
+                print(f"serving for {serve:.0f} s (--keep-serving to stay)", flush=True)
+                time.sleep(serve)
+        except KeyboardInterrupt:
+            pass
+    print("viewer stopped")
+    return 0
+
+
+def _add_view_options(p: argparse.ArgumentParser, speed_flag: str = "--speed") -> None:
+    p.add_argument(
+        speed_flag,
+        dest="replay_speed",
+        type=float,
+        default=1.0,
+        help="replay speed (1 = real time)",
+    )
+    p.add_argument("--fps", type=float, default=30.0, help="animation frames per second")
+    p.add_argument("--port", type=int, help="HTTP port of the viewer (default: first free >= 7000)")
+    p.add_argument("--keep-serving", action="store_true", help="serve until Ctrl-C")
+    p.add_argument("--serve-s", type=float, help="seconds to serve (default: the replay + 2 s)")
+
+
+def _play(result_path: Path, args: argparse.Namespace) -> None:
+    """``--play``/``--html`` after a run: replay its result."""
+    from swingleg_pin.visualization import load_run
+    from swingleg_pin.visualization.replay import animation_html, write_html
+
+    run = load_run(result_path)
+    if getattr(args, "html", None):
+        html = animation_html(run.leg, run.frames, args.fps, args.replay_speed)
+        path = write_html(html, args.html)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    if getattr(args, "play", False):
+        _serve(run.leg, run, args)
+
+
+def _figures(args: argparse.Namespace) -> int:
+    from swingleg_pin.consensus_runs import reproduce_seed001
+    from swingleg_pin.plots import tracking_figures
+    from swingleg_pin.studies import run_all
+    from swingleg_pin.tracking import run_tracking
+
+    out = Path(args.out)
+    formats = ("png", "svg") if args.svg else ("png",)
+    files = []
+    for case in ("A", "B"):
+        run = run_tracking(case=case)
+        files += tracking_figures(
+            run.plant, run.result, out / f"seed000_case_{case}", case, formats
+        )
+    run_all(out / "studies", formats=formats)
+    doc = reproduce_seed001(out / "seed001", formats=formats)
+    _ = files, doc
+    n = len(list(out.rglob("*.png")))
+    print(
+        f"{n} figures ({' and '.join(formats)}) in {out}: "
+        "seed000_case_A, seed000_case_B, studies, seed001"
+    )
     return 0
 
 
@@ -271,6 +378,9 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--svg", action="store_true", help="also write SVG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
+    p.add_argument("--html", metavar="FILE", help="also write the replay as offline HTML")
+    _add_view_options(p, "--replay-speed")
 
 
 def _torque_limit(text: str) -> str | float:
@@ -331,7 +441,22 @@ def build_parser() -> argparse.ArgumentParser:
     cons.add_argument("--stop-deg", type=float, default=3.0, help="knee stop flexion, gait (deg)")
     cons.add_argument("--out", default="runs/consensus", metavar="DIR")
     cons.add_argument("--no-figures", action="store_true")
+    cons.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
+    cons.add_argument("--html", metavar="FILE", help="also write the replay as offline HTML")
+    _add_view_options(cons, "--replay-speed")
     cons.set_defaults(func=_consensus)
+
+    view = sub.add_parser("view", help="meshcat viewer of a leg or a run (127.0.0.1 only)")
+    view.add_argument("--leg", metavar="NAME|URDF", help="the leg to show (or the run's leg)")
+    view.add_argument("--result", metavar="RUN.npz", help="a result file to replay")
+    view.add_argument("--html", metavar="FILE", help="write offline HTML instead of serving")
+    _add_view_options(view)
+    view.set_defaults(func=_view)
+
+    figs = sub.add_parser("figures", help="the gallery: every figure of seed 000 and seed 001")
+    figs.add_argument("--out", default="runs/figures", metavar="DIR")
+    figs.add_argument("--svg", action="store_true", help="SVG as well as PNG")
+    figs.set_defaults(func=_figures)
 
     seed = sub.add_parser("seed001", help="reproduce seed 001 (Figs. 3-10, 12) and compare")
     seed.add_argument("--out", default="runs/seed001", metavar="DIR")

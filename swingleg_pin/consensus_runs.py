@@ -130,6 +130,11 @@ class ConsensusRun:
             paths["result"],
             kind=np.array("consensus"),
             leg=np.array(self.leg.name),
+            leg_spec=np.array(
+                json.dumps({"leg": self.setup.leg, "options": _leg_options(self.setup)})
+            ),
+            q_des=np.array([self.agents.configuration(d) for d in self.delta]),
+            stop_engaged=_engaged_samples(self.t, self.activations),
             names=np.array(self.agents.names),
             t=self.t,
             x=self.x,
@@ -146,13 +151,24 @@ class ConsensusRun:
         return paths
 
 
-def _load(setup: ConsensusSetup) -> Leg:
+def _engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np.ndarray:
+    on = np.zeros(t.size, dtype=bool)
+    for a, b in activations:
+        on |= (t >= a) & (t <= b)
+    return on
+
+
+def _leg_options(setup: ConsensusSetup) -> dict[str, object]:
     options: dict[str, object] = {}
     if setup.leg == "human" and setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":
         options["stop_angle"] = -math.radians(setup.stop_deg)
-    return load_leg(setup.leg, **options)
+    return options
+
+
+def _load(setup: ConsensusSetup) -> Leg:
+    return load_leg(setup.leg, **_leg_options(setup))
 
 
 def _targets(setup: ConsensusSetup, leg: Leg, agents: AgentMap, x_ref: np.ndarray):
@@ -319,7 +335,9 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
     return ConsensusRun(setup, leg, agents, t, x, xdot, delta, gamma, tau, activations, summary)
 
 
-def compare_with_computed_torque(case: str = "A", figure: Path | None = None) -> dict[str, object]:
+def compare_with_computed_torque(
+    case: str = "A", figure: Path | None = None, formats: tuple[str, ...] = ("png",)
+) -> dict[str, object]:
     """The two papers joined: consensus (exact and relinearize) vs computed torque on gait.
 
     Same leg, reference, stop (3 deg) and stride; ``figure``: where to draw the
@@ -365,7 +383,7 @@ def compare_with_computed_torque(case: str = "A", figure: Path | None = None) ->
                 title=f"case {case}: computed torque vs consensus (alpha 0.3, beta 200)",
             )
             ax.legend(fontsize=8)
-            rows["figure"] = [str(f) for f in _save(fig, figure, ("png",))]
+            rows["figure"] = [str(f) for f in _save(fig, figure, formats)]
     return rows
 
 
@@ -377,7 +395,9 @@ def _run_or_none(setup: ConsensusSetup) -> ConsensusRun | str:
         return str(exc)
 
 
-def reproduce_seed001(out_dir: str | Path) -> dict[str, object]:
+def reproduce_seed001(
+    out_dir: str | Path, formats: tuple[str, ...] = ("png",)
+) -> dict[str, object]:
     """All of seed 001's runs (and the comparisons beyond it): figures plus summary."""
     from swingleg_pin.plots_consensus import seed001_figures
 
@@ -423,9 +443,11 @@ def reproduce_seed001(out_dir: str | Path) -> dict[str, object]:
     for key, group in runs.items():
         if key != "saturation":
             doc[key] = [r.summary for r in group]  # type: ignore[union-attr]
-    doc["gait_comparison_case_A"] = compare_with_computed_torque("A", out / "gait_comparison_A")
-    doc["gait_comparison_case_B"] = compare_with_computed_torque("B", out / "gait_comparison_B")
-    doc["figures"] = [str(p) for p in seed001_figures(runs, out)]  # type: ignore[arg-type]
+    for case in ("A", "B"):
+        doc[f"gait_comparison_case_{case}"] = compare_with_computed_torque(
+            case, out / f"gait_comparison_{case}", formats
+        )
+    doc["figures"] = [str(p) for p in seed001_figures(runs, out, formats)]  # type: ignore[arg-type]
     (out / "seed001_summary.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
     return doc
 

@@ -43,3 +43,7 @@ class GaitDataError(SwingLegError, ValueError):
 
 class SimulationError(SwingLegError, RuntimeError):
     """A simulation diverged or could not reach its end time."""
+
+
+class VisualizationError(SwingLegError, RuntimeError):
+    """The viewer cannot start (port in use, ...) or a result file cannot be shown."""

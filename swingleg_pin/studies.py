@@ -66,7 +66,7 @@ def sharpness_convergence(case: str = "A") -> list[dict[str, object]]:
     return rows
 
 
-def run_all(out_dir: str | Path) -> dict[str, object]:
+def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[str, object]:
     """Run every study, write ``studies.json``, tables and figures; return the document."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -93,6 +93,7 @@ def run_all(out_dir: str | Path) -> dict[str, object]:
         comparison_figure(
             [(lab, r.plant, r.result) for lab, r in zip(labels, runs, strict=True)],
             out / f"{key}_knee_error",
+            formats=formats,
         )
     conv = sharpness_convergence("A")
     doc["sharpness_convergence_case_A"] = conv

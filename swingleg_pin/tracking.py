@@ -126,15 +126,20 @@ class TrackingRun:
     summary: dict[str, object]
 
 
-def load_plant(setup: TrackingSetup) -> Leg:
-    """The simulated leg of a setup, with its knee stop."""
-    name = setup.leg_name
+def leg_options(setup: TrackingSetup) -> dict[str, object]:
+    """The :func:`load_leg` options of a setup's plant."""
     options: dict[str, object] = {"r": setup.sharpness, "switch": setup.switch}
     if setup.stop_deg is not None:
         options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
-    if name == "human" and setup.case == "B":
+    if setup.leg_name == "human" and setup.case == "B":
         options["movable"] = True
-    leg = load_leg(name, **options)
+    return options
+
+
+def load_plant(setup: TrackingSetup) -> Leg:
+    """The simulated leg of a setup, with its knee stop."""
+    name = setup.leg_name
+    leg = load_leg(name, **leg_options(setup))
     has_origin = leg.joints.hip_x is not None and leg.joints.hip_z is not None
     if setup.case == "A" and has_origin:
         raise InvalidParameterError(
@@ -268,7 +273,8 @@ def save_run(run: TrackingRun, out_dir: str | Path) -> dict[str, Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"result": out / "result.npz", "summary": out / "summary.json"}
-    run.result.save(str(paths["result"]))
+    spec = {"leg": str(run.setup.leg_name), "options": leg_options(run.setup)}
+    run.result.save(str(paths["result"]), leg_spec=spec)
     doc = dict(run.summary)
     setup = asdict(run.setup)
     setup["integrator"] = asdict(run.setup.integrator)

@@ -24,6 +24,7 @@ Outputs are sampled on a uniform grid from the integrator's dense output.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable
@@ -126,10 +127,16 @@ class SimulationResult:
     events: list[tuple[float, str]] = field(default_factory=list)
     stats: dict[str, object] = field(default_factory=dict)
 
-    def save(self, path: str) -> None:
-        """Write all arrays and the activation intervals to an ``.npz`` file."""
+    def save(self, path: str, leg_spec: dict[str, object] | None = None) -> None:
+        """Write all arrays and the activation intervals to an ``.npz`` file.
+
+        ``leg_spec`` (``{"leg": name_or_path, "options": {...}}``) tells viewers how
+        to rebuild the leg.
+        """
         np.savez(
             path,
+            kind=np.array("tracking"),
+            leg_spec=np.array(json.dumps(leg_spec or {"leg": self.leg, "options": {}})),
             leg=np.array(self.leg),
             names=np.array(self.names),
             t=self.t,
