@@ -6,9 +6,10 @@ disturbance), the benchmark
 1. makes a tight-tolerance reference run (rtol 1e-13);
 2. picks the loosest tolerance of our simulator whose angles agree with the
    reference to 1e-8 rad on the whole 1 ms output grid, and times it;
-3. halves the step of a classic fixed-step RK4 (in the plant's own state
-   coordinates, as general-purpose simulators step) until it reaches the same
-   accuracy, and times that, all in the same run.
+3. finds the coarsest step of a classic fixed-step RK4 (in the plant's own
+   state coordinates, as general-purpose simulators step) that reaches the
+   same accuracy (doubling the number of steps, then bisection; compared with
+   a tight run sampled at the RK4 steps), and times that, in the same run.
 
 Targets (issue 3): with compensation >= 50x faster than real time, without it
 >= 20x, and in both >= 10x faster than RK4 at equal accuracy.
@@ -21,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -49,16 +51,6 @@ def rk4(f, y0: np.ndarray, duration: float, h: float, every: int) -> tuple[np.nd
         if (i + 1) % every == 0:
             out.append(y)
     return np.array(out), 4 * n
-
-
-def rk4_ladder():
-    """``(h, every, grid stride)``: steps of 4, 2, 1 ms, then halving; compared on a common grid."""
-    for ms in (4, 2):
-        yield ms * 1e-3, 1, ms
-    p = 1
-    while True:
-        yield 1e-3 / p, p, 1
-        p *= 2
 
 
 def best_time(fn, repeat: int):
@@ -101,21 +93,40 @@ def bench(compensate: bool, repeat: int, rk4_budget: float) -> dict:
 
     qd, vd, _ = ref.evaluate(0.0)
     y0 = np.concatenate((qd, vd))
-    fixed = None
-    for h, every, stride in rk4_ladder():
+    opts_tight = IntegratorOptions(rtol=1e-13, atol=1e-15)
+
+    def rk4_error(steps: int) -> float:
+        h = STRIDE / steps
+        ref_run = simulate(leg, ctl, STRIDE, ref, options=replace(opts_tight, output_dt=h))
+        out, _ = rk4(f, y0, STRIDE, h, 1)
+        n = min(len(out), len(ref_run.q))
+        return float(np.abs(out[:n, :2] - ref_run.q[:n]).max())
+
+    # coarsest step meeting the accuracy: doubling the step count until it does
+    # (within the time budget), then bisection on the number of steps
+    lo, hi = 0, 275  # steps: 4 ms
+    err_hi = rk4_error(hi)
+    while err_hi > ACCURACY:
         start = time.perf_counter()
-        out, nfev = rk4(f, y0, STRIDE, h, every)
-        wall = time.perf_counter() - start
-        err = float(np.abs(out[:, :2] - tight.q[::stride][: out.shape[0]]).max())
-        reached = err <= ACCURACY
-        fixed = {"h": h, "error": err, "wall": wall, "rhs": nfev, "reached": reached}
-        if reached or 2.2 * wall > rk4_budget:
+        lo, hi = hi, 2 * hi
+        err_hi = rk4_error(hi)
+        if 2.5 * (time.perf_counter() - start) > rk4_budget:
             break
-    if fixed["reached"] and fixed["wall"] < 1.0:  # short runs: best of repeats, like ours
-        for _ in range(repeat - 1):
-            start = time.perf_counter()
-            rk4(f, y0, STRIDE, fixed["h"], 1)
-            fixed["wall"] = min(fixed["wall"], time.perf_counter() - start)
+    reached = err_hi <= ACCURACY
+    if reached:
+        while hi - lo > max(1, hi // 50):
+            mid = (lo + hi) // 2
+            if rk4_error(mid) <= ACCURACY:
+                hi = mid
+            else:
+                lo = mid
+        err_hi = rk4_error(hi)
+    walls = []
+    for _ in range(repeat if reached and hi < 20000 else 1):
+        start = time.perf_counter()
+        _, nfev = rk4(f, y0, STRIDE, STRIDE / hi, 1)
+        walls.append(time.perf_counter() - start)
+    fixed = {"h": STRIDE / hi, "error": err_hi, "wall": min(walls), "rhs": nfev, "reached": reached}
     return {"compensate": compensate, "ours": ours, "rk4": fixed}
 
 

@@ -171,12 +171,6 @@ class Leg:
             jv += b
         return jq, jv
 
-    def _total_torque(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        total = tau.copy()
-        for layer in self.layers:
-            layer.add_torque(q, v, total)
-        return total
-
     # --------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia matrix ``M(q)`` (CRBA), full and symmetric, (nv, nv)."""
@@ -229,16 +223,16 @@ class Leg:
     ) -> np.ndarray:
         """Acceleration (ABA) under motor torque ``tau`` plus the layers, shape (nv,)."""
         try:
-            return self._forward_dynamics(q, v, tau, layers)
+            if layers and self.layers:
+                total = tau.copy()
+                for layer in self.layers:
+                    layer.add_torque(q, v, total)
+            else:
+                total = tau
+            a = pin.aba(self.model, self.data, q, v, total)  # a fresh array
         except self._FAST_PATH_ERRORS:
             q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
-            return self._forward_dynamics(q, v, tau, layers)
-
-    def _forward_dynamics(
-        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool
-    ) -> np.ndarray:
-        total = self._total_torque(q, v, tau) if layers else tau
-        a = pin.aba(self.model, self.data, q, v, total)  # a fresh array
+            return self.forward_dynamics(q, v, tau, layers)
         if not math.isfinite(a.dot(a)):
             self._raise_non_finite(a, {"q": q, "v": v, "tau": tau})
         return a

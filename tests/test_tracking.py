@@ -293,3 +293,19 @@ def test_smooth_stop_converges_to_the_exact_switch(monkeypatch):
     assert diffs[2] < 1e-9
     exact = rows[-1]["activations_s"]
     np.testing.assert_allclose(rows[2]["activations_s"], exact, atol=1e-6)
+
+
+def test_events_restart_only_when_the_closed_loop_switches():
+    compensated = run_tracking(case="A").result.stats
+    assert not compensated["events_restart_integration"] and compensated["segments"] == 1
+    limited = run_tracking(case="A", torque_limit=50.0).result.stats  # limits: no exact cancel
+    assert limited["events_restart_integration"] and limited["segments"] == 5
+    blind = run_tracking(case="A", impact_compensation=False).result.stats
+    assert blind["events_restart_integration"] and blind["segments"] == 5
+
+
+def test_torque_limits_are_reported():
+    s = run_tracking(case="A", torque_limit=0.5, impact_compensation=False).summary
+    assert s["saturation_fraction"]["knee"] > 0.0  # the knee needs more than 0.5 N m at impact
+    assert s["coordinates"]["knee"]["peak_torque"] <= 0.5 + 1e-12
+    assert s["solver"]["saturated_evaluations"] > 0

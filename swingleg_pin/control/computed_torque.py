@@ -142,6 +142,14 @@ class ComputedTorque:
         self._kp, self._kd = self.gains.kp, self.gains.kd
         self._m, self._d = self.model.model, self.model.model.createData()
 
+    def cancels(self, layer: object) -> bool:
+        """Whether this controller subtracts exactly ``layer``'s torque (same object).
+
+        Then the plant's total force has no trace of the layer (unless torques
+        saturate), which lets the simulator skip restarts at its switches.
+        """
+        return self.torque_limit is None and any(la is layer for la in self._layers)
+
     def unsaturated_torque(
         self,
         t: float,
@@ -170,7 +178,13 @@ class ComputedTorque:
         desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """Motor torque at time ``t`` (s) and state ``(q, v)``, limits applied, (nv,)."""
-        tau = self.unsaturated_torque(t, q, v, desired)
+        qd, vd, ad = self.reference.evaluate(t) if desired is None else desired
+        tau = pin.rnea(self._m, self._d, q, v, ad - self._kd * (v - vd) - self._kp * (q - qd))
+        if self._layers:
+            layer_tau = np.zeros(tau.shape[0])
+            for layer in self._layers:
+                layer.add_torque(q, v, layer_tau)
+            tau -= layer_tau
         lim = self.torque_limit
         if lim is not None and np.any(np.abs(tau) > lim):
             self.saturations += 1

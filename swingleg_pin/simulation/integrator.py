@@ -105,6 +105,7 @@ def integrate(
     stats: IntegrationStats | None = None,
     on_step: Callable[[float], None] | None = None,
     bound: float = math.inf,
+    passive_events: list[tuple[float, float]] | None = None,
 ) -> Outcome:
     """Integrate ``y' = rhs(t, y)`` from ``t0`` to ``t_end`` or the first event.
 
@@ -120,6 +121,9 @@ def integrate(
             besides each step's end.
         on_step: called with the time after each accepted step (progress display).
         bound: largest allowed ``max |y|``; beyond it :class:`DivergenceError`.
+        passive_events: if given, ``event`` does not stop the run: every zero
+            crossing is located on the interpolant and appended as ``(time,
+            +1 or -1)`` (only valid when the right-hand side does not switch there).
     Returns:
         an :class:`Outcome`. Raises :class:`StepSizeUnderflowError` if the step
         collapses (divergence or a singular right-hand side).
@@ -130,13 +134,21 @@ def integrate(
     t, y = float(t0), np.array(y0, dtype=float)
     K[0] = rhs(t, y)
     st.rhs_evaluations += 1
-    h = first_step if first_step is not None else _initial_step(rhs, t, y, K[0], rtol, atol, st)
+    if first_step is None:
+        h = _initial_step(rhs, t, y, K[0], rtol, atol, st, max_step)
+    else:
+        h = first_step
     filled = int(np.searchsorted(t_out, t, side="left"))  # earlier outputs are not ours
     g_old = float(event(np.array([t]), y[None, :])[0]) if event is not None else 0.0
     last = h
     landings = 0
     h_free = h  # the step size the error control wanted before landing on an event
     while t < t_end:
+        if t_end - t <= 1e-12 * max(1.0, abs(t_end)):  # round-off short of the end
+            stop = int(np.searchsorted(t_out, t_end, side="right"))
+            out[filled:stop] = y
+            filled, t = stop, t_end
+            break
         h_wanted = h
         h = min(h, max_step, t_end - t)
         lands_on_end = h == t_end - t
@@ -156,7 +168,10 @@ def integrate(
         t_new = t_end if lands_on_end else t + h
         Q = None  # dense output, y(t + x h) = y + h Q [x, x^2, x^3, x^4], built when needed
         hit, g_end = None, 0.0
-        if event is not None:
+        if event is not None and passive_events is not None:
+            Q = K.T @ _P
+            g_end = _record_crossings(event, event_spacing, t, y, h, Q, g_old, passive_events)
+        elif event is not None:
             Q = K.T @ _P
             hit, g_end = _find_event(event, event_direction, event_spacing, t, y, h, Q, g_old)
         if hit is not None and hit - t <= 1e-12 * max(1.0, abs(t)):
@@ -265,8 +280,48 @@ def _find_event(
         # g_old came from the previous step's interpolant; re-evaluated here it
         # already lies on the far side: the crossing is at the bracket's start
         return t + lo * h, float(g[-1])
-    root = brentq(g_at, lo, hi, xtol=1e-15, rtol=1e-15)
+    # 1e-13 s in time is far below any event time accuracy that matters here
+    root = brentq(g_at, lo, hi, xtol=min(1e-13 / h, 1e-3), rtol=1e-15)
     return t + root * h, float(g[-1])
+
+
+def _record_crossings(
+    event: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    spacing: float,
+    t: float,
+    y: np.ndarray,
+    h: float,
+    Q: np.ndarray,
+    g_old: float,
+    log: list[tuple[float, float]],
+) -> float:
+    """Append every crossing of ``event`` in ``(t, t + h]`` to ``log``; return g at the end."""
+    m = max(1, math.ceil(h / spacing - 1e-9))
+    x = np.arange(1, m + 1) / m
+    g = event(t + x * h, y + h * (_powers(x) @ Q.T))
+    g_all = np.concatenate(([g_old], g))
+    xs = np.concatenate(([0.0], x))
+    a, b = g_all[:-1], g_all[1:]
+    up = (a <= 0.0) & (b > 0.0)
+    down = (a > 0.0) & (b <= 0.0)
+    scalar = getattr(event, "scalar", None)
+
+    def g_at(s: float) -> float:
+        s2 = s * s
+        ys = y + h * (Q @ np.array((s, s2, s2 * s, s2 * s2)))
+        if scalar is not None:
+            return scalar(t + s * h, ys)
+        return float(event(np.array([t + s * h]), ys[None, :])[0])
+
+    for j in np.flatnonzero(up | down):
+        lo, hi = float(xs[j]), float(xs[j + 1])
+        g_lo, g_hi = g_at(lo), g_at(hi)
+        if (g_lo > 0.0) != (g_hi > 0.0):
+            x_root = brentq(g_at, lo, hi, xtol=min(1e-13 / h, 1e-3), rtol=1e-15)
+        else:
+            x_root = lo
+        log.append((t + x_root * h, 1.0 if up[j] else -1.0))
+    return float(g[-1])
 
 
 def _initial_step(
@@ -277,8 +332,14 @@ def _initial_step(
     rtol: float,
     atol: float,
     st: IntegrationStats,
+    max_step: float = math.inf,
 ) -> float:
-    """Hairer, Norsett & Wanner's starting step heuristic (Solving ODEs I, II.4)."""
+    """Hairer, Norsett & Wanner's starting step heuristic (Solving ODEs I, II.4).
+
+    From a state that is zero at the tolerance's scale (an error state on its
+    reference), the usual cap ``100 h0`` with ``h0 = 1e-6`` would force a slow
+    ramp-up: there the curvature estimate alone decides, up to ``max_step``.
+    """
     scale = atol + rtol * np.abs(y)
     d0, d1 = _rms(y / scale), _rms(f0 / scale)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
@@ -286,4 +347,6 @@ def _initial_step(
     st.rhs_evaluations += 1
     d2 = _rms((f1 - f0) / scale) / h0
     h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** 0.2
+    if d0 < 1e-5:
+        return min(max_step, h1)
     return min(100 * h0, h1)

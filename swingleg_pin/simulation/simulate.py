@@ -317,6 +317,15 @@ def simulate(
     stats = IntegrationStats()
     start_wall = time.perf_counter()
     n_control = 0
+    # A controller that cancels the stop exactly (computed torque with impact
+    # compensation) leaves no switch in the closed loop: the stop's crossings
+    # are then only located, without stopping and restarting the integration.
+    cancels = getattr(controller, "cancels", None)
+    passive: list[tuple[float, float]] | None = (
+        []
+        if (event is not None and not sampled and cancels is not None and cancels(stop))
+        else None
+    )
 
     def sample_controller(t: float, y: np.ndarray) -> None:
         q, v = to_state(t, y)
@@ -361,6 +370,7 @@ def simulate(
                     stats=stats,
                     on_step=progress,
                     bound=opts.state_bound,
+                    passive_events=passive,
                 )
         except (SwingLegError, FloatingPointError, StepSizeUnderflowError) as exc:
             if isinstance(exc, StepSizeUnderflowError):
@@ -394,6 +404,15 @@ def simulate(
         first_step = (
             result.last_step if opts.first_step_after_event is None else opts.first_step_after_event
         )
+    if passive:
+        for t_cross, sign in passive:
+            if sign > 0 and engaged_since is None:
+                event_log.append((t_cross, "engage"))
+                engaged_since = t_cross
+            elif sign < 0 and engaged_since is not None:
+                event_log.append((t_cross, "release"))
+                activations.append((engaged_since, t_cross))
+                engaged_since = None
     if engaged_since is not None:
         activations.append((engaged_since, float(duration)))
     wall = time.perf_counter() - start_wall
@@ -486,6 +505,9 @@ def _assemble(
         "rejected_steps": counters.rejected_steps,
         "segments": segments,
         "events": len(event_log),
+        "events_restart_integration": not bool(
+            getattr(controller, "cancels", None) and controller.cancels(plant.stop)  # type: ignore[union-attr]
+        ),
         "error_coordinates": use_err,
         "wall_time_s": wall,
         "real_time_factor": float(grid[-1] / wall) if wall > 0 else math.inf,
