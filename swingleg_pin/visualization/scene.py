@@ -57,7 +57,12 @@ class LegScene:
         self._viz.loadViewerModel("leg")
         self._ghost = None
         if ghost:
-            self._ghost = MeshcatVisualizer(leg.model, collision.copy(), visual.copy())
+            # the ghost needs only the bodies that move (not, e.g., the human's torso)
+            moving = pin.GeometryModel()
+            for g in visual.geometryObjects:
+                if g.parentJoint > 0:
+                    moving.addGeometryObject(g)
+            self._ghost = MeshcatVisualizer(leg.model, pin.GeometryModel(), moving)
             self._ghost.initViewer(viewer=viewer)
             self._ghost.loadViewerModel("ghost", visual_color=list(GHOST_RGBA))
             viewer["ghost"].set_property("visible", False)
