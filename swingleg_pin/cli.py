@@ -70,9 +70,18 @@ class _Progress:
 
 
 def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
+    from swingleg_pin.reference.files import GaitColumns
     from swingleg_pin.simulation.simulate import IntegratorOptions
     from swingleg_pin.tracking import TrackingSetup
 
+    columns = GaitColumns(
+        hip_flexion=args.hip_column,
+        knee=args.knee_column,
+        time=args.time_column,
+        hip_sign=args.hip_sign,
+        knee_sign=args.knee_sign,
+        degrees=args.angle_unit == "deg" if args.angle_unit else None,
+    )
     return TrackingSetup(
         case=case,  # type: ignore[arg-type]
         leg=args.leg,
@@ -89,6 +98,7 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         sharpness=args.r,
         switch=args.switch,
         integrator=IntegratorOptions(rtol=args.rtol, atol=args.atol, output_dt=args.dt),
+        gait_columns=columns,
     )
 
 
@@ -328,7 +338,25 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     from swingleg_pin.tracking import DEFAULT_STOP_DEG
 
     p.add_argument("--leg", metavar="NAME|URDF", help="leg (default: fixed for A, movable for B)")
-    p.add_argument("--gait", default="normal", metavar="normal|FILE", help="gait reference")
+    p.add_argument(
+        "--gait",
+        default="normal",
+        metavar="normal|FILE",
+        help="gait: normal, .mot/.sto/.csv, .json",
+    )
+    p.add_argument("--hip-column", default="hip_flexion_r", help="gait file: hip flexion column")
+    p.add_argument("--knee-column", default="knee_angle_r", help="gait file: knee angle column")
+    p.add_argument("--time-column", help="gait file: time column (default: time, time_s or %%)")
+    p.add_argument("--hip-sign", type=float, default=1.0, help="hip flexion = sign x column")
+    p.add_argument(
+        "--knee-sign",
+        type=float,
+        default=-1.0,
+        help="knee flexion = sign x column (default -1: OpenSim's knee_angle)",
+    )
+    p.add_argument(
+        "--angle-unit", choices=("deg", "rad"), help="gait file angles (default: from the file)"
+    )
     p.add_argument("--strides", type=float, default=1.0, help="strides to simulate (default 1)")
     p.add_argument(
         "--stride-s", type=float, help="stride duration in s (default: the gait's, else 1.1)"

@@ -35,6 +35,7 @@ from swingleg_pin.control.computed_torque import (
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.leg import Leg
 from swingleg_pin.models.loader import load_leg
+from swingleg_pin.reference.files import GaitColumns
 from swingleg_pin.reference.gait import (
     DEFAULT_SPEED,
     DEFAULT_STRIDE_S,
@@ -72,6 +73,7 @@ class TrackingSetup:
         torque_limit: ``None``, ``"urdf"`` (the URDF effort limits) or N m / N.
         sharpness: the stop's r (1/rad); ``switch``: ``"smooth"`` or ``"exact"``.
         integrator: integration settings.
+        gait_columns: column names, units and signs of a gait data file.
     """
 
     case: Case = "A"
@@ -89,6 +91,7 @@ class TrackingSetup:
     sharpness: float = 1.0e6
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+    gait_columns: GaitColumns | None = None
 
     def __post_init__(self) -> None:
         if self.case not in ("A", "B"):
@@ -179,7 +182,7 @@ def run_tracking(
     setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
     start = time.perf_counter()
     plant = load_plant(setup)
-    gait = load_gait(setup.gait)
+    gait = load_gait(setup.gait, setup.gait_columns)
     stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
     reference = gait_reference(plant, gait, stride_s, setup.strides, setup.speed)
     model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
@@ -278,6 +281,7 @@ def save_run(run: TrackingRun, out_dir: str | Path) -> dict[str, Path]:
     doc = dict(run.summary)
     setup = asdict(run.setup)
     setup["integrator"] = asdict(run.setup.integrator)
+    setup["gait_columns"] = asdict(run.setup.gait_columns) if run.setup.gait_columns else None
     doc["setup"] = setup
     paths["summary"].write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
     return paths

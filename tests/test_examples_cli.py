@@ -98,3 +98,27 @@ def test_cli_track_bad_input_is_one_line(tmp_path, capsys, args, message):
         assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err and "Traceback" not in err
+
+
+def test_cli_track_reads_a_users_csv_with_named_columns(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    t = np.arange(0, 1.2, 1 / 50)
+    rows = ["t,thigh,knee"] + [
+        f"{a},{20 * np.sin(2 * np.pi * a / 1.1)},{30 + 25 * np.cos(2 * np.pi * a / 1.1)}" for a in t
+    ]
+    f = tmp_path / "lab.csv"
+    f.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "run"
+    args = ["track", "--gait", str(f), "--hip-column", "thigh", "--knee-column", "knee"]
+    args += ["--time-column", "t", "--knee-sign", "1", "--angle-unit", "deg", "--no-figures"]
+    assert main([*args, "--quiet", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["stride_s"] == pytest.approx(1.1, abs=5e-3)  # estimated from the file
+    assert s["coordinates"]["hip"]["range"] == pytest.approx(np.deg2rad(40), rel=0.02)
+    capsys.readouterr()
+    assert main(["track", "--gait", str(f), "--no-figures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no time column" in err and "columns found: t, thigh, knee" in err
