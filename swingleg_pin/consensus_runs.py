@@ -46,6 +46,7 @@ from swingleg_pin.leg import Leg
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.gait import gait_reference, normal_gait
 from swingleg_pin.simulation.simulate import IntegratorOptions, simulate
+from swingleg_pin.tables import format_table
 from swingleg_pin.validation import positive
 
 Scenario = Literal["step", "sine", "gait"]
@@ -486,7 +487,4 @@ def consensus_table(summaries: list[dict[str, object]]) -> str:
                     f"{s['peak_torque'][i]:.3g}",  # type: ignore[index]
                 )
             )
-    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+    return format_table(rows)

@@ -45,6 +45,7 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.simulation.simulate import IntegratorOptions, SimulationResult, simulate
+from swingleg_pin.tables import format_table
 from swingleg_pin.validation import finite, positive
 
 Case = Literal["A", "B"]
@@ -329,7 +330,4 @@ def metrics_table(summaries: list[dict[str, object]]) -> str:
                     engaged if j == 0 else "",
                 )
             )
-    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+    return format_table(rows)

@@ -178,13 +178,7 @@ class ComputedTorque:
         desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """Motor torque at time ``t`` (s) and state ``(q, v)``, limits applied, (nv,)."""
-        qd, vd, ad = self.reference.evaluate(t) if desired is None else desired
-        tau = pin.rnea(self._m, self._d, q, v, ad - self._kd * (v - vd) - self._kp * (q - qd))
-        if self._layers:
-            layer_tau = np.zeros(tau.shape[0])
-            for layer in self._layers:
-                layer.add_torque(q, v, layer_tau)
-            tau -= layer_tau
+        tau = self.unsaturated_torque(t, q, v, desired)
         lim = self.torque_limit
         if lim is not None and np.any(np.abs(tau) > lim):
             self.saturations += 1

@@ -238,6 +238,26 @@ def _step(
     return y_new, h * (_E @ K)
 
 
+def _on_interpolant(
+    event: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    t: float,
+    y: np.ndarray,
+    h: float,
+    Q: np.ndarray,
+) -> Callable[[float], float]:
+    """``x -> g(t + x h, y(t + x h))`` on the step's interpolant (for root finding)."""
+    scalar = getattr(event, "scalar", None)
+
+    def g_at(x: float) -> float:
+        x2 = x * x
+        ys = y + h * (Q @ np.array((x, x2, x2 * x, x2 * x2)))
+        if scalar is not None:  # an optional scalar fast path of the same function
+            return scalar(t + x * h, ys)
+        return float(event(np.array([t + x * h]), ys[None, :])[0])
+
+    return g_at
+
+
 def _find_event(
     event: Callable[[np.ndarray, np.ndarray], np.ndarray],
     direction: float,
@@ -265,14 +285,7 @@ def _find_event(
     j = int(hits[0])
     lo = 0.0 if j == 0 else float(x[j - 1])
 
-    scalar = getattr(event, "scalar", None)
-
-    def g_at(s: float) -> float:
-        s2 = s * s
-        ys = y + h * (Q @ np.array((s, s2, s2 * s, s2 * s2)))
-        if scalar is not None:  # an optional scalar fast path of the same function
-            return scalar(t + s * h, ys)
-        return float(event(np.array([t + s * h]), ys[None, :])[0])
+    g_at = _on_interpolant(event, t, y, h, Q)
 
     hi = float(x[j])
     g_lo, g_hi = g_at(lo), g_at(hi)
@@ -304,14 +317,7 @@ def _record_crossings(
     a, b = g_all[:-1], g_all[1:]
     up = (a <= 0.0) & (b > 0.0)
     down = (a > 0.0) & (b <= 0.0)
-    scalar = getattr(event, "scalar", None)
-
-    def g_at(s: float) -> float:
-        s2 = s * s
-        ys = y + h * (Q @ np.array((s, s2, s2 * s, s2 * s2)))
-        if scalar is not None:
-            return scalar(t + s * h, ys)
-        return float(event(np.array([t + s * h]), ys[None, :])[0])
+    g_at = _on_interpolant(event, t, y, h, Q)
 
     for j in np.flatnonzero(up | down):
         lo, hi = float(xs[j]), float(xs[j + 1])
