@@ -6,7 +6,7 @@ Inputs (not part of the repository; provenance in each file's header):
   normal_gait_cycle.csv  one stride of normal walking, 0..100 % of the cycle;
   subject01_walk1.csv    a measured trial with the pelvis translation.
 
-Output: swingleg_pin/reference/data/normal_gait.json, holding the Fourier
+Output: swingleg_pin/reference/normal_gait.json, holding the Fourier
 coefficients of hip and knee flexion (degrees, over the cycle fraction) and of
 the pelvis's forward and vertical oscillation (m), plus the fit errors.
 ``--check`` refits and fails if the committed file differs.
@@ -25,7 +25,7 @@ from swingleg_pin.reference import ClinicalGait, GaitColumns, read_gait_file
 from swingleg_pin.reference.gait import ANGLE_HARMONICS, PELVIS_HARMONICS
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTPUT = ROOT / "swingleg_pin" / "reference" / "data" / "normal_gait.json"
+OUTPUT = ROOT / "swingleg_pin" / "reference" / "normal_gait.json"
 
 
 def align(trial: ClinicalGait, normal: ClinicalGait, samples: int = 2000) -> float:

@@ -89,7 +89,7 @@ def test_fit_refuses_too_few_samples():
 
 
 def test_shipped_coefficients_state_their_fit_error():
-    doc = json.loads((ROOT / "swingleg_pin/reference/data/normal_gait.json").read_text())
+    doc = json.loads((ROOT / "swingleg_pin/reference/normal_gait.json").read_text())
     for name in ("hip_flexion", "knee_flexion"):
         assert doc["fit_error_deg"][name]["max"] < 0.2
         assert doc["fit_error_deg"][name]["rms"] < 0.05

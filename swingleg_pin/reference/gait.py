@@ -7,7 +7,7 @@ into a :class:`JointReference` for a given leg, stride duration and walking
 speed: desired ``q``, ``v`` and ``a`` that are analytic for all time.
 
 The default gait, :func:`normal_gait`, is shipped as coefficients in
-``reference/data/normal_gait.json``, fitted by ``scripts/fit_gait.py`` from the
+``reference/normal_gait.json``, fitted by ``scripts/fit_gait.py`` from the
 normal-gait cycle and the measured trial described there.
 """
 
@@ -136,7 +136,7 @@ def load_gait_coefficients(path: str | Path) -> ClinicalGait:
 
 def normal_gait() -> ClinicalGait:
     """The package's default reference: normal walking (see ``docs/gait.md``)."""
-    ref = resources.files("swingleg_pin.reference") / "data" / "normal_gait.json"
+    ref = resources.files("swingleg_pin.reference") / "normal_gait.json"
     with resources.as_file(ref) as path:
         return load_gait_coefficients(path)
 
