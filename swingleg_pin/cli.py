@@ -421,7 +421,10 @@ def _torque_limit(text: str) -> str | float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="swingleg", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="swingleg",
+        description="swingleg-pin: dynamics, gait tracking and consensus control of a swing leg",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     info = sub.add_parser("info", help="load legs and print their dynamics summary")
     info.add_argument(
