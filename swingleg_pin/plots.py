@@ -67,7 +67,8 @@ def tracking_figures(
 ) -> list[Path]:
     """Write the paper's tracking figures for one run; returns the files written.
 
-    Case A: Figs. 12-19 (hip and knee angle, error, velocity, torque) plus the
+    Case A: Figs. 12-19 (hip and knee angle, error, velocity, torque; torques both
+    as joint torques and as seed 000's tau1, tau2 on theta1, theta2) plus the
     desired trajectories of Figs. 6 and 9. Case B adds the hip origin: Figs.
     20-33 and 7, 8, 10.
     """
@@ -76,6 +77,8 @@ def tracking_figures(
     j = leg.joints
     th, thd = _absolute(leg, result.q, result.v)
     th_des, thd_des = _absolute(leg, result.q_des, result.v_des)
+    # seed 000's motor torques are generalized forces on the absolute angles: S^-T tau
+    tau_abs = np.linalg.solve(leg.absolute_map.matrix.T, result.tau.T).T
     t = result.t
     act = result.activations
     files: list[Path] = []
@@ -136,7 +139,15 @@ def tracking_figures(
             files += _save(fig, out / f"fig{n_vel:02d}_{name}_velocity", formats)
 
             fig, ax = plt.subplots()
-            ax.plot(t, result.tau[:, i], label="motor", **TRACKED)
+            ax.plot(t, result.tau[:, i], label="motor, joint torque", **TRACKED)
+            ax.plot(
+                t,
+                tau_abs[:, i],
+                label=f"motor, seed 000's tau{1 if name == 'hip' else 2} (on {sym})",
+                color="tab:green",
+                lw=1.0,
+                ls="-.",
+            )
             if name == "knee":
                 ax.plot(t, result.tau_layers[:, i], label="knee stop", color="tab:red", lw=1.0)
             shade_activations(ax, act)
