@@ -250,8 +250,12 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
+    import signal
+
     from swingleg_pin.visualization import LegScene, LocalViewer
 
+    # a terminated command stops its server too (the with-block below closes it)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     with LocalViewer(port=args.port) as live:
         scene = LegScene(leg, live.viewer)
         if run is not None:

@@ -13,6 +13,7 @@ import argparse
 import contextlib
 import io
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -23,6 +24,16 @@ import meshcat
 from swingleg_pin.errors import VisualizationError
 
 HOST = "127.0.0.1"
+
+
+def _die_with_parent() -> None:
+    """In the server child (Linux): get SIGTERM when the parent dies, however it dies."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: close() and atexit still stop it
+        pass
 
 
 def port_is_free(port: int, host: str = HOST) -> bool:
@@ -54,7 +65,7 @@ class LocalViewer:
         if port is not None:
             args += ["--port", str(int(port))]
         self._proc = subprocess.Popen(
-            args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+            args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_die_with_parent
         )
         zmq_url = web_url = None
         deadline = time.monotonic() + timeout
