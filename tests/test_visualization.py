@@ -207,3 +207,32 @@ def test_live_viewer_in_the_browser(tmp_path):
     assert mask.sum() > 300
     rows, cols = np.nonzero(mask)
     assert 200 < cols.mean() < 440  # the leg is framed near the centre
+
+
+@pytest.mark.parametrize("how", ["TERM", "KILL"])
+def test_killed_view_command_leaves_no_server(how):
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swingleg_pin", "view", "--leg", "fixed", "--keep-serving"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        url = next(w for w in line.split() if w.startswith("http://"))
+        port = int(url.split(":")[2].split("/")[0])
+        assert not port_is_free(port)
+        proc.send_signal(getattr(signal, f"SIG{how}"))
+        proc.wait(timeout=20)
+        for _ in range(50):  # the server child follows within moments
+            if port_is_free(port):
+                break
+            time.sleep(0.1)
+        assert port_is_free(port)
+    finally:
+        proc.kill()
+        proc.stdout.close()
+        proc.stderr.close()
