@@ -316,15 +316,11 @@ def _figures(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     formats = ("png", "svg") if args.svg else ("png",)
-    files = []
     for case in ("A", "B"):
         run = run_tracking(case=case)
-        files += tracking_figures(
-            run.plant, run.result, out / f"seed000_case_{case}", case, formats
-        )
+        tracking_figures(run.plant, run.result, out / f"seed000_case_{case}", case, formats)
     run_all(out / "studies", formats=formats)
-    doc = reproduce_seed001(out / "seed001", formats=formats)
-    _ = files, doc
+    reproduce_seed001(out / "seed001", formats=formats)
     n = len(list(out.rglob("*.png")))
     print(
         f"{n} figures ({' and '.join(formats)}) in {out}: "

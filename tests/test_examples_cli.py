@@ -122,3 +122,16 @@ def test_cli_track_reads_a_users_csv_with_named_columns(tmp_path, capsys):
     assert main(["track", "--gait", str(f), "--no-figures", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "no time column" in err and "columns found: t, thigh, knee" in err
+
+
+@pytest.mark.slow
+def test_cli_figures_gallery(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path)]) == 0
+    assert "figures (png) in" in capsys.readouterr().out
+    for sub, first in (
+        ("seed000_case_A", "fig12_hip_angle.png"),
+        ("seed000_case_B", "fig33_knee_torque.png"),
+        ("seed001", "fig07_nonlinear_step_link1.png"),
+        ("studies", "case_A_fixed_knee_error.png"),
+    ):
+        assert (tmp_path / sub / first).exists(), (sub, first)
