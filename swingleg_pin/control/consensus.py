@@ -30,8 +30,8 @@ Modes on the nonlinear leg:
     the operating torque ``tau_ref``), the deviations stay measured from the
     default point. This is section 3.1's controller with scheduled gains; the
     affine term of the linearization at the current state is dropped, so the
-    closed loop matches eq. (18) only to second order in the distance from
-    the default point.
+    closed loop matches eq. (18) only up to second- and higher-order terms in
+    the distance from the default point.
 ``exact``
     Linearize at the current state and keep the affine term: ``dy = 0`` and
     ``tau = h(q, v) - tau_layers + W (eta - y)``, where ``h`` is the torque
