@@ -53,6 +53,26 @@ def _save(fig: plt.Figure, path: Path, formats: Sequence[str]) -> list[Path]:
     return out
 
 
+def _compare(
+    t: np.ndarray,
+    desired: np.ndarray,
+    tracked: np.ndarray,
+    activations: Sequence[tuple[float, float]],
+    ylabel: str,
+    title: str,
+    path: Path,
+    formats: Sequence[str],
+) -> list[Path]:
+    """One desired-vs-tracked figure with the activation intervals shaded."""
+    fig, ax = plt.subplots()
+    ax.plot(t, desired, label="desired", **DESIRED)
+    ax.plot(t, tracked, label="tracked", **TRACKED)
+    shade_activations(ax, activations)
+    ax.set(xlabel="time (s)", ylabel=ylabel, title=title)
+    ax.legend()
+    return _save(fig, path, formats)
+
+
 def _absolute(leg: Leg, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     S, o = leg.absolute_map.matrix, leg.absolute_map.offset
     return q @ S.T + o, v @ S.T
@@ -116,13 +136,16 @@ def tracking_figures(
 
         for i, name, sym in rev:
             n_ang, n_err, n_vel, n_tau = numbers[name]
-            fig, ax = plt.subplots()
-            ax.plot(t, np.rad2deg(th_des[:, i]), label="desired", **DESIRED)
-            ax.plot(t, np.rad2deg(th[:, i]), label="tracked", **TRACKED)
-            shade_activations(ax, act)
-            ax.set(xlabel="time (s)", ylabel=f"{name} {sym} (deg)", title=f"{name} angle")
-            ax.legend()
-            files += _save(fig, out / f"fig{n_ang:02d}_{name}_angle", formats)
+            files += _compare(
+                t,
+                np.rad2deg(th_des[:, i]),
+                np.rad2deg(th[:, i]),
+                act,
+                f"{name} {sym} (deg)",
+                f"{name} angle",
+                out / f"fig{n_ang:02d}_{name}_angle",
+                formats,
+            )
 
             fig, ax = plt.subplots()
             ax.plot(t, np.rad2deg(th[:, i] - th_des[:, i]), **TRACKED)
@@ -130,13 +153,16 @@ def tracking_figures(
             ax.set(xlabel="time (s)", ylabel=f"{name} angle error (deg)", title=f"{name} error")
             files += _save(fig, out / f"fig{n_err:02d}_{name}_error", formats)
 
-            fig, ax = plt.subplots()
-            ax.plot(t, np.rad2deg(thd_des[:, i]), label="desired", **DESIRED)
-            ax.plot(t, np.rad2deg(thd[:, i]), label="tracked", **TRACKED)
-            shade_activations(ax, act)
-            ax.set(xlabel="time (s)", ylabel=f"{name} velocity (deg/s)", title=f"{name} velocity")
-            ax.legend()
-            files += _save(fig, out / f"fig{n_vel:02d}_{name}_velocity", formats)
+            files += _compare(
+                t,
+                np.rad2deg(thd_des[:, i]),
+                np.rad2deg(thd[:, i]),
+                act,
+                f"{name} velocity (deg/s)",
+                f"{name} velocity",
+                out / f"fig{n_vel:02d}_{name}_velocity",
+                formats,
+            )
 
             fig, ax = plt.subplots()
             ax.plot(t, result.tau[:, i], label="motor, joint torque", **TRACKED)
@@ -158,21 +184,26 @@ def tracking_figures(
         if case == "B":
             for i, name, sym in origin:
                 n_pos, n_vel, n_force, n_des = onumbers[name]
-                fig, ax = plt.subplots()
-                ax.plot(t, result.q_des[:, i], label="desired", **DESIRED)
-                ax.plot(t, result.q[:, i], label="tracked", **TRACKED)
-                shade_activations(ax, act)
-                ax.set(xlabel="time (s)", ylabel=f"hip origin {sym} (m)", title=f"{name} origin")
-                ax.legend()
-                files += _save(fig, out / f"fig{n_pos:02d}_origin_{sym}", formats)
-
-                fig, ax = plt.subplots()
-                ax.plot(t, result.v_des[:, i], label="desired", **DESIRED)
-                ax.plot(t, result.v[:, i], label="tracked", **TRACKED)
-                shade_activations(ax, act)
-                ax.set(xlabel="time (s)", ylabel=f"origin {sym} velocity (m/s)", title=name)
-                ax.legend()
-                files += _save(fig, out / f"fig{n_vel:02d}_origin_{sym}_velocity", formats)
+                files += _compare(
+                    t,
+                    result.q_des[:, i],
+                    result.q[:, i],
+                    act,
+                    f"hip origin {sym} (m)",
+                    f"{name} origin",
+                    out / f"fig{n_pos:02d}_origin_{sym}",
+                    formats,
+                )
+                files += _compare(
+                    t,
+                    result.v_des[:, i],
+                    result.v[:, i],
+                    act,
+                    f"origin {sym} velocity (m/s)",
+                    name,
+                    out / f"fig{n_vel:02d}_origin_{sym}_velocity",
+                    formats,
+                )
 
                 fig, ax = plt.subplots()
                 ax.plot(t, result.tau[:, i], **TRACKED)

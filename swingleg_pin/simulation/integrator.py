@@ -258,6 +258,35 @@ def _on_interpolant(
     return g_at
 
 
+def _sample_event(
+    event: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    spacing: float,
+    t: float,
+    y: np.ndarray,
+    h: float,
+    Q: np.ndarray,
+    g_old: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, g)``: step fractions ``0, ..., 1`` at most ``spacing`` apart and ``g`` there."""
+    m = max(1, math.ceil(h / spacing - 1e-9))
+    x = np.arange(1, m + 1) / m
+    g = event(t + x * h, y + h * (_powers(x) @ Q.T))
+    return np.concatenate(([0.0], x)), np.concatenate(([g_old], g))
+
+
+def _root(g_at: Callable[[float], float], lo: float, hi: float, h: float) -> float:
+    """Step fraction of the crossing in ``[lo, hi]`` (``lo`` if, re-evaluated, it is already past).
+
+    ``g`` at the bracket's start came from the previous step's interpolant; re-evaluated on
+    this one it may already lie on the far side: the crossing is then at the start.
+    """
+    g_lo, g_hi = g_at(lo), g_at(hi)
+    if g_lo == 0.0 or (g_lo > 0.0) == (g_hi > 0.0):
+        return lo
+    # 1e-13 s in time is far below any event time accuracy that matters here
+    return brentq(g_at, lo, hi, xtol=min(1e-13 / h, 1e-3), rtol=1e-15)
+
+
 def _find_event(
     event: Callable[[np.ndarray, np.ndarray], np.ndarray],
     direction: float,
@@ -269,11 +298,8 @@ def _find_event(
     g_old: float,
 ) -> tuple[float | None, float]:
     """``(time of the first wanted crossing in (t, t + h] or None, g at t + h)``."""
-    m = max(1, math.ceil(h / spacing - 1e-9))
-    x = np.arange(1, m + 1) / m
-    g = event(t + x * h, y + h * (_powers(x) @ Q.T))
-    g_all = np.concatenate(([g_old], g))
-    a, b = g_all[:-1], g_all[1:]
+    xs, g = _sample_event(event, spacing, t, y, h, Q, g_old)
+    a, b = g[:-1], g[1:]
     if direction > 0:
         hits = np.flatnonzero((a <= 0.0) & (b > 0.0))
     elif direction < 0:
@@ -283,19 +309,8 @@ def _find_event(
     if hits.size == 0:
         return None, float(g[-1])
     j = int(hits[0])
-    lo = 0.0 if j == 0 else float(x[j - 1])
-
-    g_at = _on_interpolant(event, t, y, h, Q)
-
-    hi = float(x[j])
-    g_lo, g_hi = g_at(lo), g_at(hi)
-    if g_lo == 0.0 or (g_lo > 0.0) == (g_hi > 0.0):
-        # g_old came from the previous step's interpolant; re-evaluated here it
-        # already lies on the far side: the crossing is at the bracket's start
-        return t + lo * h, float(g[-1])
-    # 1e-13 s in time is far below any event time accuracy that matters here
-    root = brentq(g_at, lo, hi, xtol=min(1e-13 / h, 1e-3), rtol=1e-15)
-    return t + root * h, float(g[-1])
+    x_root = _root(_on_interpolant(event, t, y, h, Q), float(xs[j]), float(xs[j + 1]), h)
+    return t + x_root * h, float(g[-1])
 
 
 def _record_crossings(
@@ -309,24 +324,16 @@ def _record_crossings(
     log: list[tuple[float, float]],
 ) -> float:
     """Append every crossing of ``event`` in ``(t, t + h]`` to ``log``; return g at the end."""
-    m = max(1, math.ceil(h / spacing - 1e-9))
-    x = np.arange(1, m + 1) / m
-    g = event(t + x * h, y + h * (_powers(x) @ Q.T))
-    g_all = np.concatenate(([g_old], g))
-    xs = np.concatenate(([0.0], x))
-    a, b = g_all[:-1], g_all[1:]
+    xs, g = _sample_event(event, spacing, t, y, h, Q, g_old)
+    a, b = g[:-1], g[1:]
     up = (a <= 0.0) & (b > 0.0)
     down = (a > 0.0) & (b <= 0.0)
-    g_at = _on_interpolant(event, t, y, h, Q)
-
-    for j in np.flatnonzero(up | down):
-        lo, hi = float(xs[j]), float(xs[j + 1])
-        g_lo, g_hi = g_at(lo), g_at(hi)
-        if (g_lo > 0.0) != (g_hi > 0.0):
-            x_root = brentq(g_at, lo, hi, xtol=min(1e-13 / h, 1e-3), rtol=1e-15)
-        else:
-            x_root = lo
-        log.append((t + x_root * h, 1.0 if up[j] else -1.0))
+    crossings = np.flatnonzero(up | down)
+    if crossings.size:
+        g_at = _on_interpolant(event, t, y, h, Q)
+        for j in crossings:
+            x_root = _root(g_at, float(xs[j]), float(xs[j + 1]), h)
+            log.append((t + x_root * h, 1.0 if up[j] else -1.0))
     return float(g[-1])
 
 
