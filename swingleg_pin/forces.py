@@ -28,6 +28,9 @@ from swingleg_pin.validation import finite, non_negative, positive
 
 Switch = Literal["smooth", "exact"]
 
+#: Non-zero Jacobian entries of a layer, each ``(i, j, d tau_i/d q_j, d tau_i/d v_j)``.
+JacobianEntries = tuple[tuple[int, int, float, float], ...]
+
 
 def logistic_array(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Logistic ``s = 1 / (1 + exp(-z))`` and ``s (1 - s)``, elementwise.
@@ -40,6 +43,12 @@ def logistic_array(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d = 1.0 + e
     s = np.where(z >= 0.0, 1.0 / d, e / d)
     return s, e / (d * d)
+
+
+def _set_constants(layer: object, **values: object) -> None:
+    """Store a frozen layer's precomputed hot-path constants."""
+    for name, value in values.items():
+        object.__setattr__(layer, name, value)
 
 
 class ForceLayer(ABC):
@@ -56,51 +65,29 @@ class ForceLayer(ABC):
     def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(d tau/dq, d tau/dv)``, each of shape (nv, nv)."""
 
-    def subtract_jacobians(
-        self, q: np.ndarray, v: np.ndarray, out_q: np.ndarray, out_v: np.ndarray
-    ) -> None:
-        """``out_q -= d tau/dq`` and ``out_v -= d tau/dv`` in place (sparse layers override)."""
-        jq, jv = self.jacobians(q, v)
-        out_q -= jq
-        out_v -= jv
-
     def torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The layer's generalized force at ``(q, v)``, shape (nv,)."""
         out = np.zeros(v.shape[0])
         self.add_torque(q, v, out)
         return out
 
-    def add_derivatives(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        minv: np.ndarray,
-        ddq_dq: np.ndarray,
-        ddq_dv: np.ndarray,
-    ) -> None:
-        """Add ``M^-1 d tau/dq`` to ``ddq_dq`` and ``M^-1 d tau/dv`` to ``ddq_dv``.
+    def add_torque_and_linearize(
+        self, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> JacobianEntries:
+        """Add the torque to ``out`` and return the Jacobians' non-zero entries.
 
-        Subclasses with sparse Jacobians override this for speed.
-        """
-        jq, jv = self.jacobians(q, v)
-        ddq_dq += minv @ jq
-        ddq_dv += minv @ jv
-
-    def add_torque_and_linearize(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> object:
-        """Add the torque to ``out`` and return what :meth:`apply_linearization` needs.
-
-        Lets a layer evaluate its torque and Jacobians in one pass; the default
-        simply defers to :meth:`add_torque` and :meth:`add_derivatives`.
+        Each entry is ``(i, j, d tau_i/d q_j, d tau_i/d v_j)``; entries not
+        listed are zero. One pass for the hot paths (forward-dynamics
+        derivatives, consensus gains). The default goes through the dense
+        :meth:`jacobians`; sparse layers override it.
         """
         self.add_torque(q, v, out)
-        return (q, v)
-
-    def apply_linearization(
-        self, token: object, minv: np.ndarray, ddq_dq: np.ndarray, ddq_dv: np.ndarray
-    ) -> None:
-        """Add ``M^-1`` times the Jacobians recorded in ``token`` (see above)."""
-        q, v = token  # type: ignore[misc]
-        self.add_derivatives(q, v, minv, ddq_dq, ddq_dv)
+        jq, jv = self.jacobians(q, v)
+        rows, cols = np.nonzero((jq != 0.0) | (jv != 0.0))
+        return tuple(
+            (i, j, float(jq[i, j]), float(jv[i, j]))
+            for i, j in zip(rows.tolist(), cols.tolist(), strict=True)
+        )
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Energy stored by the layer's conservative part (J); 0 if none."""
@@ -171,7 +158,7 @@ def self_impact_torque(
     return lin * u1 * u2
 
 
-@dataclass
+@dataclass(frozen=True)
 class KneeStop(ForceLayer):
     """Knee self-impact constraint as a joint-space layer.
 
@@ -201,12 +188,23 @@ class KneeStop(ForceLayer):
             )
         finite(self.stop_position, "knee stop position (rad)")
         p = self.params
-        # constants of the hot path (params is frozen)
-        self._k, self._c = p.stiffness, p.damping
-        self._r, self._rf = p.sharpness, p.r_force
-        self._exact = p.switch == "exact"
-        # below this penetration both switches are exactly 0 in double precision
-        self._cutoff = -400.0 / self._r
+        k, c, r, rf = p.stiffness, p.damping, p.sharpness, p.r_force
+        _set_constants(
+            self,
+            _k=k,
+            _c=c,
+            _r=r,
+            _rf=rf,
+            _exact=p.switch == "exact",
+            # at or below this penetration the stop is off (exact switch: delta <= 0;
+            # smooth: both switches are exactly 0 in double precision)
+            _cutoff=0.0 if p.switch == "exact" else -400.0 / r,
+            # above these, tanh(r delta) and tanh(r_force lin) are exactly 1.0 ...
+            _saturated=20.0 / r,
+            _saturated_force=20.0 / rf,
+            # ... and the Jacobian entry is d tau_i/d q_i = -k, d tau_i/d v_i = -c
+            _linear_entries=((self.index, self.index, -k, -c),),
+        )
 
     def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
         """``(delta, delta_dot)``: how far (rad) and how fast past the stop."""
@@ -275,48 +273,34 @@ class KneeStop(ForceLayer):
         jv[self.index, self.index] = -df_ddd
         return jq, jv
 
-    def subtract_jacobians(
-        self, q: np.ndarray, v: np.ndarray, out_q: np.ndarray, out_v: np.ndarray
-    ) -> None:
+    def add_torque_and_linearize(
+        self, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> JacobianEntries:
+        # A hot path (forward-dynamics derivatives, consensus gains): _evaluate
+        # inlined. tau_i = -s F(s (q_i - q0), s v_i), so d tau_i/d q_i = -dF/d delta
+        # and d tau_i/d v_i = -dF/d delta_dot: one diagonal entry, or none.
         s = self.direction
         i = self.index
-        _, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
-        if df_dd != 0.0 or df_ddd != 0.0:  # d tau_i/dq_i = -dF/d delta, likewise for v
-            out_q[i, i] = out_q.item(i, i) + df_dd
-            out_v[i, i] = out_v.item(i, i) + df_ddd
-
-    def add_derivatives(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        minv: np.ndarray,
-        ddq_dq: np.ndarray,
-        ddq_dv: np.ndarray,
-    ) -> None:
-        s = self.direction
-        i = self.index
-        _, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
-        self.apply_linearization((df_dd, df_ddd), minv, ddq_dq, ddq_dv)
-
-    def add_torque_and_linearize(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> object:
-        s = self.direction
-        i = self.index
-        f, df_dd, df_ddd = self._evaluate(s * (q.item(i) - self.stop_position), s * v.item(i))
-        if f != 0.0:
-            out[i] = out.item(i) - s * f
-        return (df_dd, df_ddd)
-
-    def apply_linearization(
-        self, token: object, minv: np.ndarray, ddq_dq: np.ndarray, ddq_dv: np.ndarray
-    ) -> None:
-        # d tau_i/dq_i = -dF/d delta, d tau_i/dv_i = -dF/d delta_dot: column i only
-        df_dd, df_ddd = token  # type: ignore[misc]
-        if df_dd == 0.0 and df_ddd == 0.0:
-            return
-        i = self.index
-        for r, m in enumerate(minv[:, i].tolist()):
-            ddq_dq[r, i] = ddq_dq.item(r, i) - df_dd * m
-            ddq_dv[r, i] = ddq_dv.item(r, i) - df_ddd * m
+        delta = s * (q.item(i) - self.stop_position)
+        if delta <= self._cutoff:  # clear of the stop: no torque, no Jacobian
+            return ()
+        k, c = self._k, self._c
+        lin = k * delta + c * s * v.item(i)
+        if self._exact or (delta > self._saturated and lin > self._saturated_force):
+            # exact switch, or both logistic switches equal to 1 in double precision
+            if lin <= 0.0:
+                return ()
+            out[i] = out.item(i) - s * lin
+            return self._linear_entries
+        t1 = math.tanh(self._r * delta)
+        t2 = math.tanh(self._rf * lin)
+        u1 = 0.5 + 0.5 * t1
+        u2 = 0.5 + 0.5 * t2
+        u = u1 * u2
+        out[i] = out.item(i) - s * (lin * u1 * u2)  # as in _force, to the last bit
+        g = lin * u1 * self._rf * 0.5 * (1.0 - t2 * t2)  # d(lin u1 u2)/d lin - u
+        df_dd = k * u + lin * self._r * 0.5 * (1.0 - t1 * t1) * u2 + g * k
+        return ((i, i, -df_dd, -(c * u + g * c)),)
 
     def dissipated_power(self, q: np.ndarray, v: np.ndarray) -> float:
         """Power the stop removes from the leg beyond its spring's storage (W), >= 0.
@@ -364,7 +348,7 @@ class KneeStop(ForceLayer):
         return exact + value
 
 
-@dataclass
+@dataclass(frozen=True)
 class ViscousDamping(ForceLayer):
     """Linear viscous joint damping ``tau_i = -b_i v_i``.
 
@@ -383,10 +367,19 @@ class ViscousDamping(ForceLayer):
                 f"joint damping needs one coefficient per index: "
                 f"{len(self.indices)} indices, {len(self.coefficients)} coefficients"
             )
+        if len(set(self.indices)) != len(self.indices):
+            raise InvalidParameterError(f"joint damping indices repeat: {self.indices}")
         for i, b in zip(self.indices, self.coefficients, strict=True):
             non_negative(b, f"joint damping coefficient of coordinate {i}")
-        self._idx = np.asarray(self.indices, dtype=int)
-        self._b = np.asarray(self.coefficients, dtype=float)
+        _set_constants(
+            self,
+            _idx=np.asarray(self.indices, dtype=int),
+            _b=np.asarray(self.coefficients, dtype=float),
+            _entries=tuple(
+                (int(i), int(i), 0.0, -float(b))
+                for i, b in zip(self.indices, self.coefficients, strict=True)
+            ),
+        )
 
     def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         out[self._idx] -= self._b * v[self._idx]
@@ -397,12 +390,8 @@ class ViscousDamping(ForceLayer):
         jv[self._idx, self._idx] = -self._b
         return np.zeros((nv, nv)), jv
 
-    def add_derivatives(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        minv: np.ndarray,
-        ddq_dq: np.ndarray,
-        ddq_dv: np.ndarray,
-    ) -> None:
-        ddq_dv[:, self._idx] -= minv[:, self._idx] * self._b
+    def add_torque_and_linearize(
+        self, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> JacobianEntries:
+        self.add_torque(q, v, out)
+        return self._entries

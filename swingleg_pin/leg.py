@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import InvalidStateError
-from swingleg_pin.forces import ForceLayer, KneeStop
+from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop
 from swingleg_pin.validation import as_vector, require_finite
 
 
@@ -55,6 +55,10 @@ class ForwardDynamicsDerivatives(NamedTuple):
     da_dtau: np.ndarray
 
 
+_make_tuple = tuple.__new__
+_aba_derivatives = pin.computeABADerivatives
+
+
 @dataclass
 class Leg:
     """A leg model with its force layers.
@@ -85,8 +89,20 @@ class Leg:
         # (but references into data from computeABADerivatives). Whether crba
         # fills the lower triangle depends on the version: find out once.
         self._lower = np.tril_indices(self.model.nv, -1)
-        probe = pin.crba(self.model, self.data, pin.randomConfiguration(self.model))
+        q = pin.randomConfiguration(self.model)
+        probe = pin.crba(self.model, self.data, q)
         self._crba_full = bool(np.array_equal(probe, probe.T))
+        # and whether computeABADerivatives' M^-1 is exactly symmetric
+        ones = np.ones(self.model.nv)
+        minv = pin.computeABADerivatives(self.model, self.data, q, ones, ones)[2]
+        self._minv_symmetric = bool(np.array_equal(minv, minv.T))
+
+    def __setattr__(self, name: str, value: object) -> None:
+        object.__setattr__(self, name, value)
+        if name == "data":
+            # a view of Pinocchio's acceleration work space (data.ddq), kept in step
+            # with `data`; the view does not keep its Data alive, the Leg does
+            object.__setattr__(self, "_accel", value.ddq)  # type: ignore[attr-defined]
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -218,6 +234,15 @@ class Leg:
     # when that fails are the inputs validated (and then errors name them).
     _FAST_PATH_ERRORS = (AttributeError, TypeError, ValueError, IndexError, RuntimeError)
 
+    def _checked_inputs(
+        self, q: object, v: object, tau: object
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Validated ``(q, v, tau)``; re-raises the pending error if they were valid already."""
+        checked = self._q(q), self._v(v), self._v(tau, "torque tau")
+        if checked[0] is q and checked[1] is v and checked[2] is tau:
+            raise  # noqa: PLE0704 - the inputs were fine: a genuine error, not bad input
+        return checked
+
     def forward_dynamics(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool = True
     ) -> np.ndarray:
@@ -231,8 +256,7 @@ class Leg:
                 total = tau
             a = pin.aba(self.model, self.data, q, v, total)  # a fresh array
         except self._FAST_PATH_ERRORS:
-            q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
-            return self.forward_dynamics(q, v, tau, layers)
+            return self.forward_dynamics(*self._checked_inputs(q, v, tau), layers)
         if not math.isfinite(a.dot(a)):
             self._raise_non_finite(a, {"q": q, "v": v, "tau": tau})
         return a
@@ -247,26 +271,32 @@ class Leg:
         body, evaluated at the total torque). Returns new arrays.
         """
         try:
-            return self._derivatives(q, v, tau, layers)
+            active = self.layers if layers else ()
+            total = tau.copy()
+            entries: JacobianEntries = ()
+            if len(active) == 1:  # the usual case: the knee stop alone
+                entries = active[0].add_torque_and_linearize(q, v, total)
+            else:
+                for layer in active:
+                    entries += layer.add_torque_and_linearize(q, v, total)
+            dq, dv, minv = _aba_derivatives(self.model, self.data, q, v, total)
+            # computeABADerivatives returns views of `data`: copy before touching them
+            dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
+            # (M^-1 J)[:, j] = sum_i M^-1[:, i] J[i, j]; M^-1[:, i] = M^-1[i] (symmetric)
+            for i, j, jq, jv in entries:
+                r = 0  # (a counter is faster than enumerate here)
+                for m in (minv[i] if self._minv_symmetric else minv[:, i]).tolist():
+                    dq[r, j] = dq.item(r, j) + jq * m
+                    dv[r, j] = dv.item(r, j) + jv * m
+                    r += 1  # noqa: SIM113
         except self._FAST_PATH_ERRORS:
-            q, v, tau = self._q(q), self._v(v), self._v(tau, "torque tau")
-            return self._derivatives(q, v, tau, layers)
-
-    def _derivatives(
-        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, layers: bool
-    ) -> ForwardDynamicsDerivatives:
-        active = self.layers if layers else ()
-        total = tau.copy()
-        tokens = [layer.add_torque_and_linearize(q, v, total) for layer in active]
-        dq, dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, total)
-        # computeABADerivatives returns views of `data`: copy before touching them
-        dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
-        for layer, token in zip(active, tokens, strict=True):
-            layer.apply_linearization(token, minv, dq, dv)
-        flat = dq.ravel()
-        if not math.isfinite(flat.dot(flat)):
+            return self.forward_dynamics_derivatives(*self._checked_inputs(q, v, tau), layers)
+        # A non-finite q, v or tau makes the acceleration that Pinocchio computed
+        # on the way (data.ddq) non-finite: checking it is cheaper than the result.
+        if not math.isfinite(sum(self._accel.tolist())):
             self._raise_non_finite(dq, {"q": q, "v": v, "tau": tau})
-        return ForwardDynamicsDerivatives(dq, dv, minv)
+        # the named tuple without its Python-level __new__ (a hot path)
+        return _make_tuple(ForwardDynamicsDerivatives, (dq, dv, minv))
 
     # ----------------------------------------------------------------- energy
     def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:

@@ -7,6 +7,7 @@ import pytest
 from conftest import random_states
 
 import swingleg_pin as sl
+from swingleg_pin.forces import ForceLayer
 
 
 def _fd(leg, q, v, tau, h=1e-6):
@@ -61,3 +62,48 @@ def test_stop_contributes_when_engaged():
     np.testing.assert_allclose(full.da_dq - bare.da_dq, full.da_dtau @ jq, atol=1e-12)
     np.testing.assert_allclose(full.da_dv - bare.da_dv, full.da_dtau @ jv, atol=1e-12)
     assert jq[1, 1] == pytest.approx(-42.0) and jv[1, 1] == pytest.approx(-2.4)
+
+
+class _Coupling(ForceLayer):
+    """A user layer with off-diagonal, state-dependent Jacobians (hip-knee spring)."""
+
+    def add_torque(self, q, v, out):
+        out[0] += -3.0 * np.sin(q[1]) - 0.4 * v[1] * v[0]
+        out[1] += 1.5 * q[0] * q[1]
+
+    def jacobians(self, q, v):
+        jq = np.array([[0.0, -3.0 * np.cos(q[1])], [1.5 * q[1], 1.5 * q[0]]])
+        jv = np.array([[-0.4 * v[1], -0.4 * v[0]], [0.0, 0.0]])
+        return jq, jv
+
+
+def test_user_layer_with_off_diagonal_jacobians(rng):
+    """Several layers, one of them dense and coupled: still exact against finite differences."""
+    leg = sl.load_leg("fixed", r=20.0, joint_damping=[0.1, 0.2])
+    leg.layers.append(_Coupling())
+    for q, v, _ in random_states(rng, leg.nv, n=30, spread=0.6):
+        tau = rng.uniform(-2, 2, leg.nv)
+        d = leg.forward_dynamics_derivatives(q, v, tau)
+        fq, fv, _ = _fd(leg, q, v, tau)
+        np.testing.assert_allclose(d.da_dq, fq, atol=2e-6 * (1.0 + np.abs(fq).max()))
+        np.testing.assert_allclose(d.da_dv, fv, atol=2e-6 * (1.0 + np.abs(fv).max()))
+
+
+def test_results_are_new_arrays():
+    """A second call does not overwrite the first call's result (Pinocchio's are views)."""
+    leg = sl.load_leg("fixed")
+    q, v = np.array([0.2, 0.01]), np.array([0.0, 0.3])
+    first = leg.forward_dynamics_derivatives(q, v, np.zeros(2))
+    kept = [a.copy() for a in first]
+    leg.forward_dynamics_derivatives(-q, -v, np.ones(2))
+    for a, b in zip(first, kept, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_non_finite_input_is_named():
+    leg = sl.load_leg("fixed")
+    for which, label in ((0, "configuration q"), (1, "velocity v"), (2, "torque tau")):
+        args = [np.zeros(2), np.zeros(2), np.zeros(2)]
+        args[which][0] = np.nan if which != 1 else np.inf
+        with pytest.raises(sl.InvalidStateError, match=label):
+            leg.forward_dynamics_derivatives(*args)

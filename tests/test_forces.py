@@ -9,7 +9,13 @@ import pytest
 import reference as ref
 
 import swingleg_pin as sl
-from swingleg_pin.forces import KneeStop, SelfImpactParameters, ViscousDamping, logistic_array
+from swingleg_pin.forces import (
+    ForceLayer,
+    KneeStop,
+    SelfImpactParameters,
+    ViscousDamping,
+    logistic_array,
+)
 
 
 def test_logistic_safe_for_any_sharpness():
@@ -151,19 +157,53 @@ def test_bad_layer_parameters():
         sl.load_leg("fixed", k=-3.0)
 
 
-def test_subtract_jacobians_matches_the_dense_jacobians(rng):
-    from swingleg_pin.forces import KneeStop, ViscousDamping
+def _dense(entries, n):
+    jq, jv = np.zeros((n, n)), np.zeros((n, n))
+    for i, j, a, b in entries:
+        jq[i, j] += a
+        jv[i, j] += b
+    return jq, jv
 
-    layers = [
+
+@pytest.mark.parametrize(
+    "layer",
+    [
         KneeStop(index=1, direction=-1.0, stop_position=0.05),
+        KneeStop(index=1, params=SelfImpactParameters(sharpness=30.0, force_sharpness=5.0)),
+        KneeStop(index=0, params=SelfImpactParameters(switch="exact")),
         ViscousDamping((0, 1), (0.3, 0.7)),
-    ]
-    for layer in layers:
-        for _ in range(20):
-            q = np.array([0.1, 0.05 + rng.uniform(-0.02, 0.02)])
-            v = rng.uniform(-1, 1, 2)
-            jq, jv = layer.jacobians(q, v)
-            out_q, out_v = np.ones((2, 2)), np.ones((2, 2))
-            layer.subtract_jacobians(q, v, out_q, out_v)
-            np.testing.assert_allclose(out_q, 1.0 - jq, atol=1e-12)
-            np.testing.assert_allclose(out_v, 1.0 - jv, atol=1e-12)
+    ],
+    ids=["smooth-r1e6", "smooth-r30", "exact", "damping"],
+)
+def test_jacobian_entries_and_torque_match_the_dense_layer(layer, rng):
+    """The one-pass hot path equals add_torque + jacobians, saturated, smooth and off."""
+    for _ in range(200):
+        q = np.array([0.1, 0.05]) + rng.choice([1e-3, 1e-5, 0.05]) * rng.uniform(-1, 1, 2)
+        v = rng.uniform(-1, 1, 2)
+        out = np.array([0.3, -0.2])
+        entries = layer.add_torque_and_linearize(q, v, out)
+        expected = np.array([0.3, -0.2])
+        layer.add_torque(q, v, expected)
+        np.testing.assert_array_equal(out, expected)
+        jq, jv = _dense(entries, 2)
+        ref_q, ref_v = layer.jacobians(q, v)
+        np.testing.assert_allclose(jq, ref_q, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(jv, ref_v, rtol=1e-13, atol=1e-13)
+
+
+def test_default_entries_come_from_the_dense_jacobians():
+    """A layer that only implements the abstract methods gets correct entries."""
+
+    class Coupling(ForceLayer):
+        def add_torque(self, q, v, out):
+            out[0] += 2.0 * q[1] - 0.5 * v[1]
+
+        def jacobians(self, q, v):
+            jq, jv = np.zeros((2, 2)), np.zeros((2, 2))
+            jq[0, 1], jv[0, 1] = 2.0, -0.5
+            return jq, jv
+
+    out = np.zeros(2)
+    entries = Coupling().add_torque_and_linearize(np.array([0.0, 1.0]), np.array([0.0, 2.0]), out)
+    assert entries == ((0, 1, 2.0, -0.5),)
+    np.testing.assert_array_equal(out, [1.0, 0.0])

@@ -57,6 +57,36 @@ from swingleg_pin.leg import Leg
 from swingleg_pin.validation import positive
 
 Mode = Literal["linear", "relinearize", "exact"]
+_aba = pin.aba
+_aba_derivatives = pin.computeABADerivatives
+_crba = pin.crba
+_rnea_derivatives = pin.computeRNEADerivatives
+
+
+def _rnea_derivatives_left_by_aba(
+    model: pin.Model, data: pin.Data, trials: int = 3
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Views of ``data.dtau_dq``, ``data.dtau_dv`` if ``computeABADerivatives`` fills them.
+
+    Pinocchio computes the ABA derivatives through the RNEA derivatives at the
+    acceleration it found, ``a = FD(q, v, tau)``, and (in the versions we
+    tested) leaves them in ``data``. Not part of its documented API, so this
+    is checked at random states against ``computeRNEADerivatives``; None if it
+    does not hold. The views stay valid as long as ``data`` lives.
+    """
+    rng = np.random.default_rng(12345)
+    check = model.createData()
+    for _ in range(trials):
+        q = pin.randomConfiguration(model)
+        v, tau = rng.standard_normal(model.nv), rng.standard_normal(model.nv)
+        pin.computeABADerivatives(model, data, q, v, tau)
+        ref_q, ref_v, _ = pin.computeRNEADerivatives(model, check, q, v, data.ddq.copy())
+        for got, ref in ((data.dtau_dq, ref_q), (data.dtau_dv, ref_v)):
+            if not np.allclose(got, ref, rtol=1e-9, atol=1e-9 * (1.0 + np.abs(ref).max())):
+                return None
+    return data.dtau_dq, data.dtau_dv
+
+
 Target = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
 
@@ -213,14 +243,24 @@ class ConsensusController:
         self._tau_applied = self.tau_ref.copy()  # operating torque of the next linearization
         self.y_ref = np.concatenate((self.agents.positions(q_ref), np.zeros(n)))
         T = self.agents.T
-        self._Ti = np.linalg.inv(T)
-        # constant parts of the gains: B_v^-1 = M T^-1, so W = M T^-1 [F, alpha F]
-        self._TiF = self._Ti @ np.hstack((self.F, self.alpha * self.F))
+        Ti = np.linalg.inv(T)
         self._m, self._d = self.leg.model, self.leg.model.createData()
-        self._identity = bool(np.array_equal(T, np.eye(n)))
-        self._Ti2 = np.kron(np.eye(2), self._Ti)  # blockdiag(T^-1, T^-1)
+        # [K | W] = [M | dRNEA/dq - J_q | dRNEA/dv - J_v] @ G (see gain_matrix)
+        TiF = Ti @ self.F
+        Z = np.zeros((n, n))
+        self._G = np.block(
+            [
+                [TiF, self.alpha * TiF, TiF, self.alpha * TiF],
+                [-Ti, Z, Z, Z],
+                [Z, -Ti, Z, Z],
+            ]
+        )
+        self._W_of_M = np.hstack((TiF, self.alpha * TiF))  # W = M T^-1 [F, alpha F]
+        self._n = n
+        self._dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
         probe = pin.computeRNEADerivatives(self._m, self._d, q_ref + 0.1, np.ones(n), np.ones(n))[2]
-        self._rnea_m_full = bool(np.array_equal(probe, probe.T))
+        crba = pin.crba(self._m, self._d, q_ref + 0.1)
+        self._m_full = bool(np.array_equal(probe, probe.T) and np.array_equal(crba, crba.T))
         if self.torque_limit is not None:
             self.torque_limit = np.broadcast_to(
                 np.asarray(self.torque_limit, dtype=float), (n,)
@@ -229,36 +269,58 @@ class ConsensusController:
         lin = linearize(self.leg, q_ref, np.zeros(n), self.tau_ref, self.agents)
         solve_gains(lin.A, lin.B, self.F, self.alpha, self.agents.names)
 
-    def gains(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(K, W)`` at ``(q, v, tau)``, each (n, 2n): the per-step gain computation.
+    def gain_matrix(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """``[K | W]`` at ``(q, v, tau)``, (n, 4n): the per-step gain computation.
 
-        Uses ``M da/dq = -d RNEA/dq`` (at the acceleration ``a = FD(q, v, tau)``):
-        ``K = [-(d RNEA/dq + d tau_layers/dq) T^-1 + M T^-1 F,
-        -(d RNEA/dv + d tau_layers/dv) T^-1 + alpha M T^-1 F]``, ``W = M T^-1 [F, alpha F]``,
-        one ABA, one RNEA-derivative call and the layers' Jacobians.
+        With ``M da/dq = -d RNEA/dq + d tau_layers/dq`` (RNEA derivatives at the
+        acceleration ``a = FD(q, v, tau)``, likewise for ``v``) and
+        ``B_v^-1 = M T^-1``, the solution of ``A - B K = H``, ``B W = Q`` is
+
+            K = [(d tau_layers/dq - d RNEA/dq) T^-1 + M T^-1 F,
+                 (d tau_layers/dv - d RNEA/dv) T^-1 + alpha M T^-1 F],
+            W = [M T^-1 F, alpha M T^-1 F],
+
+        that is ``[K | W] = [M | dRNEA/dq - J_q | dRNEA/dv - J_v] @ G`` with a
+        constant ``G``: one ABA-derivative call (which leaves the RNEA
+        derivatives in Pinocchio's data, see :func:`_rnea_derivatives_left_by_aba`;
+        otherwise one ABA and one RNEA-derivative call), one CRBA, the layers'
+        Jacobian entries and one matrix product.
         """
         m, d = self._m, self._d
         layers = self.leg.layers
         if layers:
             total = tau.copy()
-            for layer in layers:
-                layer.add_torque(q, v, total)
+            if len(layers) == 1:
+                entries = layers[0].add_torque_and_linearize(q, v, total)
+            else:
+                entries = ()
+                for layer in layers:
+                    entries += layer.add_torque_and_linearize(q, v, total)
         else:
-            total = tau
-        a = pin.aba(m, d, q, v, total)
-        dq, dv, M = pin.computeRNEADerivatives(m, d, q, v, a)
-        if not self._rnea_m_full:
-            M = np.triu(M) + np.triu(M, 1).T
-        W = M @ self._TiF
-        both = np.concatenate((dq, dv), axis=1)  # a new array: Pinocchio's stay untouched
-        if layers:
-            n = q.shape[0]
-            bq, bv = both[:, :n], both[:, n:]
-            for layer in layers:
-                layer.subtract_jacobians(q, v, bq, bv)
-        K = W - (both if self._identity else both @ self._Ti2)
+            total, entries = tau, ()
+        if self._dtau_views is not None and self._m_full:
+            # one ABA-derivative call leaves d RNEA/dq, d RNEA/dv at a = FD(q, v, tau)
+            # in data (probed in __post_init__); CRBA gives M
+            _aba_derivatives(m, d, q, v, total)
+            dq, dv = self._dtau_views
+            M = _crba(m, d, q)
+        else:
+            dq, dv, M = _rnea_derivatives(m, d, q, v, _aba(m, d, q, v, total))
+            if not self._m_full:
+                M = np.triu(M) + np.triu(M, 1).T
+        X = np.concatenate((M, dq, dv), axis=1)  # a new array: Pinocchio's stay untouched
+        n = self._n
+        for i, j, jq, jv in entries:
+            X[i, n + j] = X.item(i, n + j) - jq
+            X[i, 2 * n + j] = X.item(i, 2 * n + j) - jv
         self.gain_updates += 1
-        return K, W
+        return X.dot(self._G)  # (ndarray.dot is faster than @ at these sizes)
+
+    def gains(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, W)`` at ``(q, v, tau)``, each (n, 2n) (see :meth:`gain_matrix`)."""
+        KW = self.gain_matrix(q, v, tau)
+        n = q.shape[0]
+        return KW[:, : 2 * n], KW[:, 2 * n :]
 
     def agent_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``y = [x; x_dot]`` in agent coordinates, (2n,)."""
@@ -272,12 +334,15 @@ class ConsensusController:
         eta = np.concatenate((delta, gamma))
         y = self.agent_state(q, v)
         if self.mode == "relinearize":
-            K, W = self.gains(q, v, self._tau_applied)
-            tau = self.tau_ref - K @ (y - self.y_ref) + W @ (eta - self.y_ref)
+            # tau = tau_ref - K dy + W d_eta = tau_ref + [K | W] [-dy; d_eta]
+            KW = self.gain_matrix(q, v, self._tau_applied)
+            tau = self.tau_ref + KW.dot(np.concatenate((self.y_ref - y, eta - self.y_ref)))
         else:
-            K, W = self.gains(q, v, self.tau_ref)  # K unused: dy = 0 at the current state
-            h = pin.rnea(self._m, self._d, q, v, np.zeros_like(v))
-            tau = h - self.leg.layer_torque(q, v) + W @ (eta - y)
+            # dy = 0 at the current state: no K, and W = M T^-1 [F, alpha F]
+            W = self.leg.mass_matrix(q) @ self._W_of_M
+            self.gain_updates += 1
+            h = self.leg.nonlinear_effects(q, v)  # C v + G - tau_layers
+            tau = h + W @ (eta - y)
         lim = self.torque_limit
         if lim is not None and np.any(np.abs(tau) > lim):
             self.saturations += 1
