@@ -261,6 +261,9 @@ class ConsensusController:
         probe = pin.computeRNEADerivatives(self._m, self._d, q_ref + 0.1, np.ones(n), np.ones(n))[2]
         crba = pin.crba(self._m, self._d, q_ref + 0.1)
         self._m_full = bool(np.array_equal(probe, probe.T) and np.array_equal(crba, crba.T))
+        self._one_call = self._dtau_views is not None and self._m_full
+        self._X = np.zeros((n, 3 * n))
+        self._X_blocks = (self._X[:, :n], self._X[:, n : 2 * n], self._X[:, 2 * n :])
         if self.torque_limit is not None:
             self.torque_limit = np.broadcast_to(
                 np.asarray(self.torque_limit, dtype=float), (n,)
@@ -298,22 +301,21 @@ class ConsensusController:
                     entries += layer.add_torque_and_linearize(q, v, total)
         else:
             total, entries = tau, ()
-        if self._dtau_views is not None and self._m_full:
+        X = self._X  # work space [M | dRNEA/dq | dRNEA/dv], (n, 3n)
+        X_M, X_q, X_v = self._X_blocks
+        if self._one_call:
             # one ABA-derivative call leaves d RNEA/dq, d RNEA/dv at a = FD(q, v, tau)
             # in data (probed in __post_init__); CRBA gives M
             _aba_derivatives(m, d, q, v, total)
-            dq, dv = self._dtau_views
-            M = _crba(m, d, q)
+            X_q[...], X_v[...] = self._dtau_views
+            X_M[...] = _crba(m, d, q)
         else:
-            dq, dv, M = _rnea_derivatives(m, d, q, v, _aba(m, d, q, v, total))
+            X_q[...], X_v[...], X_M[...] = _rnea_derivatives(m, d, q, v, _aba(m, d, q, v, total))
             if not self._m_full:
-                M = np.triu(M) + np.triu(M, 1).T
-        X = np.concatenate((M, dq, dv), axis=1)  # a new array: Pinocchio's stay untouched
-        n = self._n
-        for i, j, jq, jv in entries:
-            X[i, n + j] = X.item(i, n + j) - jq
-            X[i, 2 * n + j] = X.item(i, 2 * n + j) - jv
-        self.gain_updates += 1
+                X_M[...] = np.triu(X_M) + np.triu(X_M, 1).T
+        for i, j, jq, jv in entries:  # dRNEA/dq - J_q, dRNEA/dv - J_v
+            X_q[i, j] = X_q.item(i, j) - jq
+            X_v[i, j] = X_v.item(i, j) - jv
         return X.dot(self._G)  # (ndarray.dot is faster than @ at these sizes)
 
     def gains(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -336,6 +338,7 @@ class ConsensusController:
         if self.mode == "relinearize":
             # tau = tau_ref - K dy + W d_eta = tau_ref + [K | W] [-dy; d_eta]
             KW = self.gain_matrix(q, v, self._tau_applied)
+            self.gain_updates += 1
             tau = self.tau_ref + KW.dot(np.concatenate((self.y_ref - y, eta - self.y_ref)))
         else:
             # dy = 0 at the current state: no K, and W = M T^-1 [F, alpha F]
