@@ -115,8 +115,8 @@ TARGET = 3.0
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--number", type=int, default=20000)
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--number", type=int, default=2000, help="calls per timing window")
+    parser.add_argument("--repeat", type=int, default=50, help="windows; the best counts")
     args = parser.parse_args()
     print(f"{'leg':<9} {'state':<13} {'measurement':<36} {'us':>8} {'bare us':>8} {'ratio':>7}")
     ok = True

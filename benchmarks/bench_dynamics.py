@@ -36,6 +36,8 @@ def bench_leg(name: str, number: int, repeat: int) -> list[tuple[str, float, flo
     v[stop.index] = 0.5 * stop.direction
     tau = rng.uniform(-1, 1, leg.nv)
     assert stop.engaged(q, v)
+    q_clear = q.copy()
+    q_clear[stop.index] = stop.stop_position - 0.2 * stop.direction  # flexed 0.2 rad
     cases = [
         (
             "forward dynamics + layer / aba",
@@ -59,6 +61,12 @@ def bench_leg(name: str, number: int, repeat: int) -> list[tuple[str, float, flo
             lambda: pin.computeABADerivatives(m, d, q, v, tau),
             3.0,
         ),
+        (
+            "  the same, stop clear",
+            lambda: leg.forward_dynamics_derivatives(q_clear, v, tau),
+            lambda: pin.computeABADerivatives(m, d, q_clear, v, tau),
+            3.0,
+        ),
     ]
     rows = []
     for label, ours, bare, target in cases:
@@ -73,8 +81,8 @@ def bench_leg(name: str, number: int, repeat: int) -> list[tuple[str, float, flo
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--legs", nargs="+", default=["fixed", "movable", "human"])
-    parser.add_argument("--number", type=int, default=20000)
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--number", type=int, default=2000, help="calls per timing window")
+    parser.add_argument("--repeat", type=int, default=50, help="windows; the best counts")
     args = parser.parse_args()
     ok = True
     print(

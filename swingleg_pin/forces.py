@@ -199,9 +199,11 @@ class KneeStop(ForceLayer):
             # at or below this penetration the stop is off (exact switch: delta <= 0;
             # smooth: both switches are exactly 0 in double precision)
             _cutoff=0.0 if p.switch == "exact" else -400.0 / r,
-            # above these, tanh(r delta) and tanh(r_force lin) are exactly 1.0 ...
-            _saturated=20.0 / r,
-            _saturated_force=20.0 / rf,
+            # above these, both switches are 1: tanh(r delta) and tanh(r_force lin)
+            # are exactly 1.0 (exact switch: delta > 0 and lin > 0) ...
+            _saturated=0.0 if p.switch == "exact" else 20.0 / r,
+            _saturated_force=0.0 if p.switch == "exact" else 20.0 / rf,
+            _c_signed=c * self.direction,
             # ... and the Jacobian entry is d tau_i/d q_i = -k, d tau_i/d v_i = -c
             _linear_entries=((self.index, self.index, -k, -c),),
         )
@@ -284,14 +286,15 @@ class KneeStop(ForceLayer):
         delta = s * (q.item(i) - self.stop_position)
         if delta <= self._cutoff:  # clear of the stop: no torque, no Jacobian
             return ()
-        k, c = self._k, self._c
-        lin = k * delta + c * s * v.item(i)
-        if self._exact or (delta > self._saturated and lin > self._saturated_force):
-            # exact switch, or both logistic switches equal to 1 in double precision
-            if lin <= 0.0:
-                return ()
+        k = self._k
+        lin = k * delta + self._c_signed * v.item(i)
+        if delta > self._saturated and lin > self._saturated_force:
+            # both switches are 1 (exactly so in double precision for the smooth one)
             out[i] = out.item(i) - s * lin
             return self._linear_entries
+        if self._exact:  # delta > 0 but k delta + c delta_dot <= 0: released
+            return ()
+        c = self._c
         t1 = math.tanh(self._r * delta)
         t2 = math.tanh(self._rf * lin)
         u1 = 0.5 + 0.5 * t1

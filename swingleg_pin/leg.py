@@ -92,17 +92,21 @@ class Leg:
         q = pin.randomConfiguration(self.model)
         probe = pin.crba(self.model, self.data, q)
         self._crba_full = bool(np.array_equal(probe, probe.T))
-        # and whether computeABADerivatives' M^-1 is exactly symmetric
-        ones = np.ones(self.model.nv)
-        minv = pin.computeABADerivatives(self.model, self.data, q, ones, ones)[2]
-        self._minv_symmetric = bool(np.array_equal(minv, minv.T))
 
     def __setattr__(self, name: str, value: object) -> None:
         object.__setattr__(self, name, value)
         if name == "data":
-            # a view of Pinocchio's acceleration work space (data.ddq), kept in step
-            # with `data`; the view does not keep its Data alive, the Leg does
+            # Views of Pinocchio's work space, kept in step with `data` (they do not
+            # keep their Data alive, the Leg does): the acceleration (data.ddq) and
+            # flat memoryviews of the ABA-derivative buffers, for scalar updates.
             object.__setattr__(self, "_accel", value.ddq)  # type: ignore[attr-defined]
+            buffers = (value.ddq_dq, value.ddq_dv, value.Minv)  # type: ignore[attr-defined]
+            if not all(b.flags.c_contiguous and b.flags.writeable for b in buffers):
+                raise InvalidStateError(  # pragma: no cover - Pinocchio's RowMatrixXs
+                    "unexpected memory layout of Pinocchio's ABA-derivative buffers"
+                )
+            flats = tuple(memoryview(b).cast("B").cast("d") for b in buffers)
+            object.__setattr__(self, "_derivative_buffers", flats)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -280,15 +284,18 @@ class Leg:
                 for layer in active:
                     entries += layer.add_torque_and_linearize(q, v, total)
             dq, dv, minv = _aba_derivatives(self.model, self.data, q, v, total)
-            # computeABADerivatives returns views of `data`: copy before touching them
+            if entries:
+                # (M^-1 J)[:, j] = sum_i M^-1[:, i] J[i, j], added in Pinocchio's own
+                # buffers (work space; the returned views) through flat memoryviews
+                fq, fv, fm = self._derivative_buffers
+                n = self.model.nv
+                for i, j, jq, jv in entries:
+                    for r in range(n):
+                        m = fm[r * n + i]
+                        fq[r * n + j] += jq * m
+                        fv[r * n + j] += jv * m
+            # computeABADerivatives returns views of `data`: return copies
             dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
-            # (M^-1 J)[:, j] = sum_i M^-1[:, i] J[i, j]; M^-1[:, i] = M^-1[i] (symmetric)
-            for i, j, jq, jv in entries:
-                r = 0  # (a counter is faster than enumerate here)
-                for m in (minv[i] if self._minv_symmetric else minv[:, i]).tolist():
-                    dq[r, j] = dq.item(r, j) + jq * m
-                    dv[r, j] = dv.item(r, j) + jv * m
-                    r += 1  # noqa: SIM113
         except self._FAST_PATH_ERRORS:
             return self.forward_dynamics_derivatives(*self._checked_inputs(q, v, tau), layers)
         # A non-finite q, v or tau makes the acceleration that Pinocchio computed

@@ -264,6 +264,8 @@ class ConsensusController:
         self._one_call = self._dtau_views is not None and self._m_full
         self._X = np.zeros((n, 3 * n))
         self._X_blocks = (self._X[:, :n], self._X[:, n : 2 * n], self._X[:, 2 * n :])
+        # scalar writes through a memoryview cost half of numpy's item assignment
+        self._X_flat = memoryview(self._X).cast("B").cast("d")
         if self.torque_limit is not None:
             self.torque_limit = np.broadcast_to(
                 np.asarray(self.torque_limit, dtype=float), (n,)
@@ -313,9 +315,12 @@ class ConsensusController:
             X_q[...], X_v[...], X_M[...] = _rnea_derivatives(m, d, q, v, _aba(m, d, q, v, total))
             if not self._m_full:
                 X_M[...] = np.triu(X_M) + np.triu(X_M, 1).T
-        for i, j, jq, jv in entries:  # dRNEA/dq - J_q, dRNEA/dv - J_v
-            X_q[i, j] = X_q.item(i, j) - jq
-            X_v[i, j] = X_v.item(i, j) - jv
+        if entries:  # dRNEA/dq - J_q, dRNEA/dv - J_v, through a flat view of X
+            flat, n = self._X_flat, self._n
+            for i, j, jq, jv in entries:
+                k = 3 * n * i + n + j  # X[i, n + j]; X[i, 2n + j] is n further on
+                flat[k] -= jq
+                flat[k + n] -= jv
         return X.dot(self._G)  # (ndarray.dot is faster than @ at these sizes)
 
     def gains(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
