@@ -1,16 +1,20 @@
 """Consensus control cost: the per-step gain computation and a relinearize run.
 
 1. Gain computation (linearization + K and W) per control step, side by side
-   with one bare ``pinocchio.computeABADerivatives`` call in the same run:
-   the controller's path (one ABA, one RNEA-derivative call and one matrix
-   product giving ``[K | W]``, see ``ConsensusController.gain_matrix``), the
-   same split into ``(K, W)`` (``ConsensusController.gains``) and the literal path through the
-   foundation's derivative layer (``linearize`` + ``solve_gains``).
-   Target (issue 4): within 3x of the bare call.
+   with one bare ``pinocchio.computeABADerivatives`` call in the same run, with
+   the knee stop clear and engaged: the controller's path
+   (``ConsensusController.gain_matrix``: one ABA-derivative call, one CRBA, the
+   layers' Jacobian entries and one matrix product giving ``[K | W]``), the same
+   split into ``(K, W)`` (``ConsensusController.gains``) and the literal path
+   through the foundation's derivative layer (``linearize`` + ``solve_gains``).
+   Target (issue 4): the controller's path within 3x of the bare call.
 2. Seed 001's 5 s step scenario in relinearize mode with a 1 ms control
    period: wall time and real-time factor. Target: >= 10x real time.
 
-    python benchmarks/bench_consensus.py [--number 20000] [--repeat 7]
+Ours and the bare call alternate over many short timing windows, each keeping
+its best. Exits non-zero when a target is missed.
+
+    python benchmarks/bench_consensus.py [--number 2000] [--repeat 50]
 """
 
 from __future__ import annotations

@@ -2,10 +2,12 @@
 
 Targets (issue 2): forward dynamics with the self-impact layer within 5x one bare
 ``pinocchio.aba``; the full derivative set within 3x one bare
-``pinocchio.computeABADerivatives``. Ratios are measured in the same run, each
-timing the best of several interleaved repeats.
+``pinocchio.computeABADerivatives``, with the knee stop engaged (the worst case)
+and clear. Ratios are measured in the same run: ours and the bare call alternate
+over many short timing windows and each keeps its best window. Exits non-zero
+when a target is missed.
 
-    python benchmarks/bench_dynamics.py [--legs fixed movable human] [--number 20000]
+    python benchmarks/bench_dynamics.py [--legs fixed movable human] [--number 2000] [--repeat 50]
 """
 
 from __future__ import annotations
