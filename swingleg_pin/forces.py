@@ -207,6 +207,21 @@ class KneeStop(ForceLayer):
             # ... and the Jacobian entry is d tau_i/d q_i = -k, d tau_i/d v_i = -c
             _linear_entries=((self.index, self.index, -k, -c),),
         )
+        # the same, bundled for add_torque_and_linearize (one attribute lookup)
+        _set_constants(
+            self,
+            _hot=(
+                self.direction,
+                self.index,
+                self.stop_position,
+                self._cutoff,
+                k,
+                self._c_signed,
+                self._saturated,
+                self._saturated_force,
+                self._linear_entries,
+            ),
+        )
 
     def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
         """``(delta, delta_dot)``: how far (rad) and how fast past the stop."""
@@ -281,17 +296,15 @@ class KneeStop(ForceLayer):
         # A hot path (forward-dynamics derivatives, consensus gains): _evaluate
         # inlined. tau_i = -s F(s (q_i - q0), s v_i), so d tau_i/d q_i = -dF/d delta
         # and d tau_i/d v_i = -dF/d delta_dot: one diagonal entry, or none.
-        s = self.direction
-        i = self.index
-        delta = s * (q.item(i) - self.stop_position)
-        if delta <= self._cutoff:  # clear of the stop: no torque, no Jacobian
+        s, i, q0, cutoff, k, c_signed, saturated, saturated_force, linear = self._hot
+        delta = s * (q.item(i) - q0)
+        if delta <= cutoff:  # clear of the stop: no torque, no Jacobian
             return ()
-        k = self._k
-        lin = k * delta + self._c_signed * v.item(i)
-        if delta > self._saturated and lin > self._saturated_force:
+        lin = k * delta + c_signed * v.item(i)
+        if delta > saturated and lin > saturated_force:
             # both switches are 1 (exactly so in double precision for the smooth one)
             out[i] = out.item(i) - s * lin
-            return self._linear_entries
+            return linear
         if self._exact:  # delta > 0 but k delta + c delta_dot <= 0: released
             return ()
         c = self._c

@@ -95,18 +95,25 @@ class Leg:
 
     def __setattr__(self, name: str, value: object) -> None:
         object.__setattr__(self, name, value)
-        if name == "data":
-            # Views of Pinocchio's work space, kept in step with `data` (they do not
-            # keep their Data alive, the Leg does): the acceleration (data.ddq) and
-            # flat memoryviews of the ABA-derivative buffers, for scalar updates.
-            object.__setattr__(self, "_accel", value.ddq)  # type: ignore[attr-defined]
-            buffers = (value.ddq_dq, value.ddq_dv, value.Minv)  # type: ignore[attr-defined]
-            if not all(b.flags.c_contiguous and b.flags.writeable for b in buffers):
-                raise InvalidStateError(  # pragma: no cover - Pinocchio's RowMatrixXs
-                    "unexpected memory layout of Pinocchio's ABA-derivative buffers"
-                )
-            flats = tuple(memoryview(b).cast("B").cast("d") for b in buffers)
-            object.__setattr__(self, "_derivative_buffers", flats)
+        if name in ("model", "data") and "data" in self.__dict__:
+            self._bind_work_space()
+
+    def _bind_work_space(self) -> None:
+        """Views of Pinocchio's work space for the hot paths, in step with ``data``.
+
+        The acceleration (``data.ddq``) and flat memoryviews of the ABA-derivative
+        buffers, for scalar updates. The views do not keep their Data alive; the
+        Leg does.
+        """
+        data = self.data
+        buffers = (data.ddq_dq, data.ddq_dv, data.Minv)
+        if not all(b.flags.c_contiguous and b.flags.writeable for b in buffers):
+            raise InvalidStateError(  # pragma: no cover - Pinocchio's RowMatrixXs
+                "unexpected memory layout of Pinocchio's ABA-derivative buffers"
+            )
+        flats = tuple(memoryview(b).cast("B").cast("d") for b in buffers)
+        work = (self.model, data, data.ddq, *flats, self.model.nv)
+        object.__setattr__(self, "_work", work)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -275,6 +282,7 @@ class Leg:
         body, evaluated at the total torque). Returns new arrays.
         """
         try:
+            model, data, accel, fq, fv, fm, n = self._work
             active = self.layers if layers else ()
             total = tau.copy()
             entries: JacobianEntries = ()
@@ -283,24 +291,21 @@ class Leg:
             else:
                 for layer in active:
                     entries += layer.add_torque_and_linearize(q, v, total)
-            dq, dv, minv = _aba_derivatives(self.model, self.data, q, v, total)
-            if entries:
-                # (M^-1 J)[:, j] = sum_i M^-1[:, i] J[i, j], added in Pinocchio's own
-                # buffers (work space; the returned views) through flat memoryviews
-                fq, fv, fm = self._derivative_buffers
-                n = self.model.nv
-                for i, j, jq, jv in entries:
-                    for r in range(n):
-                        m = fm[r * n + i]
-                        fq[r * n + j] += jq * m
-                        fv[r * n + j] += jv * m
+            dq, dv, minv = _aba_derivatives(model, data, q, v, total)
+            # (M^-1 J)[:, j] = sum_i M^-1[:, i] J[i, j], added in Pinocchio's own
+            # buffers (work space; the returned views) through flat memoryviews
+            for i, j, jq, jv in entries:
+                for r in range(n):
+                    m = fm[r * n + i]
+                    fq[r * n + j] += jq * m
+                    fv[r * n + j] += jv * m
             # computeABADerivatives returns views of `data`: return copies
             dq, dv, minv = dq.copy(), dv.copy(), minv.copy()
         except self._FAST_PATH_ERRORS:
             return self.forward_dynamics_derivatives(*self._checked_inputs(q, v, tau), layers)
         # A non-finite q, v or tau makes the acceleration that Pinocchio computed
         # on the way (data.ddq) non-finite: checking it is cheaper than the result.
-        if not math.isfinite(sum(self._accel.tolist())):
+        if not math.isfinite(sum(accel.tolist())):
             self._raise_non_finite(dq, {"q": q, "v": v, "tau": tau})
         # the named tuple without its Python-level __new__ (a hot path)
         return _make_tuple(ForwardDynamicsDerivatives, (dq, dv, minv))

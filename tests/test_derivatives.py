@@ -107,3 +107,16 @@ def test_non_finite_input_is_named():
         args[which][0] = np.nan if which != 1 else np.inf
         with pytest.raises(sl.InvalidStateError, match=label):
             leg.forward_dynamics_derivatives(*args)
+
+
+def test_replacing_data_keeps_the_hot_paths_correct():
+    """The Leg's views of Pinocchio's work space follow a new Data object."""
+    leg = sl.load_leg("fixed")
+    q, v, tau = np.array([0.2, 0.01]), np.array([0.0, 0.3]), np.zeros(2)
+    before = leg.forward_dynamics_derivatives(q, v, tau)
+    leg.data = leg.model.createData()
+    after = leg.forward_dynamics_derivatives(q, v, tau)
+    for a, b in zip(before, after, strict=True):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(sl.InvalidStateError, match="velocity v"):
+        leg.forward_dynamics_derivatives(q, np.array([np.nan, 0.0]), tau)

@@ -256,16 +256,25 @@ class ConsensusController:
             ]
         )
         self._W_of_M = np.hstack((TiF, self.alpha * TiF))  # W = M T^-1 [F, alpha F]
-        self._n = n
         self._dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
         probe = pin.computeRNEADerivatives(self._m, self._d, q_ref + 0.1, np.ones(n), np.ones(n))[2]
         crba = pin.crba(self._m, self._d, q_ref + 0.1)
         self._m_full = bool(np.array_equal(probe, probe.T) and np.array_equal(crba, crba.T))
-        self._one_call = self._dtau_views is not None and self._m_full
-        self._X = np.zeros((n, 3 * n))
-        self._X_blocks = (self._X[:, :n], self._X[:, n : 2 * n], self._X[:, 2 * n :])
+        X = np.zeros((n, 3 * n))
+        # the per-step work space, bundled (one attribute lookup on the hot path);
         # scalar writes through a memoryview cost half of numpy's item assignment
-        self._X_flat = memoryview(self._X).cast("B").cast("d")
+        self._work = (
+            self._m,
+            self._d,
+            X,
+            X[:, :n],
+            X[:, n : 2 * n],
+            X[:, 2 * n :],
+            memoryview(X).cast("B").cast("d"),
+            n,
+            self._G,
+            self._dtau_views if self._m_full else None,
+        )
         if self.torque_limit is not None:
             self.torque_limit = np.broadcast_to(
                 np.asarray(self.torque_limit, dtype=float), (n,)
@@ -291,7 +300,7 @@ class ConsensusController:
         otherwise one ABA and one RNEA-derivative call), one CRBA, the layers'
         Jacobian entries and one matrix product.
         """
-        m, d = self._m, self._d
+        m, d, X, X_M, X_q, X_v, X_flat, n, G, dtau_views = self._work
         layers = self.leg.layers
         if layers:
             total = tau.copy()
@@ -303,25 +312,23 @@ class ConsensusController:
                     entries += layer.add_torque_and_linearize(q, v, total)
         else:
             total, entries = tau, ()
-        X = self._X  # work space [M | dRNEA/dq | dRNEA/dv], (n, 3n)
-        X_M, X_q, X_v = self._X_blocks
-        if self._one_call:
+        # X = [M | dRNEA/dq | dRNEA/dv], a work space of shape (n, 3n)
+        if dtau_views is not None:
             # one ABA-derivative call leaves d RNEA/dq, d RNEA/dv at a = FD(q, v, tau)
             # in data (probed in __post_init__); CRBA gives M
             _aba_derivatives(m, d, q, v, total)
-            X_q[...], X_v[...] = self._dtau_views
+            X_q[...], X_v[...] = dtau_views
             X_M[...] = _crba(m, d, q)
         else:
             X_q[...], X_v[...], X_M[...] = _rnea_derivatives(m, d, q, v, _aba(m, d, q, v, total))
             if not self._m_full:
                 X_M[...] = np.triu(X_M) + np.triu(X_M, 1).T
-        if entries:  # dRNEA/dq - J_q, dRNEA/dv - J_v, through a flat view of X
-            flat, n = self._X_flat, self._n
-            for i, j, jq, jv in entries:
-                k = 3 * n * i + n + j  # X[i, n + j]; X[i, 2n + j] is n further on
-                flat[k] -= jq
-                flat[k + n] -= jv
-        return X.dot(self._G)  # (ndarray.dot is faster than @ at these sizes)
+        # dRNEA/dq - J_q, dRNEA/dv - J_v, by scalar writes through a flat view of X
+        for i, j, jq, jv in entries:
+            k = 3 * n * i + n + j  # X[i, n + j]; X[i, 2n + j] is n further on
+            X_flat[k] -= jq
+            X_flat[k + n] -= jv
+        return X.dot(G)  # (ndarray.dot is faster than @ at these sizes)
 
     def gains(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(K, W)`` at ``(q, v, tau)``, each (n, 2n) (see :meth:`gain_matrix`)."""
