@@ -60,6 +60,10 @@ def test_stop_never_pulls_and_no_warnings(r):
                 t = stop.torque(np.array([d]), np.array([w]))
                 jq, jv = stop.jacobians(np.array([d]), np.array([w]))
                 assert np.isfinite(t).all() and np.isfinite(jq).all() and np.isfinite(jv).all()
+                out = np.zeros(1)  # the one-pass hot path, too
+                for *_, eq, ev in stop.add_torque_and_linearize(np.array([d]), np.array([w]), out):
+                    assert np.isfinite([eq, ev]).all()
+                assert np.isfinite(out).all()
                 # pushes back out of hyperextension; the smooth no-adhesion factor
                 # lets it pull by at most min(x sigmoid(x)) / (2 r) = 0.2785 / (2 r)
                 assert t[0] <= 0.2785 / (2 * r)
