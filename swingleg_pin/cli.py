@@ -81,6 +81,8 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         hip_sign=args.hip_sign,
         knee_sign=args.knee_sign,
         degrees=args.angle_unit == "deg" if args.angle_unit else None,
+        pelvis_tilt=args.pelvis_tilt_column,
+        pelvis_tilt_sign=args.pelvis_tilt_sign,
     )
     return TrackingSetup(
         case=case,  # type: ignore[arg-type]
@@ -356,6 +358,17 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     )
     p.add_argument(
         "--angle-unit", choices=("deg", "rad"), help="gait file angles (default: from the file)"
+    )
+    p.add_argument(
+        "--pelvis-tilt-column",
+        metavar="NAME",
+        help="gait file: pelvis tilt column, added to the thigh angle (default: pelvis upright)",
+    )
+    p.add_argument(
+        "--pelvis-tilt-sign",
+        type=float,
+        default=1.0,
+        help="posterior tilt = sign x column (default +1: OpenSim's pelvis_tilt)",
     )
     p.add_argument("--strides", type=float, default=1.0, help="strides to simulate (default 1)")
     p.add_argument(

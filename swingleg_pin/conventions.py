@@ -28,10 +28,14 @@ Absolute angles ``theta`` (seed 000, Bazargan-Lari et al.; seed 001, Djamari et 
         M_theta = S^-T M_q S^-1,  C_theta = S^-T C_q S^-1,  G_theta = S^-T G_q.
 
 Clinical angles (gait data)
-    ``hip_flexion`` = thigh angle from the downward vertical (pelvis upright),
-    positive = flexion (thigh forward), i.e. ``theta1``;
-    ``knee_flexion`` = ``theta1 - theta2``, positive = flexion, 0 = straight.
-    OpenSim's ``knee_angle`` is ``-knee_flexion``.
+    ``hip_flexion`` = thigh angle relative to the pelvis, positive = flexion
+    (thigh forward); ``pelvis_tilt`` = the pelvis's rotation about the
+    medio-lateral axis, positive = posterior tilt (OpenSim's ``pelvis_tilt``),
+    which carries the thigh forward with it; so ``theta1 = hip_flexion +
+    pelvis_tilt``, and ``theta1 = hip_flexion`` with the pelvis upright (seed
+    000's model, and the default: gait files are read without the tilt unless
+    its column is named). ``knee_flexion`` = ``theta1 - theta2``, positive =
+    flexion, 0 = straight. OpenSim's ``knee_angle`` is ``-knee_flexion``.
 
 Seed 001 inputs
     The paper's equations (A8) and (A13) put ``T1`` on the ``theta_A`` equation
@@ -131,25 +135,28 @@ class AbsoluteMap:
 
 
 def clinical_to_absolute(
-    hip_flexion: np.ndarray | float, knee_flexion: np.ndarray | float
+    hip_flexion: np.ndarray | float,
+    knee_flexion: np.ndarray | float,
+    pelvis_tilt: np.ndarray | float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Seed 000's absolute angles from clinical angles (radians).
 
-    Returns ``(theta1, theta2)`` with ``theta1 = hip_flexion`` and
-    ``theta2 = hip_flexion - knee_flexion``.
+    Returns ``(theta1, theta2)`` with ``theta1 = hip_flexion + pelvis_tilt``
+    (posterior tilt positive) and ``theta2 = theta1 - knee_flexion``.
     """
-    hip = np.asarray(hip_flexion, dtype=float)
-    knee = np.asarray(knee_flexion, dtype=float)
-    return hip, hip - knee
+    theta1 = np.asarray(hip_flexion, dtype=float) + np.asarray(pelvis_tilt, dtype=float)
+    return theta1, theta1 - np.asarray(knee_flexion, dtype=float)
 
 
 def absolute_to_clinical(
-    theta1: np.ndarray | float, theta2: np.ndarray | float
+    theta1: np.ndarray | float,
+    theta2: np.ndarray | float,
+    pelvis_tilt: np.ndarray | float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clinical ``(hip_flexion, knee_flexion)`` from ``(theta1, theta2)`` (radians)."""
     t1 = np.asarray(theta1, dtype=float)
     t2 = np.asarray(theta2, dtype=float)
-    return t1, t1 - t2
+    return t1 - np.asarray(pelvis_tilt, dtype=float), t1 - t2
 
 
 def opensim_knee_angle_to_flexion(knee_angle: np.ndarray | float) -> np.ndarray:

@@ -70,6 +70,12 @@ def test_clinical_round_trip():
     h2, k2 = cv.absolute_to_clinical(t1, t2)
     assert h2 == pytest.approx(hip) and k2 == pytest.approx(knee)
     assert cv.opensim_knee_angle_to_flexion(-0.5) == pytest.approx(0.5)
+    # a posterior pelvis tilt carries the thigh forward; the knee angle is relative
+    tilt = np.deg2rad(5.0)
+    t1, t2 = cv.clinical_to_absolute(hip, knee, tilt)
+    assert t1 == pytest.approx(hip + tilt) and t2 == pytest.approx(hip + tilt - knee)
+    h2, k2 = cv.absolute_to_clinical(t1, t2, tilt)
+    assert h2 == pytest.approx(hip) and k2 == pytest.approx(knee)
 
 
 def test_force_and_matrix_maps_are_consistent(rng):

@@ -124,6 +124,34 @@ def test_cli_track_reads_a_users_csv_with_named_columns(tmp_path, capsys):
     assert "no time column" in err and "columns found: t, thigh, knee" in err
 
 
+def test_cli_track_pelvis_tilt_option(tmp_path, capsys):
+    """--pelvis-tilt-column adds a constant tilt to the thigh: the hip joint's mean moves by it."""
+    import json
+
+    import numpy as np
+
+    t = np.arange(0, 1.2, 1 / 50)
+    rows = ["t,thigh,knee,tilt"] + [
+        f"{a},{20 * np.sin(2 * np.pi * a / 1.1)},{30 + 25 * np.cos(2 * np.pi * a / 1.1)},5"
+        for a in t
+    ]
+    f = tmp_path / "lab.csv"
+    f.write_text("\n".join(rows) + "\n")
+    args = ["track", "--gait", str(f), "--hip-column", "thigh", "--knee-column", "knee"]
+    args += ["--time-column", "t", "--knee-sign", "1", "--angle-unit", "deg", "--no-figures"]
+    args += ["--quiet", "--stride-s", "1.1"]
+    means = []
+    for extra, out in (([], tmp_path / "a"), (["--pelvis-tilt-column", "tilt"], tmp_path / "b")):
+        assert main([*args, *extra, "--out", str(out)]) == 0
+        s = json.loads((out / "summary.json").read_text())
+        with np.load(out / "result.npz") as r:
+            means.append(r["q_des"].mean(axis=0))
+    assert s["setup"]["gait_columns"]["pelvis_tilt"] == "tilt"
+    assert means[1][0] - means[0][0] == pytest.approx(np.deg2rad(5.0), abs=1e-6)  # hip joint
+    assert means[1][1] == pytest.approx(means[0][1], abs=1e-12)  # the knee is relative
+    capsys.readouterr()
+
+
 @pytest.mark.slow
 def test_cli_figures_gallery(tmp_path, capsys):
     assert main(["figures", "--out", str(tmp_path)]) == 0

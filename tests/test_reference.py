@@ -285,3 +285,70 @@ def test_trial_in_seconds_gets_its_period_estimated(tmp_path):
     assert gait.stride_s == pytest.approx(period, abs=1e-3)
     s = t / period
     np.testing.assert_allclose(np.rad2deg(gait.angles.sample(s)[0]), hip, atol=1e-2)
+
+
+def _tilt_csv(path: Path, n: int = 40) -> Path:
+    """One synthetic stride with a pelvis tilt column (degrees, OpenSim signs)."""
+    s = np.arange(n) / n * 100.0
+    w = 2 * np.pi * s / 100.0
+    hip = 10.0 + 20.0 * np.cos(w)
+    knee = -(30.0 - 28.0 * np.cos(w))  # OpenSim: negative = flexion
+    tilt = 4.0 + 1.5 * np.sin(2 * w)  # posterior, as the measured trial's
+    table = np.column_stack([s, hip, knee, tilt])
+    rows = [",".join(f"{x:.6f}" for x in row) for row in table]
+    path.write_text(
+        "cycle_percent,hip_flexion_r_deg,knee_angle_r_deg,pelvis_tilt_deg\n" + "\n".join(rows)
+    )
+    return path
+
+
+def test_pelvis_tilt_is_read_only_when_named(tmp_path):
+    f = _tilt_csv(tmp_path / "tilt.csv")
+    assert read_gait_file(f).pelvis_tilt is None
+    trial = read_gait_file(f, GaitColumns(pelvis_tilt="pelvis_tilt"))
+    assert np.rad2deg(trial.pelvis_tilt[0]) == pytest.approx(4.0)
+    flipped = read_gait_file(f, GaitColumns(pelvis_tilt="pelvis_tilt", pelvis_tilt_sign=-1.0))
+    np.testing.assert_allclose(flipped.pelvis_tilt, -trial.pelvis_tilt)
+    with pytest.raises(GaitDataError, match="no column 'tilt' for the pelvis tilt"):
+        read_gait_file(f, GaitColumns(pelvis_tilt="tilt"))
+
+
+def test_pelvis_tilt_rotates_the_whole_leg_forward(tmp_path):
+    """theta1 = hip + tilt, theta2 = theta1 - knee: the knee angle stays, the leg turns."""
+    f = _tilt_csv(tmp_path / "tilt.csv")
+    upright = load_gait(f)
+    tilted = load_gait(f, GaitColumns(pelvis_tilt="pelvis_tilt"))
+    leg = sl.load_leg("fixed")
+    t = np.linspace(0.0, 1.1, 23)
+    q0 = gait_reference(leg, upright).sample(t)[0]
+    q1 = gait_reference(leg, tilted).sample(t)[0]
+    tilt = np.deg2rad(4.0 + 1.5 * np.sin(2 * 2 * np.pi * t / 1.1))
+    hip, knee = tilted.angles.sample(t / 1.1)
+    th1, th2 = clinical_to_absolute(hip, knee, tilt)
+    theta = np.array([leg.to_absolute(qi) for qi in q1])
+    np.testing.assert_allclose(theta[:, 0], th1, atol=1e-6)
+    np.testing.assert_allclose(theta[:, 1], th2, atol=1e-6)
+    np.testing.assert_allclose(q1[:, 1], q0[:, 1], atol=1e-12)  # the relative knee joint
+    # physically: a posterior tilt of the pelvis carries the knee forward (+x)
+    data = leg.model.createData()
+    knee_id = leg.model.getJointId(leg.joints.names[leg.joints.knee])
+    import pinocchio as pin
+
+    for a, b in zip(q0, q1, strict=True):
+        pin.forwardKinematics(leg.model, data, a)
+        x_upright = data.oMi[knee_id].translation[0]
+        pin.forwardKinematics(leg.model, data, b)
+        assert data.oMi[knee_id].translation[0] > x_upright
+
+
+@pytest.mark.skipif(not DATA.exists(), reason="shared gait data not available")
+def test_measured_trial_pelvis_tilt():
+    """subject01's pelvis is tilted 3.7-6.7 deg posteriorly (file header: positive = posterior)."""
+    cols = GaitColumns(pelvis_tilt="pelvis_tilt")
+    trial = read_gait_file(DATA / "subject01_walk1.csv", cols)
+    assert np.rad2deg(trial.pelvis_tilt[0]) == pytest.approx(5.18629404)
+    assert 3.0 < np.rad2deg(trial.pelvis_tilt.mean()) < 6.0
+    gait = load_gait(DATA / "subject01_walk1.csv", cols)
+    s = trial.time[:-1] - trial.time[0]
+    fit = gait.pelvis_tilt.sample(s / gait.stride_s)[0]
+    assert np.abs(np.rad2deg(fit - trial.pelvis_tilt[:-1])).max() < 0.5

@@ -40,6 +40,11 @@ class GaitColumns:
         degrees: whether angles are in degrees; ``None`` reads it from the file
             (``inDegrees`` in an OpenSim header, or a ``_deg``/``_rad`` suffix).
         pelvis_forward, pelvis_up: optional columns of the pelvis translation (m).
+        pelvis_tilt: optional column of the pelvis tilt; when given, the thigh's
+            absolute angle becomes hip flexion + tilt (see
+            :mod:`swingleg_pin.conventions`); ``None`` keeps the pelvis upright.
+        pelvis_tilt_sign: posterior tilt = ``pelvis_tilt_sign`` x column (+1 for
+            OpenSim's ``pelvis_tilt``).
     """
 
     hip_flexion: str = "hip_flexion_r"
@@ -50,6 +55,8 @@ class GaitColumns:
     degrees: bool | None = None
     pelvis_forward: str | None = None
     pelvis_up: str | None = None
+    pelvis_tilt: str | None = None
+    pelvis_tilt_sign: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,7 @@ class GaitTrial:
         pelvis_forward, pelvis_up: m, shape (m,), or None.
         cycle_time: True when ``time`` is a fraction of one gait cycle.
         source: where the data came from.
+        pelvis_tilt: rad, positive = posterior tilt, shape (m,), or None (upright).
     """
 
     time: np.ndarray
@@ -73,6 +81,7 @@ class GaitTrial:
     pelvis_up: np.ndarray | None = None
     cycle_time: bool = False
     source: str = ""
+    pelvis_tilt: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -178,6 +187,12 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
             picked.append(pelvis[-1])
         else:
             pelvis.append(None)
+    tilt = None
+    angle_names = [hip_name, knee_name]
+    if cols.pelvis_tilt is not None:
+        tilt = _find(names, cols.pelvis_tilt, path, "pelvis tilt")
+        picked.append(tilt)
+        angle_names.append(tilt[1])
 
     if data.shape[0] < MIN_SAMPLES:
         raise GaitDataError(
@@ -202,11 +217,14 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
     if cycle:
         t = t / 100.0
 
-    scale = _angle_scale(cols, header, (hip_name, knee_name), path)
+    scale = _angle_scale(cols, header, tuple(angle_names), path)
     hip = cols.hip_sign * scale * data[:, i_hip]
     knee = cols.knee_sign * scale * data[:, i_knee]
     fwd, up = (None if p is None else data[:, p[0]].copy() for p in pelvis)
-    return GaitTrial(t, hip, knee, fwd, up, cycle_time=cycle, source=str(path))
+    pelvis_tilt = None if tilt is None else cols.pelvis_tilt_sign * scale * data[:, tilt[0]]
+    return GaitTrial(
+        t, hip, knee, fwd, up, cycle_time=cycle, source=str(path), pelvis_tilt=pelvis_tilt
+    )
 
 
 def _angle_scale(

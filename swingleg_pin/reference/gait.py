@@ -49,18 +49,24 @@ class ClinicalGait:
             mean, m; ``None`` when the data had none.
         name: label for reports.
         stride_s: the stride duration of the source data (s), if it had one.
+        pelvis_tilt: one channel, the pelvis tilt (rad, positive = posterior),
+            added to the thigh's absolute angle; ``None``: pelvis upright.
     """
 
     angles: FourierSeries
     pelvis: FourierSeries | None = None
     name: str = "gait"
     stride_s: float | None = None
+    pelvis_tilt: FourierSeries | None = None
 
     def __post_init__(self) -> None:
         if self.angles.channels != 2 or self.angles.period != 1.0:
             raise GaitDataError("gait angles must be 2 channels with period 1 (cycle fraction)")
         if self.pelvis is not None and (self.pelvis.channels != 2 or self.pelvis.period != 1.0):
             raise GaitDataError("pelvis motion must be 2 channels with period 1 (cycle fraction)")
+        tilt = self.pelvis_tilt
+        if tilt is not None and (tilt.channels != 1 or tilt.period != 1.0):
+            raise GaitDataError("pelvis tilt must be 1 channel with period 1 (cycle fraction)")
 
     @classmethod
     def from_trial(
@@ -103,7 +109,12 @@ class ClinicalGait:
                 p = p[:, keep]
             fit = fit_fourier(t / period_data, p, 1.0, min(PELVIS_HARMONICS, n))
             pelvis = FourierSeries(1.0, np.zeros(2), fit.cos, fit.sin)
-        return cls(series, pelvis, name or Path(trial.source).stem or "gait", stride)
+        tilt = None
+        if trial.pelvis_tilt is not None:
+            values = trial.pelvis_tilt[keep] if trial.cycle_time else trial.pelvis_tilt
+            tilt = fit_fourier(t / period_data, values[None, :], 1.0, n)
+        label = name or Path(trial.source).stem or "gait"
+        return cls(series, pelvis, label, stride, pelvis_tilt=tilt)
 
     def sample_deg(self, fraction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(hip_flexion_deg, knee_flexion_deg)`` at cycle fractions (for files and plots)."""
@@ -201,8 +212,9 @@ def gait_reference(
     """Joint trajectory of ``leg`` following ``gait``.
 
     Seed 000's mapping (:mod:`swingleg_pin.conventions`): ``theta1`` = hip
-    flexion, ``theta2 = theta1 -`` knee flexion (pelvis upright), then
-    ``q = S^-1 (theta - o)``. A hip origin that moves (Case B) follows
+    flexion (+ the pelvis tilt if the gait has one; otherwise the pelvis is
+    upright), ``theta2 = theta1 -`` knee flexion, then ``q = S^-1 (theta - o)``.
+    A hip origin that moves (Case B) follows
     ``x = speed t +`` the pelvis's forward oscillation and ``z =`` its vertical
     oscillation (about the URDF's hip height). Other coordinates (a kept
     ankle) are held at 0.
@@ -225,21 +237,22 @@ def gait_reference(
         raise GaitDataError(f"leg {leg.name!r} has no knee: a gait reference needs hip and knee")
     nv = leg.nv
     S, o = leg.absolute_map.matrix, leg.absolute_map.offset
-    # channels: hip flexion, knee flexion, pelvis forward, pelvis up, constant 1
+    # channels: hip flexion, knee flexion, pelvis forward, pelvis up, pelvis tilt,
+    # constant 1
     pelvis = gait.pelvis or FourierSeries(1.0, np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)))
-    base = FourierSeries.stack(
-        [gait.angles, pelvis, FourierSeries(1.0, [1.0], np.zeros((1, 1)), np.zeros((1, 1)))]
-    )
-    # rows of E q = R c: absolute-angle targets for hip and knee, identity for the
-    # hip origin, q = 0 for anything else
+    tilt = gait.pelvis_tilt or FourierSeries(1.0, [0.0], np.zeros((1, 1)), np.zeros((1, 1)))
+    one = FourierSeries(1.0, [1.0], np.zeros((1, 1)), np.zeros((1, 1)))
+    base = FourierSeries.stack([gait.angles, pelvis, tilt, one])
+    # rows of E q = R c: absolute-angle targets for hip and knee (theta1 = hip +
+    # tilt, theta2 = theta1 - knee), identity for the hip origin, q = 0 otherwise
     E = np.zeros((nv, nv))
-    R = np.zeros((nv, 5))
-    targets = {roles.hip: [1.0, 0.0, 0.0, 0.0], roles.knee: [1.0, -1.0, 0.0, 0.0]}
+    R = np.zeros((nv, 6))
+    targets = {roles.hip: [1.0, 0.0, 0.0, 0.0, 1.0], roles.knee: [1.0, -1.0, 0.0, 0.0, 1.0]}
     for i in range(nv):
         if i in targets:
             E[i] = S[i]
-            R[i, :4] = targets[i]
-            R[i, 4] = -o[i]
+            R[i, :5] = targets[i]
+            R[i, 5] = -o[i]
         elif i == roles.hip_x:
             E[i, i] = 1.0
             R[i, 2] = 1.0
