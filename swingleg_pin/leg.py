@@ -98,6 +98,16 @@ class Leg:
         if name in ("model", "data") and "data" in self.__dict__:
             self._bind_work_space()
 
+    def __getstate__(self) -> dict:
+        # memoryviews do not pickle: rebuilt from `data` on unpickling
+        state = self.__dict__.copy()
+        state.pop("_work", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_work_space()
+
     def _bind_work_space(self) -> None:
         """Views of Pinocchio's work space for the hot paths, in step with ``data``.
 

@@ -254,3 +254,23 @@ def test_cli_consensus(tmp_path, capsys):
     assert main(["consensus", "--beta", "-1", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert "beta must be" in err and "\n" not in err
+
+
+def test_controller_and_leg_copy_and_pickle():
+    """Work-space views are rebuilt: copies compute the same gains on their own data."""
+    import copy
+    import pickle
+
+    leg = sl.load_leg("fixed")
+    F = Graph.path(2).grounded(200.0)
+    ctl = ConsensusController(leg, F, 0.3, _zero_target)
+    q, v, tau = np.array([0.1, 0.01]), np.array([0.3, 0.5]), np.array([0.2, -0.1])
+    expected = ctl.gain_matrix(q, v, tau)
+    for other in (copy.deepcopy(ctl), pickle.loads(pickle.dumps(ctl))):
+        assert other._d is not ctl._d
+        np.testing.assert_array_equal(other.gain_matrix(q, v, tau), expected)
+        np.testing.assert_array_equal(other.gain_matrix(-q, v, tau), ctl.gain_matrix(-q, v, tau))
+
+
+def _zero_target(t):
+    return np.zeros(2), np.zeros(2)

@@ -120,3 +120,21 @@ def test_replacing_data_keeps_the_hot_paths_correct():
         np.testing.assert_array_equal(a, b)
     with pytest.raises(sl.InvalidStateError, match="velocity v"):
         leg.forward_dynamics_derivatives(q, np.array([np.nan, 0.0]), tau)
+
+
+@pytest.mark.parametrize("name", ["fixed", "human"])
+def test_leg_copies_and_pickles(name):
+    """A deep copy or an unpickled leg (e.g. sent to a worker process) has its own work space."""
+    import copy
+    import pickle
+
+    leg = sl.load_leg(name)
+    q, v = np.zeros(leg.nq), np.zeros(leg.nv)
+    q[leg.stop.index], v[leg.stop.index] = 0.01 * leg.stop.direction, 0.3 * leg.stop.direction
+    expected = leg.forward_dynamics_derivatives(q, v, np.zeros(leg.nv))
+    for other in (copy.deepcopy(leg), pickle.loads(pickle.dumps(leg))):
+        assert other.data is not leg.data
+        got = other.forward_dynamics_derivatives(q, v, np.zeros(leg.nv))
+        for a, b in zip(got, expected, strict=True):
+            np.testing.assert_array_equal(a, b)
+        assert len(other.geometry()[0].geometryObjects) > 0

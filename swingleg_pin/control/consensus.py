@@ -77,7 +77,7 @@ def _rnea_derivatives_left_by_aba(
     rng = np.random.default_rng(12345)
     check = model.createData()
     for _ in range(trials):
-        q = pin.randomConfiguration(model)
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-0.5, 0.5, model.nv))
         v, tau = rng.standard_normal(model.nv), rng.standard_normal(model.nv)
         pin.computeABADerivatives(model, data, q, v, tau)
         ref_q, ref_v, _ = pin.computeRNEADerivatives(model, check, q, v, data.ddq.copy())
@@ -256,13 +256,28 @@ class ConsensusController:
             ]
         )
         self._W_of_M = np.hstack((TiF, self.alpha * TiF))  # W = M T^-1 [F, alpha F]
-        self._dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
         probe = pin.computeRNEADerivatives(self._m, self._d, q_ref + 0.1, np.ones(n), np.ones(n))[2]
         crba = pin.crba(self._m, self._d, q_ref + 0.1)
         self._m_full = bool(np.array_equal(probe, probe.T) and np.array_equal(crba, crba.T))
+        self._bind_work_space()
+        if self.torque_limit is not None:
+            self.torque_limit = np.broadcast_to(
+                np.asarray(self.torque_limit, dtype=float), (n,)
+            ).copy()
+        # refuse an underactuated or singular design up front
+        lin = linearize(self.leg, q_ref, np.zeros(n), self.tau_ref, self.agents)
+        solve_gains(lin.A, lin.B, self.F, self.alpha, self.agents.names)
+
+    def _bind_work_space(self) -> None:
+        """The per-step work space, bundled (one attribute lookup on the hot path).
+
+        ``X = [M | dRNEA/dq | dRNEA/dv]`` with its blocks and a flat memoryview
+        (scalar writes through it cost half of numpy's item assignment), and the
+        views of Pinocchio's RNEA-derivative buffers if the probe accepted them.
+        """
+        n = self.leg.nv
         X = np.zeros((n, 3 * n))
-        # the per-step work space, bundled (one attribute lookup on the hot path);
-        # scalar writes through a memoryview cost half of numpy's item assignment
+        self._dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
         self._work = (
             self._m,
             self._d,
@@ -275,13 +290,17 @@ class ConsensusController:
             self._G,
             self._dtau_views if self._m_full else None,
         )
-        if self.torque_limit is not None:
-            self.torque_limit = np.broadcast_to(
-                np.asarray(self.torque_limit, dtype=float), (n,)
-            ).copy()
-        # refuse an underactuated or singular design up front
-        lin = linearize(self.leg, q_ref, np.zeros(n), self.tau_ref, self.agents)
-        solve_gains(lin.A, lin.B, self.F, self.alpha, self.agents.names)
+
+    def __getstate__(self) -> dict:
+        # views and memoryviews do not copy or pickle: rebuilt from the data
+        state = self.__dict__.copy()
+        for key in ("_work", "_dtau_views"):
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_work_space()
 
     def gain_matrix(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """``[K | W]`` at ``(q, v, tau)``, (n, 4n): the per-step gain computation.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -251,6 +252,24 @@ def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object
     leg.layers = layers
 
 
+def _human_geometry(
+    side: str, with_ankle: bool, movable: bool
+) -> tuple[pin.GeometryModel, pin.GeometryModel]:
+    """Visual and collision geometry of the human leg (module level: picklable)."""
+    _, geoms, _, _ = build_human_leg(side, with_ankle, movable, geometry=True)
+    return geoms[0], geoms[1]
+
+
+def _urdf_geometry(
+    model: pin.Model, xml: str, package_dirs: tuple[str, ...]
+) -> tuple[pin.GeometryModel, pin.GeometryModel]:
+    """Visual and collision geometry of a URDF leg (module level: picklable)."""
+    return tuple(  # type: ignore[return-value]
+        pin.buildGeomFromUrdfString(model, xml, t, package_dirs=list(package_dirs))
+        for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
+    )
+
+
 def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
     """Load a built-in leg or a user URDF as a :class:`Leg`.
 
@@ -295,10 +314,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         movable = bool(options.get("movable", False))
         model, _, urdf, kept = build_human_leg(side, with_ankle, movable)
 
-        def human_geometry() -> tuple[pin.GeometryModel, pin.GeometryModel]:
-            _, geoms, _, _ = build_human_leg(side, with_ankle, movable, geometry=True)
-            return geoms[0], geoms[1]
-
+        human_geometry = partial(_human_geometry, side, with_ankle, movable)
         roles = {"hip": kept[0], "knee": kept[1], "ankle": kept[2] if with_ankle else None}
         leg, signs = _make_leg(model, "human", urdf, roles, human_geometry, ("hip", "knee"))
     else:
@@ -329,14 +345,8 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         label = str(source) if source is not None else f"generated {key}"
         model = _build_model(xml, label)
         model.name = name
-        package_dirs = [str(source.parent)] if source is not None else []
-
-        def urdf_geometry() -> tuple[pin.GeometryModel, pin.GeometryModel]:
-            return tuple(  # type: ignore[return-value]
-                pin.buildGeomFromUrdfString(model, xml, t, package_dirs=package_dirs)
-                for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
-            )
-
+        package_dirs = (str(source.parent),) if source is not None else ()
+        urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
         roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
         leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)  # type: ignore[arg-type]
     _install_layers(leg, signs, options)
