@@ -83,6 +83,8 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         degrees=args.angle_unit == "deg" if args.angle_unit else None,
         pelvis_tilt=args.pelvis_tilt_column,
         pelvis_tilt_sign=args.pelvis_tilt_sign,
+        pelvis_forward=args.pelvis_forward_column,
+        pelvis_up=args.pelvis_up_column,
     )
     return TrackingSetup(
         case=case,  # type: ignore[arg-type]
@@ -363,6 +365,16 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         "--pelvis-tilt-column",
         metavar="NAME",
         help="gait file: pelvis tilt column, added to the thigh angle (default: pelvis upright)",
+    )
+    p.add_argument(
+        "--pelvis-forward-column",
+        metavar="NAME",
+        help="gait file: pelvis forward position (m), its oscillation moves the hip in case B",
+    )
+    p.add_argument(
+        "--pelvis-up-column",
+        metavar="NAME",
+        help="gait file: pelvis height (m), its oscillation moves the hip in case B",
     )
     p.add_argument(
         "--pelvis-tilt-sign",

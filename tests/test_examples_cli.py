@@ -163,3 +163,30 @@ def test_cli_figures_gallery(tmp_path, capsys):
         ("studies", "case_A_fixed_knee_error.png"),
     ):
         assert (tmp_path / sub / first).exists(), (sub, first)
+
+
+def test_cli_track_pelvis_translation_columns(tmp_path, capsys):
+    """Case B's hip origin follows the file's pelvis height, with no forward column."""
+    import numpy as np
+
+    t = np.arange(0, 1.2, 1 / 50)
+    w = 2 * np.pi * t / 1.1
+    rows = ["t,thigh,knee,height"] + [
+        f"{a},{20 * np.sin(b)},{30 + 25 * np.cos(b)},{0.9 + 0.02 * np.cos(2 * b)}"
+        for a, b in zip(t, w, strict=True)
+    ]
+    f = tmp_path / "lab.csv"
+    f.write_text("\n".join(rows) + "\n")
+    args = ["track", "--case", "B", "--gait", str(f), "--hip-column", "thigh"]
+    args += ["--knee-column", "knee", "--time-column", "t", "--knee-sign", "1"]
+    args += ["--angle-unit", "deg", "--no-figures", "--quiet", "--stride-s", "1.1"]
+    out = tmp_path / "b"
+    assert main([*args, "--pelvis-up-column", "height", "--out", str(out)]) == 0
+    with np.load(out / "result.npz") as r:
+        names = list(r["names"])
+        z = r["q_des"][:, names.index("hip_z")]
+        x = r["q_des"][:, names.index("hip_x")]
+        tt = r["t"]
+    assert z.max() - z.min() == pytest.approx(0.04, rel=0.02)  # 2 cm amplitude, second harmonic
+    np.testing.assert_allclose(x, 1.3 * tt, atol=1e-9)  # no forward column: steady progression
+    capsys.readouterr()

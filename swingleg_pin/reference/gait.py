@@ -103,8 +103,12 @@ class ClinicalGait:
         n = min(harmonics, (t.size - 1) // 2)
         series = fit_fourier(t / period_data, angles, 1.0, n)
         pelvis = None
-        if trial.pelvis_forward is not None and trial.pelvis_up is not None:
-            p = np.vstack([trial.pelvis_forward, trial.pelvis_up])
+        if trial.pelvis_forward is not None or trial.pelvis_up is not None:
+            # a missing one of the two stays still (zero oscillation)
+            zero = np.zeros_like(trial.time)
+            fwd = trial.pelvis_forward if trial.pelvis_forward is not None else zero
+            up = trial.pelvis_up if trial.pelvis_up is not None else zero
+            p = np.vstack([fwd, up])
             if trial.cycle_time:
                 p = p[:, keep]
             fit = fit_fourier(t / period_data, p, 1.0, min(PELVIS_HARMONICS, n))
