@@ -85,6 +85,8 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         pelvis_tilt_sign=args.pelvis_tilt_sign,
         pelvis_forward=args.pelvis_forward_column,
         pelvis_up=args.pelvis_up_column,
+        ankle=args.ankle_column,
+        ankle_sign=args.ankle_sign,
     )
     return TrackingSetup(
         case=case,  # type: ignore[arg-type]
@@ -103,6 +105,7 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         switch=args.switch,
         integrator=IntegratorOptions(rtol=args.rtol, atol=args.atol, output_dt=args.dt),
         gait_columns=columns,
+        ankle=args.ankle,
     )
 
 
@@ -375,6 +378,20 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         "--pelvis-up-column",
         metavar="NAME",
         help="gait file: pelvis height (m), its oscillation moves the hip in case B",
+    )
+    p.add_argument(
+        "--ankle-column",
+        metavar="NAME",
+        help="gait file: ankle angle column for a leg with an ankle (with --ankle for human)",
+    )
+    p.add_argument(
+        "--ankle-sign",
+        type=float,
+        default=1.0,
+        help="dorsiflexion = sign x column (default +1: OpenSim's ankle_angle)",
+    )
+    p.add_argument(
+        "--ankle", action="store_true", help="human leg: keep its ankle joint (3 joints)"
     )
     p.add_argument(
         "--pelvis-tilt-sign",

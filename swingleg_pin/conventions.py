@@ -36,6 +36,9 @@ Clinical angles (gait data)
     000's model, and the default: gait files are read without the tilt unless
     its column is named). ``knee_flexion`` = ``theta1 - theta2``, positive =
     flexion, 0 = straight. OpenSim's ``knee_angle`` is ``-knee_flexion``.
+    ``ankle_dorsiflexion`` = ``theta3 - theta2`` for a leg with an ankle joint
+    (``theta3`` the foot's angle, measured like the others, from the URDF's
+    zero ankle pose), positive = toes up, as OpenSim's ``ankle_angle``.
 
 Seed 001 inputs
     The paper's equations (A8) and (A13) put ``T1`` on the ``theta_A`` equation

@@ -75,6 +75,8 @@ class TrackingSetup:
         sharpness: the stop's r (1/rad); ``switch``: ``"smooth"`` or ``"exact"``.
         integrator: integration settings.
         gait_columns: column names, units and signs of a gait data file.
+        ankle: keep the ``human`` leg's ankle joint (it follows the gait file's
+            ankle column if one is named, else it is held at 0).
     """
 
     case: Case = "A"
@@ -93,6 +95,7 @@ class TrackingSetup:
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
     gait_columns: GaitColumns | None = None
+    ankle: bool = False
 
     def __post_init__(self) -> None:
         if self.case not in ("A", "B"):
@@ -110,6 +113,10 @@ class TrackingSetup:
         if isinstance(self.torque_limit, str) and self.torque_limit != "urdf":
             raise InvalidParameterError(
                 f"torque_limit must be a number, 'urdf' or None, got {self.torque_limit!r}"
+            )
+        if self.ankle and self.leg_name != "human":
+            raise InvalidParameterError(
+                f"ankle=True keeps the human leg's ankle; leg {self.leg_name!r} has its own joints"
             )
 
     @property
@@ -137,6 +144,8 @@ def leg_options(setup: TrackingSetup) -> dict[str, object]:
         options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
     if setup.leg_name == "human" and setup.case == "B":
         options["movable"] = True
+    if setup.ankle:
+        options["ankle_joint"] = True
     return options
 
 

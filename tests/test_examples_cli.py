@@ -190,3 +190,30 @@ def test_cli_track_pelvis_translation_columns(tmp_path, capsys):
     assert z.max() - z.min() == pytest.approx(0.04, rel=0.02)  # 2 cm amplitude, second harmonic
     np.testing.assert_allclose(x, 1.3 * tt, atol=1e-9)  # no forward column: steady progression
     capsys.readouterr()
+
+
+def test_cli_track_human_ankle(tmp_path, capsys):
+    """--leg human --ankle --ankle-column: the ankle joint tracks the file's dorsiflexion."""
+    import numpy as np
+
+    pct = np.arange(0, 100, 2.0)  # one cycle in percent: the fit is exact
+    w = 2 * np.pi * pct / 100
+    rows = ["cycle_percent,thigh,knee,ankle"] + [
+        f"{a},{20 * np.sin(b)},{30 + 25 * np.cos(b)},{8 * np.sin(b)}"
+        for a, b in zip(pct, w, strict=True)
+    ]
+    f = tmp_path / "lab.csv"
+    f.write_text("\n".join(rows) + "\n")
+    args = ["track", "--leg", "human", "--ankle", "--gait", str(f), "--hip-column", "thigh"]
+    args += ["--knee-column", "knee", "--knee-sign", "1", "--ankle-column", "ankle"]
+    args += ["--angle-unit", "deg", "--no-figures", "--quiet", "--stride-s", "1.1"]
+    out = tmp_path / "h"
+    assert main([*args, "--out", str(out)]) == 0
+    with np.load(out / "result.npz") as r:
+        names = list(r["names"])
+        ankle = r["q_des"][:, names.index("right_ankle_Z")]
+        tt = r["t"]
+        err = np.abs(r["q"] - r["q_des"]).max()
+    np.testing.assert_allclose(ankle, np.deg2rad(8 * np.sin(2 * np.pi * tt / 1.1)), atol=1e-12)
+    assert err < 1e-9
+    capsys.readouterr()

@@ -352,3 +352,67 @@ def test_measured_trial_pelvis_tilt():
     s = trial.time[:-1] - trial.time[0]
     fit = gait.pelvis_tilt.sample(s / gait.stride_s)[0]
     assert np.abs(np.rad2deg(fit - trial.pelvis_tilt[:-1])).max() < 0.5
+
+
+def _ankle_csv(path: Path, n: int = 40) -> Path:
+    """One synthetic stride with an ankle column (degrees, OpenSim: positive = dorsiflexion)."""
+    s = np.arange(n) / n * 100.0
+    w = 2 * np.pi * s / 100.0
+    table = np.column_stack(
+        [s, 10.0 + 20.0 * np.cos(w), -(30.0 - 28.0 * np.cos(w)), 5.0 + 10.0 * np.sin(w)]
+    )
+    rows = [",".join(f"{x:.6f}" for x in row) for row in table]
+    path.write_text(
+        "cycle_percent,hip_flexion_r_deg,knee_angle_r_deg,ankle_angle_r_deg\n" + "\n".join(rows)
+    )
+    return path
+
+
+def test_ankle_follows_the_gait_on_a_leg_with_an_ankle(tmp_path):
+    """theta3 = theta2 + dorsiflexion; without an ankle column the ankle is held at 0."""
+    f = _ankle_csv(tmp_path / "ankle.csv")
+    cols = GaitColumns(ankle="ankle_angle_r")
+    trial = read_gait_file(f, cols)
+    assert np.rad2deg(trial.ankle_dorsiflexion[0]) == pytest.approx(5.0)
+    gait = load_gait(f, cols)
+    leg = sl.load_leg("human", ankle_joint=True)
+    t = np.linspace(0.0, 1.1, 23)
+    q = gait_reference(leg, gait).sample(t)[0]
+    theta = np.array([leg.to_absolute(qi) for qi in q])
+    dorsi = np.deg2rad(5.0 + 10.0 * np.sin(2 * np.pi * t / 1.1))
+    np.testing.assert_allclose(theta[:, 2] - theta[:, 1], dorsi, atol=1e-6)
+    held = gait_reference(leg, load_gait(f)).sample(t)[0]
+    np.testing.assert_allclose(held[:, 2], 0.0, atol=1e-15)
+    np.testing.assert_allclose(held[:, :2], q[:, :2], atol=1e-12)
+    # a leg without an ankle ignores the column
+    fixed = sl.load_leg("fixed")
+    np.testing.assert_allclose(
+        gait_reference(fixed, gait).sample(t)[0], gait_reference(fixed, load_gait(f)).sample(t)[0]
+    )
+
+
+def test_dorsiflexion_lifts_the_toes():
+    """Physical sign: at the standing pose a positive ankle coordinate raises the foot's
+    centre of mass (forward of the ankle), so positive = dorsiflexion, as the mapping assumes."""
+    import pinocchio as pin
+
+    leg = sl.load_leg("human", ankle_joint=True)
+    model, data = leg.model, leg.model.createData()
+    ankle = model.getJointId(leg.joints.names[leg.joints.ankle])
+    heights = []
+    for qa in (0.0, 0.2):
+        pin.forwardKinematics(model, data, np.array([0.0, 0.0, qa]))
+        com = data.oMi[ankle].act(model.inertias[ankle].lever)
+        assert com[0] > data.oMi[ankle].translation[0]  # the foot's mass is ahead of the ankle
+        heights.append(com[2])
+    assert heights[1] > heights[0]
+
+
+def test_ankle_column_errors(tmp_path):
+    f = _ankle_csv(tmp_path / "ankle.csv")
+    with pytest.raises(GaitDataError, match="no column 'ankle' for the ankle angle"):
+        read_gait_file(f, GaitColumns(ankle="ankle"))
+    with pytest.raises(sl.InvalidParameterError, match="human leg's ankle"):
+        from swingleg_pin.tracking import TrackingSetup
+
+        TrackingSetup(case="A", leg="fixed", ankle=True)

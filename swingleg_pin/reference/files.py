@@ -45,6 +45,10 @@ class GaitColumns:
             :mod:`swingleg_pin.conventions`); ``None`` keeps the pelvis upright.
         pelvis_tilt_sign: posterior tilt = ``pelvis_tilt_sign`` x column (+1 for
             OpenSim's ``pelvis_tilt``).
+        ankle: optional column of the ankle angle, for legs with an ankle joint;
+            ``None`` holds the ankle at its zero.
+        ankle_sign: dorsiflexion (toes up) = ``ankle_sign`` x column (+1 for
+            OpenSim's ``ankle_angle_r``).
     """
 
     hip_flexion: str = "hip_flexion_r"
@@ -57,6 +61,8 @@ class GaitColumns:
     pelvis_up: str | None = None
     pelvis_tilt: str | None = None
     pelvis_tilt_sign: float = 1.0
+    ankle: str | None = None
+    ankle_sign: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -72,6 +78,7 @@ class GaitTrial:
         cycle_time: True when ``time`` is a fraction of one gait cycle.
         source: where the data came from.
         pelvis_tilt: rad, positive = posterior tilt, shape (m,), or None (upright).
+        ankle_dorsiflexion: rad, positive = toes up, shape (m,), or None.
     """
 
     time: np.ndarray
@@ -82,6 +89,7 @@ class GaitTrial:
     cycle_time: bool = False
     source: str = ""
     pelvis_tilt: np.ndarray | None = None
+    ankle_dorsiflexion: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -193,6 +201,11 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
         tilt = _find(names, cols.pelvis_tilt, path, "pelvis tilt")
         picked.append(tilt)
         angle_names.append(tilt[1])
+    ankle = None
+    if cols.ankle is not None:
+        ankle = _find(names, cols.ankle, path, "ankle angle")
+        picked.append(ankle)
+        angle_names.append(ankle[1])
 
     if data.shape[0] < MIN_SAMPLES:
         raise GaitDataError(
@@ -222,8 +235,17 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
     knee = cols.knee_sign * scale * data[:, i_knee]
     fwd, up = (None if p is None else data[:, p[0]].copy() for p in pelvis)
     pelvis_tilt = None if tilt is None else cols.pelvis_tilt_sign * scale * data[:, tilt[0]]
+    dorsiflexion = None if ankle is None else cols.ankle_sign * scale * data[:, ankle[0]]
     return GaitTrial(
-        t, hip, knee, fwd, up, cycle_time=cycle, source=str(path), pelvis_tilt=pelvis_tilt
+        t,
+        hip,
+        knee,
+        fwd,
+        up,
+        cycle_time=cycle,
+        source=str(path),
+        pelvis_tilt=pelvis_tilt,
+        ankle_dorsiflexion=dorsiflexion,
     )
 
 

@@ -51,6 +51,8 @@ class ClinicalGait:
         stride_s: the stride duration of the source data (s), if it had one.
         pelvis_tilt: one channel, the pelvis tilt (rad, positive = posterior),
             added to the thigh's absolute angle; ``None``: pelvis upright.
+        ankle: one channel, ankle dorsiflexion (rad, positive = toes up), for
+            legs with an ankle joint; ``None``: the ankle is held at its zero.
     """
 
     angles: FourierSeries
@@ -58,15 +60,16 @@ class ClinicalGait:
     name: str = "gait"
     stride_s: float | None = None
     pelvis_tilt: FourierSeries | None = None
+    ankle: FourierSeries | None = None
 
     def __post_init__(self) -> None:
         if self.angles.channels != 2 or self.angles.period != 1.0:
             raise GaitDataError("gait angles must be 2 channels with period 1 (cycle fraction)")
         if self.pelvis is not None and (self.pelvis.channels != 2 or self.pelvis.period != 1.0):
             raise GaitDataError("pelvis motion must be 2 channels with period 1 (cycle fraction)")
-        tilt = self.pelvis_tilt
-        if tilt is not None and (tilt.channels != 1 or tilt.period != 1.0):
-            raise GaitDataError("pelvis tilt must be 1 channel with period 1 (cycle fraction)")
+        for series, what in ((self.pelvis_tilt, "pelvis tilt"), (self.ankle, "ankle angle")):
+            if series is not None and (series.channels != 1 or series.period != 1.0):
+                raise GaitDataError(f"{what} must be 1 channel with period 1 (cycle fraction)")
 
     @classmethod
     def from_trial(
@@ -113,12 +116,15 @@ class ClinicalGait:
                 p = p[:, keep]
             fit = fit_fourier(t / period_data, p, 1.0, min(PELVIS_HARMONICS, n))
             pelvis = FourierSeries(1.0, np.zeros(2), fit.cos, fit.sin)
-        tilt = None
-        if trial.pelvis_tilt is not None:
-            values = trial.pelvis_tilt[keep] if trial.cycle_time else trial.pelvis_tilt
-            tilt = fit_fourier(t / period_data, values[None, :], 1.0, n)
+        extra: list[FourierSeries | None] = []
+        for values in (trial.pelvis_tilt, trial.ankle_dorsiflexion):
+            if values is None:
+                extra.append(None)
+                continue
+            values = values[keep] if trial.cycle_time else values
+            extra.append(fit_fourier(t / period_data, values[None, :], 1.0, n))
         label = name or Path(trial.source).stem or "gait"
-        return cls(series, pelvis, label, stride, pelvis_tilt=tilt)
+        return cls(series, pelvis, label, stride, pelvis_tilt=extra[0], ankle=extra[1])
 
     def sample_deg(self, fraction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(hip_flexion_deg, knee_flexion_deg)`` at cycle fractions (for files and plots)."""
@@ -166,6 +172,11 @@ def load_gait(name_or_path: str | Path, columns: GaitColumns | None = None) -> C
     if not path.exists():
         raise GaitDataError(f"{path}: gait file not found (or use the built-in 'normal')")
     return ClinicalGait.from_trial(read_gait_file(path, columns))
+
+
+def _constant(value: float) -> FourierSeries:
+    """A one-channel series equal to ``value`` (period 1)."""
+    return FourierSeries(1.0, [value], np.zeros((1, 1)), np.zeros((1, 1)))
 
 
 @dataclass(frozen=True)
@@ -217,11 +228,12 @@ def gait_reference(
 
     Seed 000's mapping (:mod:`swingleg_pin.conventions`): ``theta1`` = hip
     flexion (+ the pelvis tilt if the gait has one; otherwise the pelvis is
-    upright), ``theta2 = theta1 -`` knee flexion, then ``q = S^-1 (theta - o)``.
-    A hip origin that moves (Case B) follows
-    ``x = speed t +`` the pelvis's forward oscillation and ``z =`` its vertical
-    oscillation (about the URDF's hip height). Other coordinates (a kept
-    ankle) are held at 0.
+    upright), ``theta2 = theta1 -`` knee flexion, and for a leg with an ankle
+    ``theta3 = theta2 +`` dorsiflexion if the gait has it (else the ankle
+    joint is held at 0); then ``q = S^-1 (theta - o)``. A hip origin that
+    moves (Case B) follows ``x = speed t +`` the pelvis's forward oscillation
+    and ``z =`` its vertical oscillation (about the URDF's hip height). Other
+    coordinates are held at 0.
 
     Args:
         leg: a leg with hip and knee (``fixed``, ``movable``, ``human`` or a user URDF).
@@ -242,21 +254,27 @@ def gait_reference(
     nv = leg.nv
     S, o = leg.absolute_map.matrix, leg.absolute_map.offset
     # channels: hip flexion, knee flexion, pelvis forward, pelvis up, pelvis tilt,
-    # constant 1
+    # ankle dorsiflexion, constant 1
     pelvis = gait.pelvis or FourierSeries(1.0, np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)))
-    tilt = gait.pelvis_tilt or FourierSeries(1.0, [0.0], np.zeros((1, 1)), np.zeros((1, 1)))
-    one = FourierSeries(1.0, [1.0], np.zeros((1, 1)), np.zeros((1, 1)))
-    base = FourierSeries.stack([gait.angles, pelvis, tilt, one])
-    # rows of E q = R c: absolute-angle targets for hip and knee (theta1 = hip +
-    # tilt, theta2 = theta1 - knee), identity for the hip origin, q = 0 otherwise
+    tilt = gait.pelvis_tilt or _constant(0.0)
+    ankle = gait.ankle or _constant(0.0)
+    base = FourierSeries.stack([gait.angles, pelvis, tilt, ankle, _constant(1.0)])
+    # rows of E q = R c: absolute-angle targets (theta1 = hip + tilt, theta2 =
+    # theta1 - knee, theta3 = theta2 + dorsiflexion), identity for the hip origin,
+    # q = 0 otherwise (an ankle without data included)
     E = np.zeros((nv, nv))
-    R = np.zeros((nv, 6))
-    targets = {roles.hip: [1.0, 0.0, 0.0, 0.0, 1.0], roles.knee: [1.0, -1.0, 0.0, 0.0, 1.0]}
+    R = np.zeros((nv, 7))
+    targets = {
+        roles.hip: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        roles.knee: [1.0, -1.0, 0.0, 0.0, 1.0, 0.0],
+    }
+    if roles.ankle is not None and gait.ankle is not None:
+        targets[roles.ankle] = [1.0, -1.0, 0.0, 0.0, 1.0, 1.0]
     for i in range(nv):
         if i in targets:
             E[i] = S[i]
-            R[i, :5] = targets[i]
-            R[i, 5] = -o[i]
+            R[i, :6] = targets[i]
+            R[i, 6] = -o[i]
         elif i == roles.hip_x:
             E[i, i] = 1.0
             R[i, 2] = 1.0
