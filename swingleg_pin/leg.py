@@ -119,7 +119,8 @@ class Leg:
         buffers = (data.ddq_dq, data.ddq_dv, data.Minv)
         if not all(b.flags.c_contiguous and b.flags.writeable for b in buffers):
             raise InvalidStateError(  # pragma: no cover - Pinocchio's RowMatrixXs
-                "unexpected memory layout of Pinocchio's ABA-derivative buffers"
+                f"pinocchio {pin.__version__}: unexpected memory layout of its ABA-derivative "
+                "buffers (expected row-major, writeable); swingleg-pin was tested with pin 3.x-4.x"
             )
         flats = tuple(memoryview(b).cast("B").cast("d") for b in buffers)
         work = (self.model, data, data.ddq, *flats, self.model.nv)
