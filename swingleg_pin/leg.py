@@ -120,7 +120,7 @@ class Leg:
         if not all(b.flags.c_contiguous and b.flags.writeable for b in buffers):
             raise InvalidStateError(  # pragma: no cover - Pinocchio's RowMatrixXs
                 f"pinocchio {pin.__version__}: unexpected memory layout of its ABA-derivative "
-                "buffers (expected row-major, writeable); swingleg-pin was tested with pin 3.x-4.x"
+                "buffers (expected row-major, writeable); swingleg-pin was tested with pin 4.1"
             )
         flats = tuple(memoryview(b).cast("B").cast("d") for b in buffers)
         work = (self.model, data, data.ddq, *flats, self.model.nv)
