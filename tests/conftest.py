@@ -1,4 +1,4 @@
-"""Shared fixtures: random states for the dynamics checks."""
+"""Shared fixtures: random states for the dynamics checks; synthetic gait files."""
 
 from __future__ import annotations
 
@@ -26,3 +26,13 @@ def random_states(rng: np.random.Generator, nv: int, n: int = N_STATES, spread: 
             rng.uniform(-3.0, 3.0, nv),
             rng.uniform(-10.0, 10.0, nv),
         )
+
+
+def write_csv(path: Path, columns: dict[str, object]) -> Path:
+    """Write a CSV with one column per entry (scalars repeated), full precision; return ``path``."""
+    values = list(columns.values())
+    n = max(np.size(v) for v in values)
+    table = np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+    rows = [",".join(f"{x:.17g}" for x in row) for row in table]
+    path.write_text(",".join(columns) + "\n" + "\n".join(rows) + "\n")
+    return path

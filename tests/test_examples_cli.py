@@ -6,7 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from conftest import write_csv
 
 from swingleg_pin.cli import main
 
@@ -46,8 +48,6 @@ def test_cli_entry_point_no_traceback():
 
 def test_cli_track_writes_results_summary_and_figures(tmp_path, capsys):
     import json
-
-    import numpy as np
 
     out = tmp_path / "run"
     assert main(["track", "--case", "A", "--out", str(out), "--quiet"]) == 0
@@ -100,17 +100,17 @@ def test_cli_track_bad_input_is_one_line(tmp_path, capsys, args, message):
     assert message in err and "\n" not in err and "Traceback" not in err
 
 
+def _lab_columns() -> dict[str, np.ndarray]:
+    """A lab's own CSV layout: time in s, thigh and knee flexion in degrees, 1.1 s stride."""
+    t = np.arange(0, 1.2, 1 / 50)
+    w = 2 * np.pi * t / 1.1
+    return {"t": t, "thigh": 20 * np.sin(w), "knee": 30 + 25 * np.cos(w)}
+
+
 def test_cli_track_reads_a_users_csv_with_named_columns(tmp_path, capsys):
     import json
 
-    import numpy as np
-
-    t = np.arange(0, 1.2, 1 / 50)
-    rows = ["t,thigh,knee"] + [
-        f"{a},{20 * np.sin(2 * np.pi * a / 1.1)},{30 + 25 * np.cos(2 * np.pi * a / 1.1)}" for a in t
-    ]
-    f = tmp_path / "lab.csv"
-    f.write_text("\n".join(rows) + "\n")
+    f = write_csv(tmp_path / "lab.csv", _lab_columns())
     out = tmp_path / "run"
     args = ["track", "--gait", str(f), "--hip-column", "thigh", "--knee-column", "knee"]
     args += ["--time-column", "t", "--knee-sign", "1", "--angle-unit", "deg", "--no-figures"]
@@ -128,15 +128,7 @@ def test_cli_track_pelvis_tilt_option(tmp_path, capsys):
     """--pelvis-tilt-column adds a constant tilt to the thigh: the hip joint's mean moves by it."""
     import json
 
-    import numpy as np
-
-    t = np.arange(0, 1.2, 1 / 50)
-    rows = ["t,thigh,knee,tilt"] + [
-        f"{a},{20 * np.sin(2 * np.pi * a / 1.1)},{30 + 25 * np.cos(2 * np.pi * a / 1.1)},5"
-        for a in t
-    ]
-    f = tmp_path / "lab.csv"
-    f.write_text("\n".join(rows) + "\n")
+    f = write_csv(tmp_path / "lab.csv", {**_lab_columns(), "tilt": 5.0})
     args = ["track", "--gait", str(f), "--hip-column", "thigh", "--knee-column", "knee"]
     args += ["--time-column", "t", "--knee-sign", "1", "--angle-unit", "deg", "--no-figures"]
     args += ["--quiet", "--stride-s", "1.1"]
@@ -167,16 +159,10 @@ def test_cli_figures_gallery(tmp_path, capsys):
 
 def test_cli_track_pelvis_translation_columns(tmp_path, capsys):
     """Case B's hip origin follows the file's pelvis height, with no forward column."""
-    import numpy as np
 
-    t = np.arange(0, 1.2, 1 / 50)
-    w = 2 * np.pi * t / 1.1
-    rows = ["t,thigh,knee,height"] + [
-        f"{a},{20 * np.sin(b)},{30 + 25 * np.cos(b)},{0.9 + 0.02 * np.cos(2 * b)}"
-        for a, b in zip(t, w, strict=True)
-    ]
-    f = tmp_path / "lab.csv"
-    f.write_text("\n".join(rows) + "\n")
+    columns = _lab_columns()
+    w = 2 * np.pi * columns["t"] / 1.1
+    f = write_csv(tmp_path / "lab.csv", {**columns, "height": 0.9 + 0.02 * np.cos(2 * w)})
     args = ["track", "--case", "B", "--gait", str(f), "--hip-column", "thigh"]
     args += ["--knee-column", "knee", "--time-column", "t", "--knee-sign", "1"]
     args += ["--angle-unit", "deg", "--no-figures", "--quiet", "--stride-s", "1.1"]
@@ -194,16 +180,11 @@ def test_cli_track_pelvis_translation_columns(tmp_path, capsys):
 
 def test_cli_track_human_ankle(tmp_path, capsys):
     """--leg human --ankle --ankle-column: the ankle joint tracks the file's dorsiflexion."""
-    import numpy as np
 
     pct = np.arange(0, 100, 2.0)  # one cycle in percent: the fit is exact
     w = 2 * np.pi * pct / 100
-    rows = ["cycle_percent,thigh,knee,ankle"] + [
-        f"{a},{20 * np.sin(b)},{30 + 25 * np.cos(b)},{8 * np.sin(b)}"
-        for a, b in zip(pct, w, strict=True)
-    ]
-    f = tmp_path / "lab.csv"
-    f.write_text("\n".join(rows) + "\n")
+    columns = {"cycle_percent": pct, "thigh": 20 * np.sin(w), "knee": 30 + 25 * np.cos(w)}
+    f = write_csv(tmp_path / "lab.csv", {**columns, "ankle": 8 * np.sin(w)})
     args = ["track", "--leg", "human", "--ankle", "--gait", str(f), "--hip-column", "thigh"]
     args += ["--knee-column", "knee", "--knee-sign", "1", "--ankle-column", "ankle"]
     args += ["--angle-unit", "deg", "--no-figures", "--quiet", "--stride-s", "1.1"]

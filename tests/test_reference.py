@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import write_csv
 
 import swingleg_pin as sl
 from swingleg_pin.conventions import clinical_to_absolute
@@ -287,19 +288,21 @@ def test_trial_in_seconds_gets_its_period_estimated(tmp_path):
     np.testing.assert_allclose(np.rad2deg(gait.angles.sample(s)[0]), hip, atol=1e-2)
 
 
-def _tilt_csv(path: Path, n: int = 40) -> Path:
-    """One synthetic stride with a pelvis tilt column (degrees, OpenSim signs)."""
+def _cycle(n: int = 40) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Cycle percent and a synthetic stride's hip and knee (degrees, OpenSim signs)."""
     s = np.arange(n) / n * 100.0
     w = 2 * np.pi * s / 100.0
-    hip = 10.0 + 20.0 * np.cos(w)
-    knee = -(30.0 - 28.0 * np.cos(w))  # OpenSim: negative = flexion
-    tilt = 4.0 + 1.5 * np.sin(2 * w)  # posterior, as the measured trial's
-    table = np.column_stack([s, hip, knee, tilt])
-    rows = [",".join(f"{x:.6f}" for x in row) for row in table]
-    path.write_text(
-        "cycle_percent,hip_flexion_r_deg,knee_angle_r_deg,pelvis_tilt_deg\n" + "\n".join(rows)
-    )
-    return path
+    return w, {
+        "cycle_percent": s,
+        "hip_flexion_r_deg": 10.0 + 20.0 * np.cos(w),
+        "knee_angle_r_deg": -(30.0 - 28.0 * np.cos(w)),  # OpenSim: negative = flexion
+    }
+
+
+def _tilt_csv(path: Path) -> Path:
+    """One synthetic stride with a pelvis tilt column (posterior, as the measured trial's)."""
+    w, columns = _cycle()
+    return write_csv(path, {**columns, "pelvis_tilt_deg": 4.0 + 1.5 * np.sin(2 * w)})
 
 
 def test_pelvis_tilt_is_read_only_when_named(tmp_path):
@@ -354,18 +357,10 @@ def test_measured_trial_pelvis_tilt():
     assert np.abs(np.rad2deg(fit - trial.pelvis_tilt[:-1])).max() < 0.5
 
 
-def _ankle_csv(path: Path, n: int = 40) -> Path:
-    """One synthetic stride with an ankle column (degrees, OpenSim: positive = dorsiflexion)."""
-    s = np.arange(n) / n * 100.0
-    w = 2 * np.pi * s / 100.0
-    table = np.column_stack(
-        [s, 10.0 + 20.0 * np.cos(w), -(30.0 - 28.0 * np.cos(w)), 5.0 + 10.0 * np.sin(w)]
-    )
-    rows = [",".join(f"{x:.6f}" for x in row) for row in table]
-    path.write_text(
-        "cycle_percent,hip_flexion_r_deg,knee_angle_r_deg,ankle_angle_r_deg\n" + "\n".join(rows)
-    )
-    return path
+def _ankle_csv(path: Path) -> Path:
+    """One synthetic stride with an ankle column (OpenSim: positive = dorsiflexion)."""
+    w, columns = _cycle()
+    return write_csv(path, {**columns, "ankle_angle_r_deg": 5.0 + 10.0 * np.sin(w)})
 
 
 def test_ankle_follows_the_gait_on_a_leg_with_an_ankle(tmp_path):
