@@ -189,37 +189,34 @@ class KneeStop(ForceLayer):
         finite(self.stop_position, "knee stop position (rad)")
         p = self.params
         k, c, r, rf = p.stiffness, p.damping, p.sharpness, p.r_force
+        exact = p.switch == "exact"
+        # at or below this penetration the stop is off (exact switch: delta <= 0;
+        # smooth: both switches are exactly 0 in double precision)
+        cutoff = 0.0 if exact else -400.0 / r
+        # above these, both switches are 1 (smooth: tanh(r delta) and tanh(r_f lin)
+        # are exactly 1.0), and the Jacobian entry is (-k, -c) on the knee's diagonal
+        saturated = 0.0 if exact else 20.0 / r
+        saturated_force = 0.0 if exact else 20.0 / rf
+        linear = ((self.index, self.index, -k, -c),)
         _set_constants(
             self,
             _k=k,
             _c=c,
             _r=r,
             _rf=rf,
-            _exact=p.switch == "exact",
-            # at or below this penetration the stop is off (exact switch: delta <= 0;
-            # smooth: both switches are exactly 0 in double precision)
-            _cutoff=0.0 if p.switch == "exact" else -400.0 / r,
-            # above these, both switches are 1: tanh(r delta) and tanh(r_force lin)
-            # are exactly 1.0 (exact switch: delta > 0 and lin > 0) ...
-            _saturated=0.0 if p.switch == "exact" else 20.0 / r,
-            _saturated_force=0.0 if p.switch == "exact" else 20.0 / rf,
-            _c_signed=c * self.direction,
-            # ... and the Jacobian entry is d tau_i/d q_i = -k, d tau_i/d v_i = -c
-            _linear_entries=((self.index, self.index, -k, -c),),
-        )
-        # the same, bundled for add_torque_and_linearize (one attribute lookup)
-        _set_constants(
-            self,
+            _exact=exact,
+            _cutoff=cutoff,
+            # add_torque_and_linearize's constants, bundled (one attribute lookup)
             _hot=(
                 self.direction,
                 self.index,
                 self.stop_position,
-                self._cutoff,
+                cutoff,
                 k,
-                self._c_signed,
-                self._saturated,
-                self._saturated_force,
-                self._linear_entries,
+                c * self.direction,
+                saturated,
+                saturated_force,
+                linear,
             ),
         )
 
