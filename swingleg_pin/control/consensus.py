@@ -277,7 +277,7 @@ class ConsensusController:
         """
         n = self.leg.nv
         X = np.zeros((n, 3 * n))
-        self._dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
+        dtau_views = _rnea_derivatives_left_by_aba(self._m, self._d)
         self._work = (
             self._m,
             self._d,
@@ -288,14 +288,13 @@ class ConsensusController:
             memoryview(X).cast("B").cast("d"),
             n,
             self._G,
-            self._dtau_views if self._m_full else None,
+            dtau_views if self._m_full else None,
         )
 
     def __getstate__(self) -> dict:
         # views and memoryviews do not copy or pickle: rebuilt from the data
         state = self.__dict__.copy()
-        for key in ("_work", "_dtau_views"):
-            state.pop(key, None)
+        state.pop("_work", None)
         return state
 
     def __setstate__(self, state: dict) -> None:

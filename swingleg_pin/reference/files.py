@@ -195,17 +195,19 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
             picked.append(pelvis[-1])
         else:
             pelvis.append(None)
-    tilt = None
     angle_names = [hip_name, knee_name]
-    if cols.pelvis_tilt is not None:
-        tilt = _find(names, cols.pelvis_tilt, path, "pelvis tilt")
-        picked.append(tilt)
-        angle_names.append(tilt[1])
-    ankle = None
-    if cols.ankle is not None:
-        ankle = _find(names, cols.ankle, path, "ankle angle")
-        picked.append(ankle)
-        angle_names.append(ankle[1])
+    optional_angles = []  # (column index, sign) of pelvis tilt and ankle, or None
+    for wanted, sign, role in (
+        (cols.pelvis_tilt, cols.pelvis_tilt_sign, "pelvis tilt"),
+        (cols.ankle, cols.ankle_sign, "ankle angle"),
+    ):
+        if wanted is None:
+            optional_angles.append(None)
+            continue
+        found = _find(names, wanted, path, role)
+        picked.append(found)
+        angle_names.append(found[1])
+        optional_angles.append((found[0], sign))
 
     if data.shape[0] < MIN_SAMPLES:
         raise GaitDataError(
@@ -234,8 +236,9 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
     hip = cols.hip_sign * scale * data[:, i_hip]
     knee = cols.knee_sign * scale * data[:, i_knee]
     fwd, up = (None if p is None else data[:, p[0]].copy() for p in pelvis)
-    pelvis_tilt = None if tilt is None else cols.pelvis_tilt_sign * scale * data[:, tilt[0]]
-    dorsiflexion = None if ankle is None else cols.ankle_sign * scale * data[:, ankle[0]]
+    pelvis_tilt, dorsiflexion = (
+        None if a is None else a[1] * scale * data[:, a[0]] for a in optional_angles
+    )
     return GaitTrial(
         t,
         hip,
