@@ -112,6 +112,36 @@ def fit(data_dir: Path) -> dict:
     }
 
 
+#: A refit on another CPU or BLAS may differ in the last bits of a least-squares
+#: solution (seen: 1e-14 deg); a real change of data or method moves far more.
+CHECK_TOLERANCE = 1e-9
+
+
+def _difference(old: object, new: object, where: str = "") -> str | None:
+    """The first place where two fit documents differ beyond round-off, or None."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        if old.keys() != new.keys():
+            return f"{where or 'top level'}: keys {sorted(old)} != {sorted(new)}"
+        for k in old:
+            if (d := _difference(old[k], new[k], f"{where}.{k}")) is not None:
+                return d
+        return None
+    if isinstance(old, list) and isinstance(new, list):
+        if len(old) != len(new):
+            return f"{where}: {len(old)} entries != {len(new)}"
+        for i, (a, b) in enumerate(zip(old, new, strict=True)):
+            if (d := _difference(a, b, f"{where}[{i}]")) is not None:
+                return d
+        return None
+    numbers = (int, float)
+    if isinstance(old, numbers) and isinstance(new, numbers) and not isinstance(old, bool):
+        if abs(old - new) <= CHECK_TOLERANCE * max(1.0, abs(old), abs(new)):
+            return None
+    elif old == new:
+        return None
+    return f"{where}: {old!r} != {new!r}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-dir", type=Path, default=ROOT.parent / "shared" / "data")
@@ -121,9 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     text = json.dumps(doc, indent=1) + "\n"
     if args.check:
         old = json.loads(OUTPUT.read_text())
-        same = json.dumps(old, indent=1) + "\n" == text
-        print("up to date" if same else f"{OUTPUT} differs from a fresh fit")
-        return 0 if same else 1
+        problem = _difference(old, json.loads(text))
+        print("up to date" if problem is None else f"{OUTPUT} differs from a fresh fit: {problem}")
+        return 0 if problem is None else 1
     OUTPUT.write_text(text)
     print(f"wrote {OUTPUT}")
     print(

@@ -120,6 +120,24 @@ def test_fit_script_is_up_to_date():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
+def test_fit_check_tolerates_round_off_only():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import fit_gait
+    finally:
+        sys.path.pop(0)
+    doc = json.loads((ROOT / "swingleg_pin/reference/normal_gait.json").read_text())
+    same = json.loads(json.dumps(doc))
+    same["angles_deg"]["sin"][0][0] *= 1 + 1e-13  # another CPU's last bits
+    assert fit_gait._difference(doc, same) is None
+    changed = json.loads(json.dumps(doc))
+    changed["angles_deg"]["sin"][0][0] += 1e-6  # a real change of the fit
+    assert "angles_deg.sin[0][0]" in fit_gait._difference(doc, changed)
+    changed = json.loads(json.dumps(doc))
+    changed["name"] = "other"
+    assert fit_gait._difference(doc, changed) is not None
+
+
 def test_fixed_leg_reference_follows_the_clinical_mapping():
     leg = sl.load_leg("fixed")
     gait = normal_gait()
