@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import umsgpack
 from PIL import Image
+from sockets import is_loopback, listening
 
 import swingleg_pin as sl
 from swingleg_pin.cli import main
@@ -128,24 +129,73 @@ def test_cli_view_errors_are_one_line(run_b, tmp_path, capsys):
     assert out.stat().st_size > 0.8e6
 
 
+def assert_loopback_only(pid: int) -> list[tuple[str, int]]:
+    """Every address process ``pid`` listens on is loopback; returns them."""
+    found = listening(pid)
+    assert found, f"process {pid} listens on nothing"
+    assert all(is_loopback(addr) for addr, _ in found), found
+    return found
+
+
+def url_port(url: str) -> int:
+    return int(url.split(":")[2].split("/")[0])
+
+
 def test_live_viewer_is_local_and_stops(tmp_path):
     with LocalViewer() as live:
         assert live.url.startswith("http://127.0.0.1:")
-        port = int(live.url.split(":")[2].split("/")[0])
+        port = url_port(live.url)
+        found = assert_loopback_only(live.pid)
+        assert ("127.0.0.1", port) in found  # the web server itself, not only ZMQ
         assert not port_is_free(port)
-        # not reachable on any other interface
-        try:
-            other = socket.gethostbyname(socket.gethostname())
-        except OSError:
-            other = "127.0.0.1"
-        if not other.startswith("127."):
-            with pytest.raises(OSError):
-                socket.create_connection((other, port), timeout=1).close()
         LegScene(sl.load_leg("fixed"), live.viewer).show(np.array([0.3, -0.2]))
         with pytest.raises(VisualizationError, match=f"port {port} on 127.0.0.1 is already in use"):
             LocalViewer(port=port)
     assert not live.running
     assert port_is_free(port)
+
+
+def test_two_viewers_and_a_busy_port_stay_on_loopback():
+    with socket.socket() as blocker:
+        blocker.bind(("127.0.0.1", 0))
+        blocker.listen()
+        busy = blocker.getsockname()[1]
+        with LocalViewer(port=None) as first, LocalViewer() as second:
+            ports = {url_port(first.url), url_port(second.url)}
+            assert len(ports) == 2  # the second found the next free port
+            for live in (first, second):
+                assert ("127.0.0.1", url_port(live.url)) in assert_loopback_only(live.pid)
+        with pytest.raises(VisualizationError, match=f"port {busy} on 127.0.0.1 is already"):
+            LocalViewer(port=busy)
+    assert all(port_is_free(p) for p in ports)
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        kids += [int(k) for k in (task / "children").read_text().split()]
+    return kids
+
+
+def test_view_command_listens_on_loopback_only():
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swingleg_pin", "view", "--leg", "fixed", "--keep-serving"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = next(w for w in proc.stdout.readline().split() if w.startswith("http://"))
+        servers = _children(proc.pid)
+        assert len(servers) == 1
+        found = assert_loopback_only(servers[0])
+        assert ("127.0.0.1", url_port(url)) in found
+        assert listening(proc.pid) == []  # the command itself listens on nothing
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+        proc.stdout.close()
+        proc.stderr.close()
 
 
 def test_view_command_serves_then_stops():

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import re
 import signal
@@ -105,6 +106,11 @@ class LocalViewer:
                     stream.close()
 
     @property
+    def pid(self) -> int:
+        """Process id of the server (its sockets are the ones to inspect)."""
+        return self._proc.pid
+
+    @property
     def running(self) -> bool:
         """Whether the server process is alive."""
         return self._proc.poll() is None
@@ -119,14 +125,32 @@ class LocalViewer:
         self.close()
 
 
-def main(argv: list[str] | None = None) -> int:
+def _loopback_bridge(port: int | None):  # noqa: ANN202
+    """meshcat's ZMQ/websocket bridge with its web server bound to 127.0.0.1 too.
+
+    meshcat 0.3.2's ``ZMQWebSocketBridge(host=...)`` gives the host to ZMQ only
+    and calls tornado's ``Application.listen(port)`` without an address, which
+    listens on every interface (IPv4 and IPv6). The subclass hands meshcat an
+    application whose ``listen`` always binds ``HOST``; the rest of meshcat
+    (its handlers, its port search) is unchanged.
+    """
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
+    class LoopbackBridge(ZMQWebSocketBridge):
+        def make_app(self):  # noqa: ANN202
+            app = super().make_app()
+            app.listen = functools.partial(app.listen, address=HOST)
+            return app
+
+    return LoopbackBridge(host=HOST, port=port)
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="meshcat server bound to 127.0.0.1")
     parser.add_argument("--port", type=int, default=None, help="HTTP port (default: first free)")
     args = parser.parse_args(argv)
     try:
-        bridge = ZMQWebSocketBridge(host=HOST, port=args.port)
+        bridge = _loopback_bridge(args.port)
     except OSError as exc:
         print(f"cannot listen on {HOST}:{args.port}: {exc}", file=sys.stderr)
         return 1
