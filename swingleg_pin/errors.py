@@ -1,12 +1,34 @@
-"""Exceptions raised by swingleg-pin.
+"""Exceptions raised by swingleg-pin: one tree, all defined here.
 
 Every error the package raises on purpose derives from :class:`SwingLegError`,
 so ``except swingleg_pin.SwingLegError`` catches all of them. The concrete types
-also derive from the matching built-in (``ValueError``, ``FileNotFoundError``)
-so that generic handlers keep working.
+also derive from the matching built-in (``ValueError``, ``FileNotFoundError``,
+``RuntimeError``) so that generic handlers keep working::
+
+    SwingLegError
+    ├── ModelFileError (ValueError)
+    │   ├── LegFileNotFoundError (FileNotFoundError)
+    │   └── MissingJointError
+    ├── UnknownModelError (ValueError)
+    ├── InvalidParameterError (ValueError)
+    │   ├── GraphError
+    │   ├── UnderactuatedError
+    │   └── ResourceLimitError
+    ├── InvalidStateError (ValueError)
+    ├── InputFileError (ValueError)
+    │   ├── GaitDataError
+    │   └── ResultFileError
+    ├── SimulationError (RuntimeError)
+    │   └── IntegrationError
+    │       ├── StepSizeUnderflowError
+    │       ├── DivergenceError
+    │       └── WorkBudgetError
+    └── VisualizationError (RuntimeError)
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 
 class SwingLegError(Exception):
@@ -14,7 +36,7 @@ class SwingLegError(Exception):
 
 
 class ModelFileError(SwingLegError, ValueError):
-    """A URDF file is missing, unreadable, malformed or not a sagittal leg."""
+    """A URDF file is missing, unreadable, malformed, physically invalid or not a sagittal leg."""
 
 
 class LegFileNotFoundError(ModelFileError, FileNotFoundError):
@@ -30,20 +52,100 @@ class UnknownModelError(SwingLegError, ValueError):
 
 
 class InvalidParameterError(SwingLegError, ValueError):
-    """A physical or numerical parameter is out of its valid range."""
+    """A physical or numerical parameter is out of its valid range or not a real number."""
+
+
+class GraphError(InvalidParameterError):
+    """A graph is malformed, or some agent cannot reach the leader."""
+
+
+class UnderactuatedError(InvalidParameterError):
+    """The input cannot move every agent independently (``B_v`` not invertible)."""
+
+
+class ResourceLimitError(InvalidParameterError):
+    """A run would need more samples, frames, bytes or work than a stated limit allows."""
 
 
 class InvalidStateError(SwingLegError, ValueError):
-    """A state, velocity or torque vector has the wrong length or is not finite."""
+    """A state, velocity or torque vector has the wrong shape, type, or is not finite."""
 
 
-class GaitDataError(SwingLegError, ValueError):
+class InputFileError(SwingLegError, ValueError):
+    """An input file is missing, not a regular file, too large, or not of its format."""
+
+
+class GaitDataError(InputFileError):
     """A gait data file or reference is unusable (missing columns, NaN, bad time, ...)."""
+
+
+class ResultFileError(InputFileError):
+    """A result file is not a complete, well-formed swingleg result."""
 
 
 class SimulationError(SwingLegError, RuntimeError):
     """A simulation diverged or could not reach its end time."""
 
 
+class IntegrationError(SimulationError):
+    """The integrator could not continue; ``t`` and ``y`` are where it stopped."""
+
+    def __init__(self, message: str, t: float, y: np.ndarray) -> None:
+        super().__init__(message)
+        self.t = t
+        self.y = y
+
+
+class StepSizeUnderflowError(IntegrationError):
+    """The step size fell below what double precision can represent."""
+
+    def __init__(self, t: float, y: np.ndarray) -> None:
+        super().__init__(f"step size underflow at t = {t:.9g}", t, y)
+
+
+class DivergenceError(IntegrationError):
+    """The state left the allowed bound: the run diverged."""
+
+    def __init__(self, t: float, y: np.ndarray, bound: float) -> None:
+        super().__init__(f"|state| exceeded {bound:g} at t = {t:.9g}", t, y)
+
+
+class WorkBudgetError(IntegrationError):
+    """The integrator used its budget of right-hand-side evaluations before the end."""
+
+    def __init__(self, t: float, y: np.ndarray, budget: int) -> None:
+        super().__init__(
+            f"used its budget of {budget} right-hand sides by t = {t:.6g} s: the closed loop is "
+            "too stiff for the tolerances (very high gains, a very stiff or sharp stop, a tiny "
+            "control period); raise max_rhs_evaluations (--max-rhs) if this is intended",
+            t,
+            y,
+        )
+        self.budget = budget
+
+
 class VisualizationError(SwingLegError, RuntimeError):
-    """The viewer cannot start (port in use, ...) or a result file cannot be shown."""
+    """The viewer cannot start (port in use, ...) or a result cannot be shown."""
+
+
+__all__ = [
+    "DivergenceError",
+    "GaitDataError",
+    "GraphError",
+    "InputFileError",
+    "IntegrationError",
+    "InvalidParameterError",
+    "InvalidStateError",
+    "LegFileNotFoundError",
+    "MissingJointError",
+    "ModelFileError",
+    "ResourceLimitError",
+    "ResultFileError",
+    "SimulationError",
+    "StepSizeUnderflowError",
+    "SwingLegError",
+    "UnderactuatedError",
+    "UnknownModelError",
+    "VisualizationError",
+    "WorkBudgetError",
+]

@@ -270,6 +270,8 @@ class Leg:
     ) -> np.ndarray:
         """Acceleration (ABA) under motor torque ``tau`` plus the layers, shape (nv,)."""
         try:
+            if q.ndim != 1 or v.ndim != 1 or tau.ndim != 1:  # Pinocchio takes (n, 1) too
+                raise ValueError
             if layers and self.layers:
                 total = tau.copy()
                 for layer in self.layers:
@@ -293,6 +295,8 @@ class Leg:
         body, evaluated at the total torque). Returns new arrays.
         """
         try:
+            if q.ndim != 1 or v.ndim != 1 or tau.ndim != 1:  # Pinocchio takes (n, 1) too
+                raise ValueError
             model, data, accel, fq, fv, fm, n = self._work
             active = self.layers if layers else ()
             total = tau.copy()

@@ -52,7 +52,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import expm
 
-from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.errors import InvalidParameterError, UnderactuatedError
 from swingleg_pin.leg import Leg
 from swingleg_pin.validation import positive
 
@@ -88,10 +88,6 @@ def _rnea_derivatives_left_by_aba(
 
 
 Target = Callable[[float], tuple[np.ndarray, np.ndarray]]
-
-
-class UnderactuatedError(InvalidParameterError):
-    """The input cannot move every agent independently (``B_v`` not invertible)."""
 
 
 @dataclass(frozen=True)

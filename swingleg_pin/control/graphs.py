@@ -16,11 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingleg_pin.errors import InvalidParameterError
-
-
-class GraphError(InvalidParameterError):
-    """A graph is malformed, or some agent cannot reach the leader."""
+from swingleg_pin.errors import GraphError
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
@@ -13,19 +14,37 @@ from lxml import etree
 
 from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import (
+    InputFileError,
     InvalidParameterError,
+    InvalidStateError,
     LegFileNotFoundError,
     MissingJointError,
     ModelFileError,
+    ResourceLimitError,
     UnknownModelError,
 )
 from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters, ViscousDamping
 from swingleg_pin.leg import Leg, LegJoints
+from swingleg_pin.limits import MAX_URDF_BYTES
 from swingleg_pin.models import generator
 from swingleg_pin.models.human import build_human_leg
+from swingleg_pin.validation import (
+    finite,
+    flag,
+    non_negative,
+    read_text_file,
+    real,
+    real_array,
+)
 
 #: Names accepted by :func:`load_leg` besides file paths.
 BUILTIN_LEGS = ("fixed", "movable", "inverted", "human")
+
+#: Largest angle (rad) between a revolute axis and the sagittal normal (world y), or a
+#: prismatic axis and x or z; a larger tilt is refused (write pi/2 with enough digits).
+AXIS_TOLERANCE_RAD = 1e-6
+#: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
+INERTIA_TOLERANCE = 1e-9
 
 _GEOMETRY_KEYS = ("m1", "m2", "l1", "l2")
 _STOP_KEYS = ("k", "c", "r", "r_force", "switch")
@@ -47,17 +66,92 @@ def urdf_directory() -> Path:
     return package.parent / "urdf"
 
 
-def _parse_xml(xml: str, source: str) -> None:
+def _parse_xml(xml: str, source: str, base_dir: Path | None) -> None:
     try:
         root = etree.fromstring(xml.encode())
     except etree.XMLSyntaxError as exc:
         raise ModelFileError(f"{source}: malformed URDF (XML error: {exc})") from None
     if root.tag != "robot":
         raise ModelFileError(f"{source}: not a URDF (root element <{root.tag}>, expected <robot>)")
+    for link in root.iter("link"):
+        _check_inertial(link, source)
+        if base_dir is not None:
+            _check_meshes(link, source, base_dir)
 
 
-def _build_model(xml: str, source: str) -> pin.Model:
-    _parse_xml(xml, source)
+def _attribute_number(element: etree._Element, key: str, source: str, where: str) -> float:
+    text = element.get(key, "0")
+    try:
+        return float(text)
+    except ValueError:
+        raise ModelFileError(f"{source}: {where}: {key}={text!r} is not a number") from None
+
+
+def _check_inertial(link: etree._Element, source: str) -> None:
+    """Refuse a link whose declared mass or inertia no rigid body can have."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return  # a massless link (a frame): allowed, the leg as a whole is checked later
+    where = f"link {link.get('name')!r}"
+    mass_el = inertial.find("mass")
+    if mass_el is None:
+        raise ModelFileError(f"{source}: {where}: <inertial> without <mass>")
+    mass = _attribute_number(mass_el, "value", source, f"{where} <mass>")
+    if not (math.isfinite(mass) and mass > 0.0):
+        raise ModelFileError(f"{source}: {where}: mass must be finite and > 0 kg, got {mass}")
+    inertia_el = inertial.find("inertia")
+    if inertia_el is None:
+        return  # a point mass
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    ixx, ixy, ixz, iyy, iyz, izz = (
+        _attribute_number(inertia_el, k, source, f"{where} <inertia>") for k in keys
+    )
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    if not np.all(np.isfinite(inertia)):
+        raise ModelFileError(f"{source}: {where}: inertia has non-finite entries")
+    moments = np.linalg.eigvalsh(inertia)
+    tol = INERTIA_TOLERANCE * max(1.0, float(np.abs(moments).max()))
+    if moments[0] < -tol:
+        raise ModelFileError(
+            f"{source}: {where}: inertia is not positive semi-definite (principal moments "
+            f"{np.round(moments, 12).tolist()} kg m^2)"
+        )
+    if moments[0] + moments[1] < moments[2] - tol:
+        raise ModelFileError(
+            f"{source}: {where}: inertia violates the triangle inequality (principal moments "
+            f"{np.round(moments, 12).tolist()} kg m^2: I1 + I2 < I3, no rigid body has it)"
+        )
+
+
+def _mesh_candidates(filename: str, base_dir: Path) -> list[Path]:
+    """Where a URDF mesh ``filename`` may be, as Pinocchio looks for it."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        roots = [base_dir, *base_dir.parents]
+        roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+        # package://pkg/sub/file: a directory named pkg under a root, or the root itself
+        pkg, _, sub = rest.partition("/")
+        return [r / rest for r in roots] + [r / sub for r in roots if r.name == pkg]
+    if filename.startswith("file://"):
+        return [Path(filename[len("file://") :])]
+    path = Path(filename)
+    return [path if path.is_absolute() else base_dir / path]
+
+
+def _check_meshes(link: etree._Element, source: str, base_dir: Path) -> None:
+    """Refuse a link whose visual or collision mesh file does not exist."""
+    for mesh in link.iterfind("./*/geometry/mesh"):
+        filename = mesh.get("filename", "")
+        if not any(c.is_file() for c in _mesh_candidates(filename, base_dir)):
+            kind = mesh.getparent().getparent().tag
+            raise ModelFileError(
+                f"{source}: link {link.get('name')!r}: {kind} mesh {filename!r} not found "
+                f"(looked relative to {base_dir} and in ROS_PACKAGE_PATH)"
+            )
+
+
+def _build_model(xml: str, source: str, base_dir: Path | None = None) -> pin.Model:
+    _parse_xml(xml, source, base_dir)
     try:
         return pin.buildModelFromXML(xml)
     except (ValueError, RuntimeError, IndexError) as exc:
@@ -145,11 +239,12 @@ def _make_leg(
         if kind != "prismatic":
             continue
         role = "hip_x" if abs(lin[0]) > 0.5 else "hip_z" if abs(lin[2]) > 0.5 else None
-        if role is None or role in idx:
+        off = 1.0 - abs(lin[0] if role == "hip_x" else lin[2]) if role else 1.0
+        if role is None or role in idx or off > AXIS_TOLERANCE_RAD**2 / 2:
             raise ModelFileError(
                 f"{label}: prismatic joint {model.names[j]!r} moves along "
-                f"{np.round(lin, 6).tolist()}; a sagittal leg has at most one along x "
-                "(hip_x) and one along z (hip_z)"
+                f"{np.round(lin, 9).tolist()}; a sagittal leg has at most one along x "
+                f"(hip_x) and one along z (hip_z), each within {AXIS_TOLERANCE_RAD:g} rad"
             )
         idx[role] = model.joints[j].idx_v
     revolute_names = [
@@ -175,13 +270,15 @@ def _make_leg(
     for n, j in enumerate(chain):
         kind, ang, lin = axes[j - 1]
         along = float(ang @ ey)
-        if abs(abs(along) - 1.0) > 1e-9:
+        tilt = math.atan2(float(np.linalg.norm(np.cross(ang, ey))), abs(along))
+        if tilt > AXIS_TOLERANCE_RAD:
             raise ModelFileError(
-                f"{label}: joint {model.names[j]!r} turns about {np.round(ang, 6).tolist()} "
-                "in the world frame; sagittal legs need revolute axes along +-y "
+                f"{label}: joint {model.names[j]!r} turns about {np.round(ang, 9).tolist()} "
+                f"in the world frame, {tilt:.3g} rad off the sagittal normal +-y (tolerance "
+                f"{AXIS_TOLERANCE_RAD:g} rad); sagittal legs need revolute axes along +-y "
                 "(x forward, z up)"
             )
-        sign = -along  # rotation about -y moves the distal end forward
+        sign = -1.0 if along > 0 else 1.0  # rotation about -y moves the distal end forward
         child = chain[n + 1] if n + 1 < len(chain) else None
         d = _distal_direction(model, data, j, child)
         angle = math.atan2(d[0], -d[2]) if np.hypot(d[0], d[2]) > 1e-9 else parent_angle
@@ -224,9 +321,7 @@ def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object
         # Hyperextension angle h = theta2 - theta1 = direction q_knee + o_knee.
         o_knee = float(leg.absolute_map.offset[knee] - leg.absolute_map.offset[leg.joints.hip])
         if "stop_angle" in options and options["stop_angle"] is not None:
-            h_stop = float(options["stop_angle"])  # type: ignore[arg-type]
-            if not math.isfinite(h_stop):
-                raise InvalidParameterError(f"stop_angle must be finite (rad), got {h_stop}")
+            h_stop = finite(options["stop_angle"], "load_leg option stop_angle (rad)")
             stop_q = direction * (h_stop - o_knee)
         else:
             jid = leg.model.getJointId(leg.joints.names[knee])
@@ -247,7 +342,16 @@ def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object
     damping = options.get("joint_damping")
     if damping is not None:
         rev = leg.joints.revolute
-        coeffs = np.broadcast_to(np.asarray(damping, dtype=float), (len(rev),))
+        try:
+            values = real_array(damping, "load_leg option joint_damping (N m s/rad)")
+            coeffs = np.broadcast_to(values, (len(rev),))
+        except (InvalidStateError, ValueError):
+            raise InvalidParameterError(
+                f"load_leg option joint_damping must be one number or {len(rev)} (one per "
+                f"revolute joint {[leg.joints.names[i] for i in rev]}), got {damping!r}"
+            ) from None
+        for b in coeffs:
+            non_negative(b, "joint damping (load_leg option joint_damping, N m s/rad)")
         layers.append(ViscousDamping(indices=rev, coefficients=tuple(float(b) for b in coeffs)))
     leg.layers = layers
 
@@ -308,10 +412,11 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             f"load_leg({key!r}): unknown option(s) {unknown}; accepted: {sorted(allowed)}"
         )
 
+    _check_options(options)
     if key == "human":
         side = str(options.get("side", "right"))
-        with_ankle = bool(options.get("ankle_joint", False))
-        movable = bool(options.get("movable", False))
+        with_ankle = flag(options.get("ankle_joint", False), "load_leg option ankle_joint")
+        movable = flag(options.get("movable", False), "load_leg option movable")
         model, _, urdf, kept = build_human_leg(side, with_ankle, movable)
 
         human_geometry = partial(_human_geometry, side, with_ankle, movable)
@@ -319,7 +424,9 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         leg, signs = _make_leg(model, "human", urdf, roles, human_geometry, ("hip", "knee"))
     else:
         if key in ("fixed", "movable", "inverted"):
-            geo = {k: float(options[k]) for k in _GEOMETRY_KEYS if k in options}  # type: ignore[arg-type]
+            geo = {
+                k: real(options[k], f"load_leg option {k}") for k in _GEOMETRY_KEYS if k in options
+            }
             if geo:
                 xml = generator.urdf_string(generator.builtin_spec(key, **geo))
                 source = None
@@ -337,17 +444,52 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
                     )
                 raise LegFileNotFoundError(f"URDF file not found: {source}")
             try:
-                xml = source.read_text()
-            except (OSError, UnicodeDecodeError) as exc:
-                raise ModelFileError(f"{source}: cannot read: {exc}") from None
+                xml = read_text_file(source, "URDF file", MAX_URDF_BYTES)
+            except ResourceLimitError:
+                raise
+            except InputFileError as exc:
+                raise ModelFileError(str(exc)) from None
             name = source.stem
             required = ("hip", "knee")
         label = str(source) if source is not None else f"generated {key}"
-        model = _build_model(xml, label)
+        model = _build_model(xml, label, source.parent if source is not None else None)
         model.name = name
         package_dirs = (str(source.parent),) if source is not None else ()
         urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
         roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
         leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)  # type: ignore[arg-type]
+    _check_inertia(leg)
     _install_layers(leg, signs, options)
     return leg
+
+
+def _check_options(options: dict[str, object]) -> None:
+    """Refuse option values of the wrong type, naming the option."""
+    for key in ("hip", "knee", "ankle", "hip_x", "hip_z", "side", "switch"):
+        value = options.get(key)
+        if value is not None and not isinstance(value, str):
+            raise InvalidParameterError(f"load_leg option {key} must be a string, got {value!r}")
+    for key in ("k", "c", "r", "r_force"):
+        if key in options and not (key == "r_force" and options[key] is None):
+            real(options[key], f"load_leg option {key}")
+    stop = options.get("knee_stop", True)
+    if not (stop is None or isinstance(stop, bool | SelfImpactParameters)):
+        raise InvalidParameterError(
+            f"load_leg option knee_stop must be True, False or SelfImpactParameters, got {stop!r}"
+        )
+
+
+def _check_inertia(leg: Leg) -> None:
+    """Refuse a leg whose mass matrix is singular (a joint that moves no mass)."""
+    M = pin.crba(leg.model, leg.model.createData(), pin.neutral(leg.model))
+    M = np.triu(M) + np.triu(M, 1).T
+    label = str(leg.source) if leg.source is not None else leg.name
+    scale = max(1.0, float(np.abs(M).max()))
+    for i, name in enumerate(leg.joints.names):
+        if not M[i, i] > 1e-12 * scale:
+            raise ModelFileError(
+                f"{label}: joint {name!r} moves no mass or inertia (M[{i},{i}] = {M[i, i]:g}): "
+                "give the links below it an <inertial>"
+            )
+    if np.linalg.eigvalsh(M)[0] <= 1e-12 * scale:
+        raise ModelFileError(f"{label}: the mass matrix is singular at q = 0")

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.integrate import RK45
 from scipy.optimize import brentq
 
-from swingleg_pin.errors import SimulationError
+from swingleg_pin.errors import DivergenceError, StepSizeUnderflowError
 
 _A = np.array(RK45.A, dtype=float)
 _B = np.array(RK45.B, dtype=float)
@@ -63,24 +63,6 @@ class Outcome:
     event: bool
     filled: int
     last_step: float
-
-
-class StepSizeUnderflowError(SimulationError):
-    """The step size fell below what double precision can represent."""
-
-    def __init__(self, t: float, y: np.ndarray) -> None:
-        super().__init__(f"step size underflow at t = {t:.9g}")
-        self.t = t
-        self.y = y
-
-
-class DivergenceError(StepSizeUnderflowError):
-    """The state left the allowed bound: the run diverged."""
-
-    def __init__(self, t: float, y: np.ndarray, bound: float) -> None:
-        SimulationError.__init__(self, f"|state| exceeded {bound:g} at t = {t:.9g}")
-        self.t = t
-        self.y = y
 
 
 def _rms(x: np.ndarray) -> float:

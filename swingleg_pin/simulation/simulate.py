@@ -34,11 +34,16 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from swingleg_pin.errors import InvalidParameterError, SimulationError, SwingLegError
+from swingleg_pin.errors import (
+    IntegrationError,
+    InvalidParameterError,
+    SimulationError,
+    SwingLegError,
+)
 from swingleg_pin.forces import KneeStop
 from swingleg_pin.leg import Leg
 from swingleg_pin.reference.gait import JointReference
-from swingleg_pin.simulation.integrator import IntegrationStats, StepSizeUnderflowError, integrate
+from swingleg_pin.simulation.integrator import IntegrationStats, integrate
 from swingleg_pin.validation import positive
 
 Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -372,8 +377,8 @@ def simulate(
                     bound=opts.state_bound,
                     passive_events=passive,
                 )
-        except (SwingLegError, FloatingPointError, StepSizeUnderflowError) as exc:
-            if isinstance(exc, StepSizeUnderflowError):
+        except (SwingLegError, FloatingPointError) as exc:
+            if isinstance(exc, IntegrationError):
                 t_fail, y_fail = exc.t, exc.y
             else:
                 t_fail, y_fail = last[0], last[1] if last[1] is not None else y

@@ -1,0 +1,52 @@
+"""Every resource limit and accepted range of the package, in one table.
+
+A run is refused before any work when its size (output samples, replay frames,
+file bytes, controller updates) would pass a limit here, with a one-line
+:class:`~swingleg_pin.errors.ResourceLimitError` naming the option and the
+limit; the integrator ends a run that uses up its work budget with a
+:class:`~swingleg_pin.errors.WorkBudgetError`. Overrides, where a user may
+really want more:
+
+- output samples: ``IntegratorOptions(max_samples=...)``, ``--max-samples``;
+- right-hand sides: ``IntegratorOptions(max_rhs_evaluations=...)``, ``--max-rhs``;
+- replay frames: ``max_frames=`` of the replay functions, ``--max-frames``.
+
+File sizes and the ranges of options are fixed: the ranges are the physically
+sensible values of each quantity, refused outside with the option's name.
+"""
+
+from __future__ import annotations
+
+MiB = 2**20
+
+#: Output samples of one run (rows of the result arrays): about 100 bytes each per joint.
+MAX_SAMPLES = 2_000_000
+#: Frames of one replay (live or offline HTML): 20 minutes at 30 frames per second.
+MAX_FRAMES = 36_000
+#: Right-hand-side budget of one simulation: this many, plus ``RHS_BUDGET_PER_S`` per simulated
+#: second. A stride of normal gait needs about 70 (compensated) to 1,500 (not compensated).
+RHS_BUDGET_BASE = 200_000
+RHS_BUDGET_PER_S = 1_000_000
+#: Sampled-controller updates of one run (duration / control period).
+MAX_CONTROL_UPDATES = 1_000_000
+
+#: Largest input files read (bytes). Only regular files are read (no devices, FIFOs).
+MAX_URDF_BYTES = 16 * MiB
+MAX_GAIT_BYTES = 512 * MiB
+MAX_GRAPH_BYTES = 1 * MiB
+#: Largest result file, compressed or not, and the largest array in it once unpacked.
+MAX_RESULT_BYTES = 2048 * MiB
+
+#: Accepted ranges (inclusive) of options, in SI units unless the name says otherwise.
+STRIDE_RANGE_S = (0.2, 5.0)
+NATURAL_FREQUENCY_RANGE = (1e-3, 1e4)  # rad/s
+DAMPING_RATIO_RANGE = (1e-3, 1e2)
+SHARPNESS_RANGE = (1e-3, 1e12)  # r, 1/rad
+STOP_FLEXION_RANGE_DEG = (-30.0, 90.0)  # knee flexion at the stop (deg; < 0 = hyperextension)
+SPEED_RANGE = (-15.0, 15.0)  # m/s
+RTOL_RANGE = (1e-14, 1e-1)
+ATOL_RANGE = (1e-16, 1.0)
+FPS_RANGE = (1e-3, 240.0)
+REPLAY_SPEED_RANGE = (1e-4, 1e4)
+SERVE_RANGE_S = (0.0, 30 * 86400.0)
+CONTROL_PERIOD_RANGE_S = (1e-7, 1.0)
