@@ -123,6 +123,11 @@ class WorkBudgetError(IntegrationError):
         )
         self.budget = budget
 
+    def named(self, who: str) -> WorkBudgetError:
+        """This error with the message prefixed by ``who`` (the leg)."""
+        self.args = (f"{who}: the simulation {self.args[0]}",)
+        return self
+
 
 class VisualizationError(SwingLegError, RuntimeError):
     """The viewer cannot start (port in use, ...) or a result cannot be shown."""

@@ -24,9 +24,10 @@ MAX_SAMPLES = 2_000_000
 #: Frames of one replay (live or offline HTML): 20 minutes at 30 frames per second.
 MAX_FRAMES = 36_000
 #: Right-hand-side budget of one simulation: this many, plus ``RHS_BUDGET_PER_S`` per simulated
-#: second. A stride of normal gait needs about 70 (compensated) to 1,500 (not compensated).
-RHS_BUDGET_BASE = 200_000
-RHS_BUDGET_PER_S = 1_000_000
+#: second. A stride of normal gait needs about 70 (compensated) to 4,000 (not compensated,
+#: r = 1e9); seed 001's 5 s relinearize run with a 1 ms control period about 35,000.
+RHS_BUDGET_BASE = 100_000
+RHS_BUDGET_PER_S = 100_000
 #: Sampled-controller updates of one run (duration / control period).
 MAX_CONTROL_UPDATES = 1_000_000
 

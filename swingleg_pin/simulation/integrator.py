@@ -25,7 +25,7 @@ import numpy as np
 from scipy.integrate import RK45
 from scipy.optimize import brentq
 
-from swingleg_pin.errors import DivergenceError, StepSizeUnderflowError
+from swingleg_pin.errors import DivergenceError, StepSizeUnderflowError, WorkBudgetError
 
 _A = np.array(RK45.A, dtype=float)
 _B = np.array(RK45.B, dtype=float)
@@ -88,6 +88,7 @@ def integrate(
     on_step: Callable[[float], None] | None = None,
     bound: float = math.inf,
     passive_events: list[tuple[float, float]] | None = None,
+    max_rhs: int | None = None,
 ) -> Outcome:
     """Integrate ``y' = rhs(t, y)`` from ``t0`` to ``t_end`` or the first event.
 
@@ -106,6 +107,8 @@ def integrate(
         passive_events: if given, ``event`` does not stop the run: every zero
             crossing is located on the interpolant and appended as ``(time,
             +1 or -1)`` (only valid when the right-hand side does not switch there).
+        max_rhs: budget of right-hand-side evaluations, counted in ``stats``
+            (so shared by the calls that share it); past it :class:`WorkBudgetError`.
     Returns:
         an :class:`Outcome`. Raises :class:`StepSizeUnderflowError` if the step
         collapses (divergence or a singular right-hand side).
@@ -131,6 +134,8 @@ def integrate(
             out[filled:stop] = y
             filled, t = stop, t_end
             break
+        if max_rhs is not None and st.rhs_evaluations > max_rhs:
+            raise WorkBudgetError(t, y, max_rhs)
         h_wanted = h
         h = min(h, max_step, t_end - t)
         lands_on_end = h == t_end - t

@@ -37,11 +37,19 @@ import pinocchio as pin
 from swingleg_pin.errors import (
     IntegrationError,
     InvalidParameterError,
+    ResourceLimitError,
     SimulationError,
     SwingLegError,
+    WorkBudgetError,
 )
 from swingleg_pin.forces import KneeStop
 from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    MAX_CONTROL_UPDATES,
+    MAX_SAMPLES,
+    RHS_BUDGET_BASE,
+    RHS_BUDGET_PER_S,
+)
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.simulation.integrator import IntegrationStats, integrate
 from swingleg_pin.validation import positive
@@ -74,6 +82,12 @@ class IntegratorOptions:
             with the step size the error control used before the event.
         state_bound: a run whose (error) state exceeds this anywhere (rad, rad/s,
             m, m/s) has diverged and stops with :class:`SimulationError`.
+        max_samples: largest output grid (``duration / output_dt + 1`` samples);
+            a longer run is refused before it starts (:class:`ResourceLimitError`).
+        max_rhs_evaluations: work budget, right-hand sides; ``None`` =
+            ``RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration`` (see
+            :mod:`swingleg_pin.limits`). A run that uses it up ends with
+            :class:`WorkBudgetError`.
     """
 
     rtol: float = 1e-9
@@ -85,8 +99,13 @@ class IntegratorOptions:
     error_coordinates: bool = True
     first_step_after_event: float | None = None
     state_bound: float = 1e4
+    max_samples: int = MAX_SAMPLES
+    max_rhs_evaluations: int | None = None
 
     def __post_init__(self) -> None:
+        positive(self.max_samples, "max_samples")
+        if self.max_rhs_evaluations is not None:
+            positive(self.max_rhs_evaluations, "max_rhs_evaluations")
         positive(self.rtol, "rtol")
         positive(self.atol, "atol")
         positive(self.max_step, "max_step (s)")
@@ -157,6 +176,23 @@ class SimulationResult:
             penetration=self.penetration,
             activations=np.array(self.activations, dtype=float).reshape(-1, 2),
         )
+
+
+def output_samples(duration: float, options: IntegratorOptions) -> int:
+    """Samples of the output grid of a run of ``duration`` s, or :class:`ResourceLimitError`."""
+    n = math.floor(duration / options.output_dt + 1e-9) + 1
+    if n > options.max_samples:
+        raise ResourceLimitError(
+            f"duration {duration:g} s at output spacing {options.output_dt:g} s gives {n:.3g} "
+            f"output samples, more than the limit of {options.max_samples} (raise the spacing, "
+            "--dt, shorten the run, --strides or --duration, or raise the limit, --max-samples)"
+        )
+    if n < 2:
+        raise InvalidParameterError(
+            f"output spacing {options.output_dt:g} s (--dt) is longer than the run "
+            f"({duration:g} s): a result needs at least 2 samples"
+        )
+    return int(n)
 
 
 def _stop_event(
@@ -256,6 +292,15 @@ def simulate(
     sampled = control_period is not None
     if sampled:
         positive(control_period, "control period (s)")  # type: ignore[arg-type]
+        updates = duration / control_period  # type: ignore[operator]
+        if updates > MAX_CONTROL_UPDATES:
+            raise ResourceLimitError(
+                f"duration {duration:g} s / control period {control_period:g} s = "
+                f"{updates:.3g} controller updates, more than the limit of "
+                f"{MAX_CONTROL_UPDATES}: lengthen the control period or shorten the run"
+            )
+    output_samples(duration, opts)  # refuse an oversized run before any work
+    rhs_budget = opts.max_rhs_evaluations or int(RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration)
     held = [zero]  # the torque held by a sampled controller
     samples: list[tuple[float, np.ndarray]] = []
 
@@ -306,7 +351,7 @@ def simulate(
     if not opts.stop_events:
         event = None
 
-    n_out = int(math.floor(duration / opts.output_dt + 1e-9)) + 1
+    n_out = output_samples(duration, opts)
     grid = np.arange(n_out) * opts.output_dt
     grid[-1] = min(grid[-1], duration)  # no sample past the end by round-off
     ys = np.empty((n_out, 2 * nv))
@@ -376,7 +421,10 @@ def simulate(
                     on_step=progress,
                     bound=opts.state_bound,
                     passive_events=passive,
+                    max_rhs=rhs_budget,
                 )
+        except WorkBudgetError as exc:
+            raise exc.named(plant.name) from None
         except (SwingLegError, FloatingPointError) as exc:
             if isinstance(exc, IntegrationError):
                 t_fail, y_fail = exc.t, exc.y
