@@ -45,6 +45,7 @@ from swingleg_pin.errors import InvalidParameterError, SimulationError
 from swingleg_pin.leg import Leg
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.gait import gait_reference, normal_gait
+from swingleg_pin.results import leg_spec, save_npz, write_json
 from swingleg_pin.simulation.simulate import IntegratorOptions, simulate
 from swingleg_pin.tables import format_table
 from swingleg_pin.validation import positive
@@ -127,13 +128,12 @@ class ConsensusRun:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = {"result": out / "result.npz", "summary": out / "summary.json"}
-        np.savez(
+        spec = leg_spec(self.setup.leg, _leg_options(self.setup), out)
+        save_npz(
             paths["result"],
             kind=np.array("consensus"),
             leg=np.array(self.leg.name),
-            leg_spec=np.array(
-                json.dumps({"leg": self.setup.leg, "options": _leg_options(self.setup)})
-            ),
+            leg_spec=np.array(json.dumps(spec)),
             q_des=np.array([self.agents.configuration(d) for d in self.delta]),
             stop_engaged=_engaged_samples(self.t, self.activations),
             names=np.array(self.leg.joints.names),
@@ -149,7 +149,7 @@ class ConsensusRun:
         )
         doc = dict(self.summary)
         doc["setup"] = asdict(self.setup)
-        paths["summary"].write_text(json.dumps(doc, indent=1, default=float) + "\n")
+        write_json(paths["summary"], doc)
         return paths
 
 
@@ -450,7 +450,7 @@ def reproduce_seed001(
             case, out / f"gait_comparison_{case}", formats
         )
     doc["figures"] = [str(p) for p in seed001_figures(runs, out, formats)]  # type: ignore[arg-type]
-    (out / "seed001_summary.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    write_json(out / "seed001_summary.json", doc)
     return doc
 
 

@@ -17,7 +17,7 @@ also derive from the matching built-in (``ValueError``, ``FileNotFoundError``,
     ├── InvalidStateError (ValueError)
     ├── InputFileError (ValueError)
     │   ├── GaitDataError
-    │   └── ResultFileError
+    │   └── ResultFileError (also a VisualizationError)
     ├── SimulationError (RuntimeError)
     │   └── IntegrationError
     │       ├── StepSizeUnderflowError
@@ -79,10 +79,6 @@ class GaitDataError(InputFileError):
     """A gait data file or reference is unusable (missing columns, NaN, bad time, ...)."""
 
 
-class ResultFileError(InputFileError):
-    """A result file is not a complete, well-formed swingleg result."""
-
-
 class SimulationError(SwingLegError, RuntimeError):
     """A simulation diverged or could not reach its end time."""
 
@@ -131,6 +127,10 @@ class WorkBudgetError(IntegrationError):
 
 class VisualizationError(SwingLegError, RuntimeError):
     """The viewer cannot start (port in use, ...) or a result cannot be shown."""
+
+
+class ResultFileError(InputFileError, VisualizationError):
+    """A result file is not a complete, well-formed swingleg result (so it cannot be shown)."""
 
 
 __all__ = [

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from swingleg_pin.leg import Leg  # noqa: E402
+from swingleg_pin.results import atomic_write
 from swingleg_pin.simulation.simulate import SimulationResult  # noqa: E402
 
 STYLE = {
@@ -47,7 +48,7 @@ def _save(fig: plt.Figure, path: Path, formats: Sequence[str]) -> list[Path]:
     out = []
     for fmt in formats:
         p = path.with_suffix("." + fmt)
-        fig.savefig(p)
+        atomic_write(p, lambda f, fmt=fmt: fig.savefig(f, format=fmt))
         out.append(p)
     plt.close(fig)
     return out

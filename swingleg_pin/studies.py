@@ -6,13 +6,13 @@ them with a comparison figure per study.
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from swingleg_pin.plots import comparison_figure
+from swingleg_pin.results import write_json, write_text
 from swingleg_pin.tracking import TrackingRun, TrackingSetup, metrics_table, run_tracking
 
 #: Sharpness values of the convergence study (1/rad).
@@ -104,7 +104,7 @@ def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[st
             f"{row['rhs_evaluations']}"
         )
     tables.append("\n".join(lines))
-    (out / "studies.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
-    (out / "studies.txt").write_text("\n\n".join(tables) + "\n")
+    write_text(out / "studies.txt", "\n\n".join(tables) + "\n")
+    write_json(out / "studies.json", doc)
     doc["_tables"] = tables
     return doc

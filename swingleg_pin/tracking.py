@@ -15,7 +15,6 @@ to +1.06 deg, engages a stop at a straight knee (``stop_deg=0``).
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -44,6 +43,7 @@ from swingleg_pin.reference.gait import (
     gait_reference,
     load_gait,
 )
+from swingleg_pin.results import leg_spec, write_json
 from swingleg_pin.simulation.simulate import IntegratorOptions, SimulationResult, simulate
 from swingleg_pin.tables import format_table
 from swingleg_pin.validation import finite, positive
@@ -286,25 +286,15 @@ def save_run(run: TrackingRun, out_dir: str | Path) -> dict[str, Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"result": out / "result.npz", "summary": out / "summary.json"}
-    spec = {"leg": str(run.setup.leg_name), "options": leg_options(run.setup)}
-    run.result.save(str(paths["result"]), leg_spec=spec)
+    spec = leg_spec(run.setup.leg_name, leg_options(run.setup), out)
+    run.result.save(paths["result"], leg_spec=spec)
     doc = dict(run.summary)
     setup = asdict(run.setup)
     setup["integrator"] = asdict(run.setup.integrator)
     setup["gait_columns"] = asdict(run.setup.gait_columns) if run.setup.gait_columns else None
     doc["setup"] = setup
-    paths["summary"].write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    write_json(paths["summary"], doc)
     return paths
-
-
-def _json_default(x: object) -> object:
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, float) and not math.isfinite(x):
-        return str(x)
-    raise TypeError(f"not JSON serializable: {type(x)}")
 
 
 def metrics_table(summaries: list[dict[str, object]]) -> str:

@@ -29,6 +29,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
@@ -51,6 +52,7 @@ from swingleg_pin.limits import (
     RHS_BUDGET_PER_S,
 )
 from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.results import save_npz
 from swingleg_pin.simulation.integrator import IntegrationStats, integrate
 from swingleg_pin.validation import positive
 
@@ -151,13 +153,13 @@ class SimulationResult:
     events: list[tuple[float, str]] = field(default_factory=list)
     stats: dict[str, object] = field(default_factory=dict)
 
-    def save(self, path: str, leg_spec: dict[str, object] | None = None) -> None:
-        """Write all arrays and the activation intervals to an ``.npz`` file.
+    def save(self, path: str | Path, leg_spec: dict[str, object] | None = None) -> None:
+        """Write all arrays and the activation intervals to an ``.npz`` file (atomically).
 
         ``leg_spec`` (``{"leg": name_or_path, "options": {...}}``) tells viewers how
         to rebuild the leg.
         """
-        np.savez(
+        save_npz(
             path,
             kind=np.array("tracking"),
             leg_spec=np.array(json.dumps(leg_spec or {"leg": self.leg, "options": {}})),

@@ -26,8 +26,10 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.errors import InvalidParameterError, ResourceLimitError
 from swingleg_pin.leg import Leg
+from swingleg_pin.limits import FPS_RANGE, MAX_FRAMES, REPLAY_SPEED_RANGE
+from swingleg_pin.validation import finite, in_range
 
 GHOST_RGBA = np.array([0.55, 0.55, 0.6, 0.35])
 KNEE_FREE = 0x9E9E9E
@@ -43,6 +45,25 @@ class Frames:
     q: np.ndarray
     q_des: np.ndarray | None = None
     engaged: np.ndarray | None = None
+
+
+def frame_count(duration: float, fps: float, speed: float, max_frames: int = MAX_FRAMES) -> int:
+    """Frames of a replay of ``duration`` s (simulated) at ``fps`` and ``speed``, checked.
+
+    Raises :class:`InvalidParameterError` for a non-finite or out-of-range
+    ``fps`` or ``speed``, :class:`ResourceLimitError` above ``max_frames``.
+    """
+    in_range(fps, FPS_RANGE, "frames per second (--fps)")
+    in_range(speed, REPLAY_SPEED_RANGE, "replay speed (--speed, --replay-speed)")
+    finite(duration, "replay duration (s)")
+    n = max(2.0, round(duration * fps / speed) + 1.0)
+    if n > max_frames:
+        raise ResourceLimitError(
+            f"a replay of {duration:g} s at {fps:g} frames/s and speed {speed:g} needs "
+            f"{n:.3g} frames, more than the limit of {max_frames} (lower --fps, raise --speed, "
+            "or raise the limit, --max-frames)"
+        )
+    return int(n)
 
 
 class LegScene:
@@ -147,15 +168,21 @@ class LegScene:
         self.viewer["hip_path"].set_object(line)
 
     def animate(
-        self, frames: Frames, fps: float = 30.0, speed: float = 1.0, loop: bool = True
+        self,
+        frames: Frames,
+        fps: float = 30.0,
+        speed: float = 1.0,
+        loop: bool = True,
+        max_frames: int = MAX_FRAMES,
     ) -> int:
-        """Send the run as a meshcat animation; returns the number of frames."""
-        if not (np.isfinite(speed) and speed > 0):
-            raise InvalidParameterError(f"replay speed must be > 0, got {speed!r}")
+        """Send the run as a meshcat animation; returns the number of frames.
+
+        Refused (:class:`ResourceLimitError`) before anything is drawn if the
+        replay would need more than ``max_frames`` frames.
+        """
         q = self._check(frames.q)
         t = np.asarray(frames.t, dtype=float)
-        duration = float(t[-1] - t[0])
-        n = max(2, int(round(duration * fps / speed)) + 1)
+        n = frame_count(float(t[-1] - t[0]), fps, speed, max_frames)
         sample_t = np.linspace(t[0], t[-1], n)
         idx = np.clip(np.searchsorted(t, sample_t), 0, len(t) - 1)
         self.frame_camera(q)

@@ -1,0 +1,357 @@
+"""Result files: written atomically, read back validated, and one manifest per run directory.
+
+Writing. Every output file (``.npz``, JSON, text, figures, HTML) is written to a
+temporary name in its own directory and renamed over the target
+(:func:`atomic_write`), so a reader never sees half a file, and an interrupted
+run leaves no partial file under a real name.
+
+Run directories. A command that writes a run into ``--out DIR`` holds it open
+as a :class:`RunDirectory`: on entry it removes the files that its manifest
+(``DIR/swingleg-manifest.json``) lists from an earlier run, and only those, and
+marks the directory incomplete; on a clean exit it records every file the run
+wrote and marks it complete, last of all. A directory therefore either holds a
+complete run (``"complete": true``) or says that it does not. Files the
+package did not write are never removed; a non-empty directory without a
+manifest is refused rather than mixed with.
+
+Reading. :func:`read_result` checks the archive's members, their declared
+sizes, dtypes and shapes against the result format (:data:`RESULT_FORMAT`)
+before it loads any array, so a truncated, tampered or hostile file (a zip
+bomb, an ``.npy`` header declaring a huge array) is refused with
+:class:`ResultFileError`. :func:`leg_spec` and :func:`parse_leg_spec` write and read
+the leg a result was run on: a built-in name, or a URDF path stored relative to
+the result file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from swingleg_pin.errors import InvalidParameterError, ResultFileError, SwingLegError
+from swingleg_pin.limits import MAX_RESULT_BYTES
+
+#: Name of the manifest a run directory keeps.
+MANIFEST = "swingleg-manifest.json"
+
+
+# --------------------------------------------------------------------- writing
+def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], object]) -> Path:
+    """Write a file through ``write(binary_file)`` to a temporary name, then rename it to ``path``.
+
+    The parent directory is created. On any failure (an exception, Ctrl-C) the
+    temporary file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    return atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def _json_default(x: object) -> object:
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"not JSON serializable: {type(x)}")
+
+
+def _json_ready(x: object) -> object:
+    """``x`` with non-finite floats as ``null`` (JSON has no NaN or infinity)."""
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_json_ready(v) for v in x]
+    return x
+
+
+def write_json(path: str | os.PathLike[str], doc: object) -> Path:
+    """Write ``doc`` as indented JSON atomically (numpy values converted, NaN as null)."""
+    text = json.dumps(_json_ready(doc), indent=1, default=_json_default, allow_nan=False)
+    return write_text(path, text + "\n")
+
+
+def save_npz(path: str | os.PathLike[str], **arrays: np.ndarray) -> Path:
+    """Write ``arrays`` as an uncompressed ``.npz`` archive atomically."""
+    return atomic_write(path, lambda f: np.savez(f, **arrays))
+
+
+# ------------------------------------------------------------ run directories
+class RunDirectory:
+    """An output directory holding one run, with its manifest (see the module doc).
+
+    Use as ``with RunDirectory(out, "track") as run_dir: ...``. Outputs are
+    written under ``run_dir.path`` with the atomic writers of this module.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], command: str) -> None:
+        if str(path).strip() == "":
+            raise InvalidParameterError("--out must name a directory, got an empty string")
+        self.path = Path(path)
+        self.command = command
+        if self.path.exists() and not self.path.is_dir():
+            raise InvalidParameterError(f"--out {self.path} exists and is not a directory")
+        self._started = 0.0
+
+    @property
+    def manifest(self) -> Path:
+        return self.path / MANIFEST
+
+    def _previous_files(self) -> list[Path]:
+        if not self.manifest.exists():
+            if self.path.exists() and any(self.path.iterdir()):
+                raise InvalidParameterError(
+                    f"--out {self.path} holds files that swingleg did not write (no {MANIFEST}); "
+                    "choose a new or empty directory"
+                )
+            return []
+        try:
+            doc = json.loads(self.manifest.read_text())
+            names = doc["files"]
+            if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+                raise TypeError
+        except (OSError, ValueError, KeyError, TypeError):
+            raise InvalidParameterError(
+                f"{self.manifest} is not a swingleg manifest; remove it or choose another --out"
+            ) from None
+        root = self.path.resolve()
+        files = []
+        for name in names:
+            p = (self.path / name).resolve()
+            if p.parent != root and root not in p.parents:
+                continue  # a manifest never reaches outside its directory
+            files.append(p)
+        return files
+
+    def _write_manifest(self, files: list[str], complete: bool) -> None:
+        doc = {
+            "command": self.command,
+            "complete": complete,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(self._started)),
+            "files": sorted(files),
+        }
+        write_json(self.manifest, doc)
+
+    def _written(self) -> list[str]:
+        """Files under the directory modified since the run started (atomic writes: all ours)."""
+        out = []
+        for p in self.path.rglob("*"):
+            if p.is_file() and p.name != MANIFEST and p.stat().st_mtime >= self._started - 1e-3:
+                out.append(p.relative_to(self.path).as_posix())
+        return out
+
+    def __enter__(self) -> RunDirectory:
+        previous = self._previous_files()
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._started = time.time()
+        for p in previous:
+            with contextlib.suppress(FileNotFoundError):
+                if p.is_file():
+                    p.unlink()
+        _remove_empty_dirs(self.path)
+        self._write_manifest([], complete=False)
+        return self
+
+    def __exit__(self, exc_type: type | None, *exc: object) -> None:
+        self._write_manifest(self._written(), complete=exc_type is None)
+
+
+def _remove_empty_dirs(root: Path) -> None:
+    for d in sorted((p for p in root.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)):
+        with contextlib.suppress(OSError):
+            d.rmdir()  # only succeeds if empty
+
+
+# --------------------------------------------------------------------- reading
+@dataclass(frozen=True)
+class ArrayFormat:
+    """Expected ``dtype`` kinds and shape of one array of a result file.
+
+    ``shape`` entries are names of dimensions (``"n"`` samples, ``"nq"``
+    coordinates) shared across the arrays of one file, or fixed sizes.
+    """
+
+    kinds: str
+    shape: tuple[str | int, ...]
+    required: bool = True
+
+
+#: The arrays a viewer reads from a result file (other members are ignored).
+RESULT_FORMAT: dict[str, ArrayFormat] = {
+    "leg": ArrayFormat("U", ()),
+    "names": ArrayFormat("U", ("nq",)),
+    "t": ArrayFormat("f", ("n",)),
+    "q": ArrayFormat("f", ("n", "nq")),
+    "kind": ArrayFormat("U", (), required=False),
+    "leg_spec": ArrayFormat("U", (), required=False),
+    "q_des": ArrayFormat("f", ("n", "nq"), required=False),
+    "stop_engaged": ArrayFormat("b", ("n",), required=False),
+}
+_MAX_STRING_CHARS = 1 << 16
+
+
+def _array_header(f: IO[bytes], what: str) -> tuple[tuple[int, ...], np.dtype]:
+    try:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+        elif version in ((2, 0), (3, 0)):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+        else:
+            raise ValueError(f"npy format {version}")
+    except (ValueError, SyntaxError, OSError, EOFError) as exc:
+        raise ResultFileError(f"{what}: not a numpy array ({exc})") from None
+    if dtype.hasobject:
+        raise ResultFileError(f"{what}: holds Python objects, refused")
+    return tuple(int(d) for d in shape), dtype
+
+
+def read_result(path: str | os.PathLike[str], max_bytes: int = MAX_RESULT_BYTES) -> dict[str, Any]:
+    """The arrays of :data:`RESULT_FORMAT` from a result ``.npz``, every one validated.
+
+    Raises :class:`ResultFileError` naming the file and the array for a missing
+    or malformed member, a wrong dtype or shape, or more than ``max_bytes``.
+    """
+    path = Path(path)
+    from swingleg_pin.validation import regular_file
+
+    try:
+        regular_file(path, "result file", max_bytes)
+    except SwingLegError as exc:
+        raise ResultFileError(str(exc)) from None
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return _read_members(archive, path, max_bytes)
+    except ResultFileError:
+        raise
+    except zipfile.BadZipFile as exc:
+        raise ResultFileError(f"{path}: not a result file (not an .npz archive: {exc})") from None
+    except (OSError, EOFError, ValueError, zipfile.LargeZipFile, NotImplementedError) as exc:
+        raise ResultFileError(f"{path}: damaged result file ({exc})") from None
+
+
+def _read_members(archive: zipfile.ZipFile, path: Path, max_bytes: int) -> dict[str, Any]:
+    infos = {i.filename[:-4]: i for i in archive.infolist() if i.filename.endswith(".npy")}
+    if sum(i.file_size for i in archive.infolist()) > max_bytes:
+        raise ResultFileError(f"{path}: unpacks to more than {max_bytes} bytes, refused")
+    dims: dict[str, int] = {}
+    arrays: dict[str, Any] = {}
+    for name, fmt in RESULT_FORMAT.items():
+        info = infos.get(name)
+        what = f"{path}: array {name!r}"
+        if info is None:
+            if fmt.required:
+                raise ResultFileError(f"{path}: not a swingleg result file (no array {name!r})")
+            continue
+        with archive.open(info) as f:
+            shape, dtype = _array_header(f, what)
+            if dtype.kind not in fmt.kinds:
+                raise ResultFileError(f"{what} has dtype {dtype}, expected kind {fmt.kinds!r}")
+            if len(shape) != len(fmt.shape):
+                raise ResultFileError(
+                    f"{what} has shape {shape}, expected {len(fmt.shape)} dimension(s)"
+                )
+            for size, dim in zip(shape, fmt.shape, strict=True):
+                expected = dims.setdefault(dim, size) if isinstance(dim, str) else dim
+                if size != expected:
+                    raise ResultFileError(
+                        f"{what} has shape {shape}: dimension {dim!r} is {expected} elsewhere"
+                    )
+            nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+            if nbytes > info.file_size or nbytes > max_bytes:
+                raise ResultFileError(
+                    f"{what} declares {nbytes} bytes, more than the file holds, refused"
+                )
+            if dtype.kind == "U" and dtype.itemsize // 4 > _MAX_STRING_CHARS:
+                raise ResultFileError(f"{what}: strings of {dtype.itemsize // 4} characters")
+            count = int(np.prod(shape, dtype=np.int64))
+            data = f.read(nbytes)
+            if len(data) != nbytes:
+                raise ResultFileError(f"{what} is truncated")
+            arr = np.frombuffer(data, dtype=dtype, count=count).reshape(shape)
+        arrays[name] = arr.item() if arr.shape == () else arr.copy()
+    if dims.get("n", 0) < 2:
+        raise ResultFileError(f"{path}: a result needs at least 2 samples, has {dims.get('n')}")
+    if dims.get("nq", 0) < 1:
+        raise ResultFileError(f"{path}: the result names no coordinates")
+    t = arrays["t"]
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+        raise ResultFileError(f"{path}: array 't' is not finite and increasing")
+    if not np.all(np.isfinite(arrays["q"])):
+        raise ResultFileError(f"{path}: array 'q' (the trajectory) has non-finite values")
+    return arrays
+
+
+# ------------------------------------------------------------------- leg spec
+def leg_spec(
+    leg: str, options: dict[str, object], result_dir: str | os.PathLike[str]
+) -> dict[str, object]:
+    """The leg spec stored in a result: a built-in name, or a URDF path relative to it."""
+    from swingleg_pin.models.loader import BUILTIN_LEGS
+
+    name = str(leg)
+    if name not in BUILTIN_LEGS:
+        target = Path(name).resolve()
+        with contextlib.suppress(ValueError):  # another drive: keep it absolute
+            name = os.path.relpath(target, Path(result_dir).resolve())
+        name = Path(name).as_posix() if not os.path.isabs(name) else str(target)
+    return {"leg": name, "options": options}
+
+
+_SPEC_VALUE = (str, int, float, bool, type(None))
+
+
+def parse_leg_spec(text: str, result_path: Path) -> tuple[str, dict[str, object]]:
+    """``(leg, options)`` of a stored spec; a URDF path resolved against the result's directory."""
+    from swingleg_pin.models.loader import BUILTIN_LEGS
+
+    try:
+        spec = json.loads(text)
+    except ValueError:
+        spec = None
+    ok = (
+        isinstance(spec, dict)
+        and set(spec) <= {"leg", "options"}
+        and isinstance(spec.get("leg"), str)
+        and isinstance(spec.get("options", {}), dict)
+        and all(
+            isinstance(k, str) and isinstance(v, _SPEC_VALUE)
+            for k, v in spec.get("options", {}).items()
+        )
+    )
+    if not ok:
+        raise ResultFileError(f"{result_path}: malformed leg spec {text[:80]!r}")
+    name = spec["leg"]
+    if name not in BUILTIN_LEGS:
+        p = Path(name)
+        name = str(p if p.is_absolute() else result_path.parent / p)
+    return name, dict(spec.get("options", {}))
