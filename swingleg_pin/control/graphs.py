@@ -10,13 +10,16 @@ without the leader's row and column (eq. 9), scaled by ``beta`` (eq. 37).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from swingleg_pin.errors import GraphError
+from swingleg_pin.errors import GraphError, InputFileError, ResourceLimitError
+from swingleg_pin.limits import MAX_GRAPH_BYTES
+from swingleg_pin.validation import read_text_file
 
 
 @dataclass(frozen=True)
@@ -27,11 +30,14 @@ class Graph:
         n: number of followers.
         edges: pairs of node indices, 0..n (n = leader), without self-loops.
         names: follower names (for messages), length n.
+        weights: positive weight of each edge (the adjacency entry ``a_ij``),
+            one per edge; empty = every edge weighs 1 (seed 001's graphs).
     """
 
     n: int
     edges: tuple[tuple[int, int], ...]
     names: tuple[str, ...] = ()
+    weights: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.n < 1:
@@ -40,8 +46,11 @@ class Graph:
         if len(names) != self.n:
             raise GraphError(f"{len(names)} names for {self.n} followers")
         object.__setattr__(self, "names", tuple(names))
-        clean = set()
-        for e in self.edges:
+        weights = self.weights or (1.0,) * len(self.edges)
+        if len(weights) != len(self.edges):
+            raise GraphError(f"{len(weights)} weights for {len(self.edges)} edges")
+        clean: dict[tuple[int, int], float] = {}
+        for e, w in zip(self.edges, weights, strict=True):
             if len(e) != 2:
                 raise GraphError(f"an edge joins two nodes, got {e!r}")
             i, j = int(e[0]), int(e[1])
@@ -50,8 +59,13 @@ class Graph:
                     raise GraphError(f"edge {e!r}: node {k} is not 0..{self.n} ({self.n} = leader)")
             if i == j:
                 raise GraphError(f"edge {e!r} is a self-loop")
-            clean.add((min(i, j), max(i, j)))
+            if isinstance(w, bool) or not isinstance(w, int | float) or not 0 < w < math.inf:
+                raise GraphError(f"edge {e!r}: weight must be a finite number > 0, got {w!r}")
+            key = (min(i, j), max(i, j))
+            if clean.setdefault(key, float(w)) != float(w):
+                raise GraphError(f"edge {e!r} is given twice with different weights")
         object.__setattr__(self, "edges", tuple(sorted(clean)))
+        object.__setattr__(self, "weights", tuple(clean[e] for e in self.edges))
         unreachable = self.unreachable()
         if unreachable:
             who = ", ".join(repr(self.names[i]) for i in unreachable)
@@ -77,8 +91,8 @@ class Graph:
     def adjacency(self) -> np.ndarray:
         """``A``, (n+1, n+1), leader last."""
         a = np.zeros((self.n + 1, self.n + 1))
-        for i, j in self.edges:
-            a[i, j] = a[j, i] = 1.0
+        for (i, j), w in zip(self.edges, self.weights, strict=True):
+            a[i, j] = a[j, i] = w
         return a
 
     @property
@@ -112,24 +126,37 @@ class Graph:
 
     @classmethod
     def from_file(cls, path: str | Path, names: Sequence[str]) -> Graph:
-        """Read ``{"edges": [[a, b], ...]}`` (JSON) or lines ``a b`` (text).
+        """Read a graph file: JSON ``{"edges": [[a, b], ...], "weights": [w, ...]}`` (weights
+        optional; an edge may also be ``[a, b, w]``), or text lines ``a b`` or ``a b w``.
 
-        Nodes are follower names (``names``), follower indices, or ``leader``.
+        Nodes are follower names (``names``), follower indices, or ``leader``;
+        weights are positive numbers (default 1). Unknown JSON keys are refused.
         """
         path = Path(path)
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise GraphError(f"{path}: cannot read graph file: {exc}") from None
-        try:
-            if path.suffix.lower() == ".json":
-                raw = json.loads(text)["edges"]
-            else:
-                raw = [
-                    ln.split() for ln in text.splitlines() if ln.strip() and not ln.startswith("#")
-                ]
-        except (ValueError, KeyError, TypeError) as exc:
-            raise GraphError(f"{path}: not a graph file ({exc!r}); expected 'edges'") from None
+            text = read_text_file(path, "graph file", MAX_GRAPH_BYTES)
+        except ResourceLimitError:
+            raise
+        except InputFileError as exc:
+            raise GraphError(str(exc)) from None
+        weights: list[object] | None = None
+        if path.suffix.lower() == ".json":
+            try:
+                doc = json.loads(text)
+            except ValueError as exc:
+                raise GraphError(f"{path}: not JSON ({exc})") from None
+            if not isinstance(doc, dict) or "edges" not in doc:
+                raise GraphError(f"{path}: not a graph file; expected an object with 'edges'")
+            unknown = sorted(set(doc) - {"edges", "weights"})
+            if unknown:
+                raise GraphError(f"{path}: unknown key(s) {unknown}; a graph has edges, weights")
+            raw, weights = doc["edges"], doc.get("weights")
+            if not isinstance(raw, list) or not all(isinstance(e, list) for e in raw):
+                raise GraphError(f"{path}: 'edges' must be a list of [a, b] pairs")
+            if weights is not None and not (isinstance(weights, list) and len(weights) == len(raw)):
+                raise GraphError(f"{path}: 'weights' must be a list of {len(raw)} numbers")
+        else:
+            raw = [ln.split() for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
         n = len(names)
         lookup = {name: i for i, name in enumerate(names)} | {"leader": n}
 
@@ -144,13 +171,24 @@ class Graph:
                     f"{path}: unknown node {key!r} (agents: {', '.join(names)}, or 'leader')"
                 ) from None
 
+        def weight(x: object) -> object:
+            if isinstance(x, str):
+                try:
+                    return float(x)
+                except ValueError:
+                    raise GraphError(f"{path}: edge weight {x!r} is not a number") from None
+            return x
+
+        edges, ws = [], []
+        for k, e in enumerate(raw):
+            if len(e) not in (2, 3) or (len(e) == 3 and weights is not None):
+                raise GraphError(f"{path}: edge {k + 1} must be two nodes (and a weight): {e!r}")
+            edges.append((node(e[0]), node(e[1])))
+            ws.append(weight(e[2]) if len(e) == 3 else weights[k] if weights else 1.0)
         try:
-            edges = tuple((node(e[0]), node(e[1])) for e in raw if len(e) == 2)
-        except TypeError as exc:
-            raise GraphError(f"{path}: malformed edge list ({exc})") from None
-        if len(edges) != len(raw):
-            raise GraphError(f"{path}: every edge needs exactly two nodes")
-        return cls(n, edges, tuple(names))
+            return cls(n, tuple(edges), tuple(names), tuple(ws))  # type: ignore[arg-type]
+        except GraphError as exc:
+            raise GraphError(f"{path}: {exc}") from None
 
 
 def make_graph(kind: str, names: Sequence[str]) -> Graph:

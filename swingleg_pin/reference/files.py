@@ -15,7 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from swingleg_pin.errors import GaitDataError
+from swingleg_pin.errors import (
+    GaitDataError,
+    InputFileError,
+    InvalidParameterError,
+    ResourceLimitError,
+)
+from swingleg_pin.limits import MAX_GAIT_BYTES
+from swingleg_pin.validation import finite, read_text_file
 
 #: Fewest samples accepted in a file.
 MIN_SAMPLES = 8
@@ -64,6 +71,36 @@ class GaitColumns:
     ankle: str | None = None
     ankle_sign: float = 1.0
 
+    def __post_init__(self) -> None:
+        columns = ("hip_flexion", "knee", "time", "pelvis_forward", "pelvis_up", "pelvis_tilt")
+        for name in (*columns, "ankle"):
+            value = getattr(self, name)
+            optional = name not in ("hip_flexion", "knee")
+            if not ((optional and value is None) or (isinstance(value, str) and value)):
+                raise InvalidParameterError(
+                    f"gait column {name} must be a column name, got {value!r}"
+                )
+        if self.ankle is not None and not (isinstance(self.ankle, str) and self.ankle):
+            raise InvalidParameterError(
+                f"gait column ankle must be a column name, got {self.ankle!r}"
+            )
+        for name, flag_name in _SIGN_OPTIONS.items():
+            sign = finite(getattr(self, name), f"{name} ({flag_name})")
+            if sign == 0.0:
+                raise InvalidParameterError(f"{name} ({flag_name}) must not be 0")
+        if self.degrees is not None and not isinstance(self.degrees, bool):
+            raise InvalidParameterError(
+                f"degrees must be True, False or None, got {self.degrees!r}"
+            )
+
+
+_SIGN_OPTIONS = {
+    "hip_sign": "--hip-sign",
+    "knee_sign": "--knee-sign",
+    "pelvis_tilt_sign": "--pelvis-tilt-sign",
+    "ankle_sign": "--ankle-sign",
+}
+
 
 @dataclass(frozen=True)
 class GaitTrial:
@@ -97,18 +134,24 @@ class GaitTrial:
         return float(self.time[-1] - self.time[0])
 
 
+def read_gait_text(path: Path) -> str:
+    """The text of a gait file (regular file, at most ``MAX_GAIT_BYTES``, UTF-8 with or
+    without a byte-order mark), or :class:`GaitDataError`."""
+    try:
+        return read_text_file(path, "gait file", MAX_GAIT_BYTES)
+    except ResourceLimitError:
+        raise
+    except InputFileError as exc:
+        raise GaitDataError(str(exc)) from None
+
+
 def _split(line: str, comma: bool) -> list[str]:
     return [c.strip() for c in line.split(",")] if comma else line.split()
 
 
 def _read_table(path: Path) -> tuple[list[str], np.ndarray, dict[str, str]]:
     """``(column names, data (m, n), header key=value pairs)`` of a .mot/.sto/.csv file."""
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise GaitDataError(f"{path}: gait file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GaitDataError(f"{path}: cannot read gait file: {exc}") from None
+    text = read_gait_text(path)
     lines = text.splitlines()
     header: dict[str, str] = {}
     start = 0

@@ -22,10 +22,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from swingleg_pin.errors import GaitDataError
-from swingleg_pin.reference.files import GaitColumns, GaitTrial, read_gait_file
+from swingleg_pin.errors import GaitDataError, InvalidParameterError, SwingLegError
+from swingleg_pin.limits import STRIDE_RANGE_S
+from swingleg_pin.reference.files import GaitColumns, GaitTrial, read_gait_file, read_gait_text
 from swingleg_pin.reference.fourier import FourierSeries, estimate_period, fit_fourier
-from swingleg_pin.validation import finite, positive
+from swingleg_pin.validation import finite, in_range, positive
 
 if TYPE_CHECKING:
     from swingleg_pin.leg import Leg
@@ -144,15 +145,27 @@ def _series_from_json(block: dict, scale: float = 1.0) -> FourierSeries:
 def load_gait_coefficients(path: str | Path) -> ClinicalGait:
     """Read a gait written by ``scripts/fit_gait.py`` (angles in degrees, pelvis in m)."""
     path = Path(path)
+    text = read_gait_text(path)
     try:
-        doc = json.loads(path.read_text())
+        doc = json.loads(text)
+        if not isinstance(doc, dict):
+            raise TypeError("not a JSON object")
         angles = _series_from_json(doc["angles_deg"], math.pi / 180.0)
         pelvis = _series_from_json(doc["pelvis_m"]) if "pelvis_m" in doc else None
-    except FileNotFoundError:
-        raise GaitDataError(f"{path}: gait coefficient file not found") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, IndexError) as exc:
+        if isinstance(exc, SwingLegError):
+            raise GaitDataError(f"{path}: {exc}") from None
         raise GaitDataError(f"{path}: not a gait coefficient file ({exc!r})") from None
-    return ClinicalGait(angles, pelvis, doc.get("name", path.stem), doc.get("stride_s"))
+    name = doc.get("name", path.stem)
+    if not isinstance(name, str):
+        raise GaitDataError(f"{path}: 'name' must be a string, got {name!r}")
+    stride_s = doc.get("stride_s")
+    if stride_s is not None:
+        try:
+            stride_s = in_range(stride_s, STRIDE_RANGE_S, "'stride_s' (s)")
+        except InvalidParameterError as exc:
+            raise GaitDataError(f"{path}: {exc}") from None
+    return ClinicalGait(angles, pelvis, name, stride_s)
 
 
 def normal_gait() -> ClinicalGait:
@@ -167,10 +180,10 @@ def load_gait(name_or_path: str | Path, columns: GaitColumns | None = None) -> C
     if str(name_or_path) == "normal":
         return normal_gait()
     path = Path(name_or_path)
-    if path.suffix.lower() == ".json":
-        return load_gait_coefficients(path)
     if not path.exists():
         raise GaitDataError(f"{path}: gait file not found (or use the built-in 'normal')")
+    if path.suffix.lower() == ".json":
+        return load_gait_coefficients(path)
     return ClinicalGait.from_trial(read_gait_file(path, columns))
 
 
