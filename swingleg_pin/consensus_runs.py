@@ -41,14 +41,20 @@ from swingleg_pin.control.consensus import (
     linear_response,
 )
 from swingleg_pin.control.graphs import make_graph
-from swingleg_pin.errors import InvalidParameterError, SimulationError
+from swingleg_pin.errors import InvalidParameterError, ResourceLimitError, SimulationError
 from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    CONTROL_PERIOD_RANGE_S,
+    MAX_CONTROL_UPDATES,
+    MAX_SAMPLES,
+    STOP_FLEXION_RANGE_DEG,
+)
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.gait import gait_reference, normal_gait
 from swingleg_pin.results import leg_spec, save_npz, write_json
-from swingleg_pin.simulation.simulate import IntegratorOptions, simulate
+from swingleg_pin.simulation.simulate import IntegratorOptions, output_samples, simulate
 from swingleg_pin.tables import format_table
-from swingleg_pin.validation import positive
+from swingleg_pin.validation import in_range, positive
 
 Scenario = Literal["step", "sine", "gait"]
 
@@ -73,6 +79,8 @@ class ConsensusSetup:
         torque_limit: symmetric torque limit (N m), or None.
         ankle: keep the human leg's ankle (3 agents).
         stop_deg: knee stop at this flexion (deg) for the gait scenario.
+        max_samples, max_rhs_evaluations: the run's limits (see
+            :class:`~swingleg_pin.simulation.IntegratorOptions`).
     """
 
     leg: str = "inverted"
@@ -88,11 +96,17 @@ class ConsensusSetup:
     torque_limit: float | None = None
     ankle: bool = False
     stop_deg: float = 3.0
+    max_samples: int = MAX_SAMPLES
+    max_rhs_evaluations: int | None = None
 
     def __post_init__(self) -> None:
         positive(self.alpha, "alpha")
         positive(self.beta, "beta")
-        positive(self.control_period, "control period (s)")
+        in_range(self.control_period, CONTROL_PERIOD_RANGE_S, "control period (s)")
+        in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
+        positive(self.max_samples, "max_samples")
+        if self.max_rhs_evaluations is not None:
+            positive(self.max_rhs_evaluations, "max_rhs_evaluations")
         if self.scenario not in ("step", "sine", "gait"):
             raise InvalidParameterError(
                 f"scenario must be step, sine or gait, not {self.scenario!r}"
@@ -270,6 +284,20 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
     target, duration = _targets(setup, leg, agents, x_ref)
     q0, v0 = _initial_state(setup, leg, agents, target)
     dt = setup.control_period
+    options = IntegratorOptions(
+        rtol=1e-8,
+        atol=1e-10,
+        output_dt=dt,
+        max_samples=setup.max_samples,
+        max_rhs_evaluations=setup.max_rhs_evaluations,
+    )
+    updates = duration / dt
+    if updates > MAX_CONTROL_UPDATES:
+        raise ResourceLimitError(
+            f"duration {duration:g} s / control period {dt:g} s = {updates:.3g} controller "
+            f"updates, more than the limit of {MAX_CONTROL_UPDATES} (--duration, --control-period)"
+        )
+    output_samples(duration, options)
     activations: list[tuple[float, float]] = []
     stats: dict[str, object] = {}
     if setup.mode == "linear":
@@ -298,7 +326,7 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
             duration,
             q0=q0,
             v0=v0,
-            options=IntegratorOptions(rtol=1e-8, atol=1e-10, output_dt=dt),
+            options=options,
             control_period=dt,
         )
         t = sim.t

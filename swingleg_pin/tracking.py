@@ -33,6 +33,14 @@ from swingleg_pin.control.computed_torque import (
 )
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    DAMPING_RATIO_RANGE,
+    NATURAL_FREQUENCY_RANGE,
+    SHARPNESS_RANGE,
+    SPEED_RANGE,
+    STOP_FLEXION_RANGE_DEG,
+    STRIDE_RANGE_S,
+)
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.files import GaitColumns
 from swingleg_pin.reference.gait import (
@@ -44,9 +52,14 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.results import leg_spec, write_json
-from swingleg_pin.simulation.simulate import IntegratorOptions, SimulationResult, simulate
+from swingleg_pin.simulation.simulate import (
+    IntegratorOptions,
+    SimulationResult,
+    output_samples,
+    simulate,
+)
 from swingleg_pin.tables import format_table
-from swingleg_pin.validation import finite, positive
+from swingleg_pin.validation import in_range, positive
 
 Case = Literal["A", "B"]
 
@@ -102,10 +115,17 @@ class TrackingSetup:
             raise InvalidParameterError(f"case must be 'A' or 'B', got {self.case!r}")
         positive(self.strides, "number of strides")
         if self.stride_s is not None:
-            positive(self.stride_s, "stride duration (s)")
-        finite(self.speed, "walking speed (m/s)")
+            in_range(self.stride_s, STRIDE_RANGE_S, "stride duration (s)")
+        in_range(self.speed, SPEED_RANGE, "walking speed (m/s)")
         if self.stop_deg is not None:
-            finite(self.stop_deg, "stop angle (deg of knee flexion)")
+            in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
+        in_range(self.natural_frequency, NATURAL_FREQUENCY_RANGE, "natural frequency (rad/s)")
+        in_range(self.damping_ratio, DAMPING_RATIO_RANGE, "damping ratio")
+        in_range(self.sharpness, SHARPNESS_RANGE, "stop sharpness r (1/rad)")
+        if self.switch not in ("smooth", "exact"):
+            raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
+        if self.torque_limit is not None and not isinstance(self.torque_limit, str):
+            positive(self.torque_limit, "torque limit (N m)")
         if not (math.isfinite(self.mismatch) and -0.9 < self.mismatch < 10.0):
             raise InvalidParameterError(
                 f"model mismatch must be a fraction in (-0.9, 10), got {self.mismatch!r}"
@@ -194,6 +214,7 @@ def run_tracking(
     plant = load_plant(setup)
     gait = load_gait(setup.gait, setup.gait_columns)
     stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
+    output_samples(stride_s * setup.strides, setup.integrator)  # refuse before any work
     reference = gait_reference(plant, gait, stride_s, setup.strides, setup.speed)
     model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
     gains = TrackingGains.from_frequency(plant.nv, setup.natural_frequency, setup.damping_ratio)

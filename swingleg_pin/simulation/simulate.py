@@ -46,15 +46,17 @@ from swingleg_pin.errors import (
 from swingleg_pin.forces import KneeStop
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
+    ATOL_RANGE,
     MAX_CONTROL_UPDATES,
     MAX_SAMPLES,
     RHS_BUDGET_BASE,
     RHS_BUDGET_PER_S,
+    RTOL_RANGE,
 )
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.results import save_npz
 from swingleg_pin.simulation.integrator import IntegrationStats, integrate
-from swingleg_pin.validation import positive
+from swingleg_pin.validation import in_range, positive
 
 Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -108,8 +110,8 @@ class IntegratorOptions:
         positive(self.max_samples, "max_samples")
         if self.max_rhs_evaluations is not None:
             positive(self.max_rhs_evaluations, "max_rhs_evaluations")
-        positive(self.rtol, "rtol")
-        positive(self.atol, "atol")
+        in_range(self.rtol, RTOL_RANGE, "rtol")
+        in_range(self.atol, ATOL_RANGE, "atol")
         positive(self.max_step, "max_step (s)")
         positive(self.event_spacing, "event_spacing (s)")
         positive(self.output_dt, "output_dt (s)")
