@@ -6,15 +6,78 @@ Bad input gives a one-line error on stderr and exit code 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
 import numpy as np
 
-from swingleg_pin.errors import SwingLegError
+from swingleg_pin import limits
+from swingleg_pin.errors import (
+    SimulationError,
+    SwingLegError,
+)
 from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
+
+
+def _number(
+    bounds: tuple[float, float] | None = None,
+    *,
+    positive: bool = False,
+    integer: bool = False,
+    nonzero: bool = False,
+) -> Callable[[str], float]:
+    """An argparse type: a finite number (within ``bounds``, > 0, or != 0), checked at parse."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if integer:
+            if value != int(value):
+                raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
+            value = int(value)
+        if positive and value <= 0:
+            raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+        if nonzero and value == 0:
+            raise argparse.ArgumentTypeError(f"must not be 0, got {text!r}")
+        if bounds is not None and not bounds[0] <= value <= bounds[1]:
+            raise argparse.ArgumentTypeError(
+                f"must be in [{bounds[0]:g}, {bounds[1]:g}], got {text!r}"
+            )
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def _out_dir(text: str) -> str:
+    """An argparse type for ``--out``: a non-empty path."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a directory, got an empty string")
+    return text
+
+
+def _html_path(text: str) -> str:
+    """An argparse type for ``--html``: a file path that can be written (checked at parse)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a file, got an empty string")
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a directory, not a file")
+    parent = next((p for p in [path.parent, *path.parent.parents] if p.exists()), Path("."))
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot write {text}: {parent} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise argparse.ArgumentTypeError(f"cannot write {text}: the file is read-only")
+    return text
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,35 +166,42 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         torque_limit=args.torque_limit,
         sharpness=args.r,
         switch=args.switch,
-        integrator=IntegratorOptions(rtol=args.rtol, atol=args.atol, output_dt=args.dt),
+        integrator=IntegratorOptions(
+            rtol=args.rtol,
+            atol=args.atol,
+            output_dt=args.dt,
+            max_samples=args.max_samples,
+            max_rhs_evaluations=args.max_rhs,
+        ),
         gait_columns=columns,
         ankle=args.ankle,
     )
 
 
-def _run_cases(args: argparse.Namespace, cases: list[str]) -> int:
+def _run_cases(args: argparse.Namespace, cases: list[str], command: str) -> int:
     from swingleg_pin.plots import tracking_figures
+    from swingleg_pin.results import RunDirectory
     from swingleg_pin.tracking import metrics_table, run_tracking, save_run
 
-    if args.strides <= 0 or not np.isfinite(args.strides):
-        raise SwingLegError(f"--strides must be > 0, got {args.strides}")
+    setups = [_setup_from_args(args, case) for case in cases]  # every option checked first
+    _check_replay(args)
     out_root = Path(args.out)
     summaries, written = [], []
-    for case in cases:
-        setup = _setup_from_args(args, case)
-        bar = _Progress(f"case {case}", enabled=not args.quiet)
-        try:
-            run = run_tracking(setup, progress=bar)
-        finally:
-            bar.close()
-        out = out_root / f"case_{case}" if len(cases) > 1 else out_root
-        paths = save_run(run, out)
-        figures = []
-        if not args.no_figures:
-            formats = ("png", "svg") if args.svg else ("png",)
-            figures = tracking_figures(run.plant, run.result, out / "figures", case, formats)
-        summaries.append(run.summary)
-        written.append((case, paths, figures, out, run.summary))
+    with RunDirectory(out_root, command):
+        for case, setup in zip(cases, setups, strict=True):
+            bar = _Progress(f"case {case}", enabled=not args.quiet)
+            try:
+                run = run_tracking(setup, progress=bar)
+            finally:
+                bar.close()
+            out = out_root / f"case_{case}" if len(cases) > 1 else out_root
+            figures = []
+            if not args.no_figures:
+                formats = ("png", "svg") if args.svg else ("png",)
+                figures = tracking_figures(run.plant, run.result, out / "figures", case, formats)
+            paths = save_run(run, out)  # the summary last: a run with one is complete
+            summaries.append(run.summary)
+            written.append((case, paths, figures, out, run.summary))
     print(metrics_table(summaries))
     print()
     for case, paths, figures, out, summary in written:
@@ -146,8 +216,17 @@ def _run_cases(args: argparse.Namespace, cases: list[str]) -> int:
     return 0
 
 
+def _check_replay(args: argparse.Namespace) -> None:
+    """Refuse replay options that cannot work before a run starts (the frames are checked
+    against the run's own length once it is known)."""
+    if getattr(args, "play", False) or getattr(args, "html", None):
+        from swingleg_pin.visualization.scene import frame_count
+
+        frame_count(0.0, args.fps, args.replay_speed, args.max_frames)
+
+
 def _track(args: argparse.Namespace) -> int:
-    code = _run_cases(args, [args.case])
+    code = _run_cases(args, [args.case], "track")
     if args.play or args.html:
         _play(Path(args.out) / "result.npz", args)
     return code
@@ -159,13 +238,15 @@ def _demo(args: argparse.Namespace) -> int:
         f"knee stop at {args.stop_deg:g} deg of flexion (k = 42 N m/rad, c = 2.4 N m s/rad, "
         f"r = {args.r:g} 1/rad), {args.strides:g} stride(s)\n"
     )
-    return _run_cases(args, ["A", "B"])
+    return _run_cases(args, ["A", "B"], "demo")
 
 
 def _study(args: argparse.Namespace) -> int:
+    from swingleg_pin.results import RunDirectory
     from swingleg_pin.studies import run_all
 
-    doc = run_all(args.out)
+    with RunDirectory(args.out, "study"):
+        doc = run_all(args.out)
     print("\n\n".join(doc["_tables"]))  # type: ignore[arg-type]
     print(f"\nstudies.json, studies.txt and comparison figures in {args.out}")
     return 0
@@ -174,6 +255,7 @@ def _study(args: argparse.Namespace) -> int:
 def _consensus(args: argparse.Namespace) -> int:
     from swingleg_pin.consensus_runs import ConsensusSetup, consensus_table, run_consensus
     from swingleg_pin.plots_consensus import consensus_figures
+    from swingleg_pin.results import RunDirectory
 
     setup = ConsensusSetup(
         leg=args.leg,
@@ -189,10 +271,14 @@ def _consensus(args: argparse.Namespace) -> int:
         torque_limit=args.torque_limit,
         ankle=args.ankle,
         stop_deg=args.stop_deg,
+        max_samples=args.max_samples,
+        max_rhs_evaluations=args.max_rhs,
     )
-    run = run_consensus(setup)
-    paths = run.save(args.out)
-    figures = [] if args.no_figures else consensus_figures(run, Path(args.out) / "figures")
+    _check_replay(args)
+    with RunDirectory(args.out, "consensus"):
+        run = run_consensus(setup)
+        figures = [] if args.no_figures else consensus_figures(run, Path(args.out) / "figures")
+        paths = run.save(args.out)  # the summary last
     print(consensus_table([run.summary]))
     solver = run.summary["solver"]
     extra = ""
@@ -213,8 +299,10 @@ def _consensus(args: argparse.Namespace) -> int:
 
 def _seed001(args: argparse.Namespace) -> int:
     from swingleg_pin.consensus_runs import consensus_table, reproduce_seed001
+    from swingleg_pin.results import RunDirectory
 
-    doc = reproduce_seed001(args.out)
+    with RunDirectory(args.out, "seed001"):
+        doc = reproduce_seed001(args.out)
     for key in ("linear_step", "nonlinear_step", "exact_vs_relinearize", "graphs", "three_joints"):
         print(f"{key}:")
         print(consensus_table(doc[key]))  # type: ignore[arg-type]
@@ -240,13 +328,11 @@ def _view(args: argparse.Namespace) -> int:
 
     if args.result is None and args.leg is None:
         raise SwingLegError("give --leg NAME|URDF or --result RUN.npz")
-    if not (args.replay_speed > 0 and np.isfinite(args.replay_speed)):
-        raise SwingLegError(f"--speed must be > 0, got {args.replay_speed}")
     run = load_run(args.result, args.leg) if args.result else None
     leg = run.leg if run is not None else load_leg(args.leg)
     if args.html:
         html = (
-            animation_html(leg, run.frames, fps=args.fps, speed=args.replay_speed)
+            animation_html(leg, run.frames, args.fps, args.replay_speed, args.max_frames)
             if run is not None
             else pose_html(leg)
         )
@@ -260,13 +346,17 @@ def _serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
     import signal
 
     from swingleg_pin.visualization import LegScene, LocalViewer
+    from swingleg_pin.visualization.scene import frame_count
 
+    if run is not None:  # refuse an oversized replay before starting a server
+        span = float(run.frames.t[-1] - run.frames.t[0])
+        frame_count(span, args.fps, args.replay_speed, args.max_frames)
     # a terminated command stops its server too (the with-block below closes it)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     with LocalViewer(port=args.port) as live:
         scene = LegScene(leg, live.viewer)
         if run is not None:
-            scene.animate(run.frames, fps=args.fps, speed=args.replay_speed)
+            scene.animate(run.frames, args.fps, args.replay_speed, max_frames=args.max_frames)
             replay = float(run.frames.t[-1] - run.frames.t[0]) / args.replay_speed
         else:
             scene.show(np.zeros(leg.nq))
@@ -280,9 +370,11 @@ def _serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
                     time.sleep(0.5)
             else:
                 print(f"serving for {serve:.0f} s (--keep-serving to stay)", flush=True)
-                time.sleep(serve)
+                deadline = time.monotonic() + serve
+                while live.running and time.monotonic() < deadline:
+                    time.sleep(min(0.5, max(0.0, deadline - time.monotonic())))
         except KeyboardInterrupt:
-            pass
+            pass  # Ctrl-C ends a viewing session normally
     print("viewer stopped")
     return 0
 
@@ -291,14 +383,33 @@ def _add_view_options(p: argparse.ArgumentParser, speed_flag: str = "--speed") -
     p.add_argument(
         speed_flag,
         dest="replay_speed",
-        type=float,
+        type=_number(limits.REPLAY_SPEED_RANGE),
         default=1.0,
         help="replay speed (1 = real time)",
     )
-    p.add_argument("--fps", type=float, default=30.0, help="animation frames per second")
-    p.add_argument("--port", type=int, help="HTTP port of the viewer (default: first free >= 7000)")
+    p.add_argument(
+        "--fps",
+        type=_number(limits.FPS_RANGE),
+        default=30.0,
+        help="animation frames per second",
+    )
+    p.add_argument(
+        "--max-frames",
+        type=_number(positive=True, integer=True),
+        default=limits.MAX_FRAMES,
+        help=f"refuse replays with more frames (default {limits.MAX_FRAMES})",
+    )
+    p.add_argument(
+        "--port",
+        type=_number((1, 65535), integer=True),
+        help="HTTP port of the viewer (default: first free >= 7000)",
+    )
     p.add_argument("--keep-serving", action="store_true", help="serve until Ctrl-C")
-    p.add_argument("--serve-s", type=float, help="seconds to serve (default: the replay + 2 s)")
+    p.add_argument(
+        "--serve-s",
+        type=_number(limits.SERVE_RANGE_S),
+        help="seconds to serve (default: the replay + 2 s)",
+    )
 
 
 def _play(result_path: Path, args: argparse.Namespace) -> None:
@@ -308,7 +419,7 @@ def _play(result_path: Path, args: argparse.Namespace) -> None:
 
     run = load_run(result_path)
     if getattr(args, "html", None):
-        html = animation_html(run.leg, run.frames, args.fps, args.replay_speed)
+        html = animation_html(run.leg, run.frames, args.fps, args.replay_speed, args.max_frames)
         path = write_html(html, args.html)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     if getattr(args, "play", False):
@@ -318,16 +429,18 @@ def _play(result_path: Path, args: argparse.Namespace) -> None:
 def _figures(args: argparse.Namespace) -> int:
     from swingleg_pin.consensus_runs import reproduce_seed001
     from swingleg_pin.plots import tracking_figures
+    from swingleg_pin.results import RunDirectory
     from swingleg_pin.studies import run_all
     from swingleg_pin.tracking import run_tracking
 
     out = Path(args.out)
     formats = ("png", "svg") if args.svg else ("png",)
-    for case in ("A", "B"):
-        run = run_tracking(case=case)
-        tracking_figures(run.plant, run.result, out / f"seed000_case_{case}", case, formats)
-    run_all(out / "studies", formats=formats)
-    reproduce_seed001(out / "seed001", formats=formats)
+    with RunDirectory(out, "figures"):
+        for case in ("A", "B"):
+            run = run_tracking(case=case)
+            tracking_figures(run.plant, run.result, out / f"seed000_case_{case}", case, formats)
+        run_all(out / "studies", formats=formats)
+        reproduce_seed001(out / "seed001", formats=formats)
     n = len(list(out.rglob("*.png")))
     print(
         f"{n} figures ({' and '.join(formats)}) in {out}: "
@@ -354,10 +467,11 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--hip-column", default="hip_flexion_r", help="gait file: hip flexion column")
     p.add_argument("--knee-column", default="knee_angle_r", help="gait file: knee angle column")
     p.add_argument("--time-column", help="gait file: time column (default: time, time_s or %%)")
-    p.add_argument("--hip-sign", type=float, default=1.0, help="hip flexion = sign x column")
+    sign = _number(nonzero=True)
+    p.add_argument("--hip-sign", type=sign, default=1.0, help="hip flexion = sign x column")
     p.add_argument(
         "--knee-sign",
-        type=float,
+        type=sign,
         default=-1.0,
         help="knee flexion = sign x column (default -1: OpenSim's knee_angle)",
     )
@@ -386,7 +500,7 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     )
     p.add_argument(
         "--ankle-sign",
-        type=float,
+        type=sign,
         default=1.0,
         help="dorsiflexion = sign x column (default +1: OpenSim's ankle_angle)",
     )
@@ -395,20 +509,30 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     )
     p.add_argument(
         "--pelvis-tilt-sign",
-        type=float,
+        type=sign,
         default=1.0,
         help="posterior tilt = sign x column (default +1: OpenSim's pelvis_tilt)",
     )
-    p.add_argument("--strides", type=float, default=1.0, help="strides to simulate (default 1)")
     p.add_argument(
-        "--stride-s", type=float, help="stride duration in s (default: the gait's, else 1.1)"
+        "--strides",
+        type=_number(positive=True),
+        default=1.0,
+        help="strides to simulate (default 1)",
     )
     p.add_argument(
-        "--speed", type=float, default=DEFAULT_SPEED, help="hip-origin speed, case B (m/s)"
+        "--stride-s",
+        type=_number(limits.STRIDE_RANGE_S),
+        help="stride duration in s (default: the gait's, else 1.1)",
+    )
+    p.add_argument(
+        "--speed",
+        type=_number(limits.SPEED_RANGE),
+        default=DEFAULT_SPEED,
+        help="hip-origin speed, case B (m/s)",
     )
     p.add_argument(
         "--stop-deg",
-        type=float,
+        type=_number(limits.STOP_FLEXION_RANGE_DEG),
         default=DEFAULT_STOP_DEG,
         help=f"knee flexion (deg) at which the stop engages (default {DEFAULT_STOP_DEG})",
     )
@@ -422,44 +546,77 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     )
     p.add_argument(
         "--mismatch",
-        type=float,
+        type=_number((-0.89, 9.99)),
         default=0.0,
         help="controller model masses and lengths off by this fraction (e.g. 0.1)",
     )
     p.add_argument(
         "--omega",
-        type=float,
+        type=_number(limits.NATURAL_FREQUENCY_RANGE),
         default=DEFAULT_NATURAL_FREQUENCY,
         help=f"error dynamics natural frequency, rad/s (default {DEFAULT_NATURAL_FREQUENCY:g})",
     )
     p.add_argument(
         "--zeta",
-        type=float,
+        type=_number(limits.DAMPING_RATIO_RANGE),
         default=DEFAULT_DAMPING_RATIO,
         help=f"error dynamics damping ratio (default {DEFAULT_DAMPING_RATIO:g})",
     )
     p.add_argument("--torque-limit", type=_torque_limit, help="'urdf' or a limit in N m (and N)")
-    p.add_argument("--r", type=float, default=1e6, help="stop sharpness r, 1/rad (default 1e6)")
+    p.add_argument(
+        "--r",
+        type=_number(limits.SHARPNESS_RANGE),
+        default=1e6,
+        help="stop sharpness r, 1/rad (default 1e6)",
+    )
     p.add_argument("--switch", choices=("smooth", "exact"), default="smooth")
-    p.add_argument("--rtol", type=float, default=1e-8, help="integrator rtol (default 1e-8)")
-    p.add_argument("--atol", type=float, default=1e-10, help="integrator atol (default 1e-10)")
-    p.add_argument("--dt", type=float, default=1e-3, help="output sample spacing, s")
-    p.add_argument("--out", default=out_default, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--rtol", type=_number(limits.RTOL_RANGE), default=1e-8, help="integrator rtol (1e-8)"
+    )
+    p.add_argument(
+        "--atol", type=_number(limits.ATOL_RANGE), default=1e-10, help="integrator atol (1e-10)"
+    )
+    p.add_argument(
+        "--dt", type=_number(positive=True), default=1e-3, help="output sample spacing, s"
+    )
+    _add_limit_options(p)
+    p.add_argument(
+        "--out", type=_out_dir, default=out_default, metavar="DIR", help="output directory"
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--svg", action="store_true", help="also write SVG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
-    p.add_argument("--html", metavar="FILE", help="also write the replay as offline HTML")
+    p.add_argument(
+        "--html", type=_html_path, metavar="FILE", help="also write the replay as offline HTML"
+    )
     _add_view_options(p, "--replay-speed")
+
+
+def _add_limit_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--max-samples",
+        type=_number(positive=True, integer=True),
+        default=limits.MAX_SAMPLES,
+        help=f"refuse runs with more output samples (default {limits.MAX_SAMPLES})",
+    )
+    p.add_argument(
+        "--max-rhs",
+        type=_number(positive=True, integer=True),
+        help=(
+            "end a run after this many right-hand sides (default "
+            f"{limits.RHS_BUDGET_BASE} + {limits.RHS_BUDGET_PER_S} per simulated second)"
+        ),
+    )
 
 
 def _torque_limit(text: str) -> str | float:
     if text == "urdf":
         return text
     try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not 'urdf' or a number: {text!r}") from None
+        return _number(positive=True)(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"not 'urdf' or a limit: {exc}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -490,17 +647,25 @@ def build_parser() -> argparse.ArgumentParser:
         "study",
         help="beyond seed 000: human leg, no compensation, 10/20 %% mismatch, r sweep",
     )
-    study.add_argument("--out", default="runs/study", metavar="DIR", help="output directory")
+    study.add_argument(
+        "--out", type=_out_dir, default="runs/study", metavar="DIR", help="output directory"
+    )
     study.set_defaults(func=_study)
 
     cons = sub.add_parser("consensus", help="leader-follower consensus control (seed 001)")
     cons.add_argument("--leg", default="inverted", metavar="NAME|URDF")
     cons.add_argument("--graph", default="path", metavar="path|complete|FILE")
-    cons.add_argument("--alpha", type=float, default=0.3, help="velocity coupling (default 0.3)")
-    cons.add_argument("--beta", type=float, default=200.0, help="Laplacian scale (default 200)")
+    cons.add_argument(
+        "--alpha", type=_number(positive=True), default=0.3, help="velocity coupling (0.3)"
+    )
+    cons.add_argument(
+        "--beta", type=_number(positive=True), default=200.0, help="Laplacian scale (200)"
+    )
     cons.add_argument("--scenario", choices=("step", "sine", "gait"), default="step")
     cons.add_argument("--mode", choices=("linear", "relinearize", "exact"), default="relinearize")
-    cons.add_argument("--duration", type=float, help="s (default 5, or one stride for gait)")
+    cons.add_argument(
+        "--duration", type=_number(positive=True), help="s (default 5, or one stride for gait)"
+    )
     cons.add_argument(
         "--initial",
         choices=("rest", "offset"),
@@ -508,49 +673,92 @@ def build_parser() -> argparse.ArgumentParser:
         help="start at the default point, or seed 001's initial condition 1",
     )
     cons.add_argument("--agents", choices=("absolute", "joint"), default="absolute")
-    cons.add_argument("--control-period", type=float, default=1e-3, help="s (default 1e-3)")
-    cons.add_argument("--torque-limit", type=float, help="symmetric limit, N m")
+    cons.add_argument(
+        "--control-period",
+        type=_number(limits.CONTROL_PERIOD_RANGE_S),
+        default=1e-3,
+        help="s (default 1e-3)",
+    )
+    cons.add_argument("--torque-limit", type=_number(positive=True), help="symmetric limit, N m")
     cons.add_argument("--ankle", action="store_true", help="human leg: keep the ankle (3 agents)")
-    cons.add_argument("--stop-deg", type=float, default=3.0, help="knee stop flexion, gait (deg)")
-    cons.add_argument("--out", default="runs/consensus", metavar="DIR")
+    cons.add_argument(
+        "--stop-deg",
+        type=_number(limits.STOP_FLEXION_RANGE_DEG),
+        default=3.0,
+        help="knee stop flexion, gait (deg)",
+    )
+    _add_limit_options(cons)
+    cons.add_argument("--out", type=_out_dir, default="runs/consensus", metavar="DIR")
     cons.add_argument("--no-figures", action="store_true")
     cons.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
-    cons.add_argument("--html", metavar="FILE", help="also write the replay as offline HTML")
+    cons.add_argument(
+        "--html", type=_html_path, metavar="FILE", help="also write the replay as offline HTML"
+    )
     _add_view_options(cons, "--replay-speed")
     cons.set_defaults(func=_consensus)
 
     view = sub.add_parser("view", help="meshcat viewer of a leg or a run (127.0.0.1 only)")
     view.add_argument("--leg", metavar="NAME|URDF", help="the leg to show (or the run's leg)")
     view.add_argument("--result", metavar="RUN.npz", help="a result file to replay")
-    view.add_argument("--html", metavar="FILE", help="write offline HTML instead of serving")
+    view.add_argument(
+        "--html", type=_html_path, metavar="FILE", help="write offline HTML instead of serving"
+    )
     _add_view_options(view)
     view.set_defaults(func=_view)
 
     figs = sub.add_parser("figures", help="the gallery: every figure of seed 000 and seed 001")
-    figs.add_argument("--out", default="runs/figures", metavar="DIR")
+    figs.add_argument("--out", type=_out_dir, default="runs/figures", metavar="DIR")
     figs.add_argument("--svg", action="store_true", help="SVG as well as PNG")
     figs.set_defaults(func=_figures)
 
     seed = sub.add_parser("seed001", help="reproduce seed 001 (Figs. 3-10, 12) and compare")
-    seed.add_argument("--out", default="runs/seed001", metavar="DIR")
+    seed.add_argument("--out", type=_out_dir, default="runs/seed001", metavar="DIR")
     seed.set_defaults(func=_seed001)
     return parser
 
 
+#: Exit codes of the ``swingleg`` command.
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run the ``swingleg`` command; returns its exit code.
+
+    0: done. 1: a run could not finish (it diverged or used its work budget).
+    2: bad input (an option, a file, a model, a busy port), refused
+    before any work where it can be seen then. 130: interrupted (Ctrl-C); the
+    outputs written so far are complete files and the run directory's
+    manifest says the run is incomplete. Errors are one line on stderr.
+    """
     try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, or a bad option (already reported)
+            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
         return args.func(args)
+    except KeyboardInterrupt:
+        print("swingleg: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SimulationError as exc:
+        print(f"swingleg: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
     except SwingLegError as exc:
-        print(f"swingleg: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"swingleg: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        print("swingleg: error: out of memory", file=sys.stderr)
+        return EXIT_FAILED
     except OSError as exc:  # an unwritable output directory, ...
         if isinstance(exc, BrokenPipeError):  # output piped into `head` and closed early
             sys.stderr.close()
-            return 0
-        print(f"swingleg: error: {exc}", file=sys.stderr)
-        return 2
+            return EXIT_OK
+        print(f"swingleg: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":

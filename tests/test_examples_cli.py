@@ -82,20 +82,15 @@ def test_cli_track_options_reach_the_run(tmp_path, capsys):
     [
         (["--leg", "nope"], "unknown leg 'nope'"),
         (["--gait", "/no/such/file.mot"], "gait file not found"),
-        (["--strides", "0"], "--strides must be > 0"),
-        (["--omega", "-2"], "natural frequency"),
+        (["--strides", "0"], "argument --strides: must be > 0, got '0'"),
+        (["--omega", "-2"], "argument --omega: must be in [0.001, 10000], got '-2'"),
         (["--case", "B", "--leg", "fixed"], "case B needs hip-origin joints"),
-        (["--omega", "fast"], "invalid float value"),
+        (["--omega", "fast"], "argument --omega: not a number: 'fast'"),
     ],
 )
 def test_cli_track_bad_input_is_one_line(tmp_path, capsys, args, message):
     argv = ["track", "--out", str(tmp_path), "--no-figures", *args]
-    if "fast" in args:  # rejected by the argument parser itself
-        with pytest.raises(SystemExit) as exit_info:
-            main(argv)
-        assert exit_info.value.code == 2
-    else:
-        assert main(argv) == 2
+    assert main(argv) == 2  # refused by the parser (at parse time) or before the run
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err and "Traceback" not in err
 
