@@ -17,10 +17,7 @@ from typing import NoReturn
 import numpy as np
 
 from swingleg_pin import limits
-from swingleg_pin.errors import (
-    SimulationError,
-    SwingLegError,
-)
+from swingleg_pin.errors import InvalidParameterError, SimulationError, SwingLegError
 from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
 
 
@@ -223,6 +220,22 @@ def _check_replay(args: argparse.Namespace) -> None:
         from swingleg_pin.visualization.scene import frame_count
 
         frame_count(0.0, args.fps, args.replay_speed, args.max_frames)
+    if getattr(args, "html", None):
+        _probe_writable(Path(args.html), "--html")
+
+
+def _probe_writable(path: Path, option: str) -> None:
+    """Refuse ``path`` now, not after a run, if a file cannot be written there."""
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".swingleg-probe-"):
+            pass
+    except OSError as exc:
+        raise InvalidParameterError(
+            f"{option} {path}: cannot write there ({exc.strerror or exc})"
+        ) from None
 
 
 def _track(args: argparse.Namespace) -> int:
@@ -328,6 +341,8 @@ def _view(args: argparse.Namespace) -> int:
 
     if args.result is None and args.leg is None:
         raise SwingLegError("give --leg NAME|URDF or --result RUN.npz")
+    if args.html:
+        _probe_writable(Path(args.html), "--html")
     run = load_run(args.result, args.leg) if args.result else None
     leg = run.leg if run is not None else load_leg(args.leg)
     if args.html:

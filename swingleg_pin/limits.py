@@ -19,8 +19,9 @@ from __future__ import annotations
 
 MiB = 2**20
 
-#: Output samples of one run (rows of the result arrays): about 100 bytes each per joint.
-MAX_SAMPLES = 2_000_000
+#: Output samples of one run (rows of the result arrays, 60-260 bytes each for 2-4 joints):
+#: 500 s at the default 1 ms spacing, at most about 130 MB of results.
+MAX_SAMPLES = 500_000
 #: Frames of one replay (live or offline HTML): 20 minutes at 30 frames per second.
 MAX_FRAMES = 36_000
 #: Right-hand-side budget of one simulation: this many, plus ``RHS_BUDGET_PER_S`` per simulated
