@@ -29,8 +29,9 @@ MAX_FRAMES = 36_000
 #: r = 1e9); seed 001's 5 s relinearize run with a 1 ms control period about 35,000.
 RHS_BUDGET_BASE = 100_000
 RHS_BUDGET_PER_S = 100_000
-#: Sampled-controller updates of one run (duration / control period).
-MAX_CONTROL_UPDATES = 1_000_000
+#: Sampled-controller updates of one run (duration / control period): 200 s at 1 ms, about
+#: 15 s of computing in relinearize mode.
+MAX_CONTROL_UPDATES = 200_000
 
 #: Largest input files read (bytes). Only regular files are read (no devices, FIFOs).
 MAX_URDF_BYTES = 16 * MiB
