@@ -104,7 +104,10 @@ def valid_files(workdir, worker) -> dict[str, bytes]:
     """One valid file of each kind a command reads, as bytes."""
     t = np.arange(0.0, 1.2, 0.02)
     w = 2 * np.pi * t / 1.1
-    rows = [f"{a:.6f},{20 * np.sin(b):.6f},{-30 + 25 * np.cos(b):.6f}" for a, b in zip(t, w)]
+    rows = [
+        f"{a:.6f},{20 * np.sin(b):.6f},{-30 + 25 * np.cos(b):.6f}"
+        for a, b in zip(t, w, strict=True)
+    ]
     gait = ("time,hip_flexion_r_deg,knee_angle_r_deg\n" + "\n".join(rows) + "\n").encode()
     out = workdir / "valid_run"
     assert worker.run(["track", "--no-figures", "--quiet", "--out", str(out)])["code"] == 0
