@@ -68,6 +68,13 @@ class LocalViewer:
         self._proc = subprocess.Popen(
             args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_die_with_parent
         )
+        try:
+            self._connect(timeout)
+        except BaseException:  # Ctrl-C during start-up included: no server left behind
+            self.close()
+            raise
+
+    def _connect(self, timeout: float) -> None:
         zmq_url = web_url = None
         deadline = time.monotonic() + timeout
         while (zmq_url is None or web_url is None) and time.monotonic() < deadline:
