@@ -183,17 +183,17 @@ def test_huge_declared_arrays_and_zip_bombs_are_refused(saved_run, tmp_path):
         dst.writestr("t.npy", _npy_with_header((10**12,)))  # 8 TB declared
     with pytest.raises(ResultFileError, match="declares .* bytes, more than the file holds"):
         read_result(bomb)
-    packed = tmp_path / "bomb.npz"  # 3 GiB of zeros compress to a few MB
+    packed = tmp_path / "bomb.npz"  # 256 MiB of zeros compress to 250 kB
     with (
         zipfile.ZipFile(packed, "w", compression=zipfile.ZIP_DEFLATED) as dst,
         dst.open("q.npy", "w", force_zip64=True) as f,
     ):
         chunk = bytes(1 << 24)
-        for _ in range(3 * 64):
+        for _ in range(16):
             f.write(chunk)
-    assert packed.stat().st_size < 20e6
-    with pytest.raises(ResultFileError, match="unpacks to more than"):
-        read_result(packed)
+    assert packed.stat().st_size < 2e6
+    with pytest.raises(ResultFileError, match="unpacks to more than 134217728 bytes"):
+        read_result(packed, max_bytes=128 * 2**20)  # the same check as at the 2 GiB default
 
 
 def test_truncated_results_are_refused(saved_run, tmp_path):
