@@ -70,7 +70,9 @@ def fit(data_dir: Path) -> dict:
     pelvis = trial.pelvis.shifted(shift)
     phase = (trial_data.time - trial_data.time[0]) / trial.stride_s
     p_fit = trial.pelvis.sample(phase)
-    p_meas = np.vstack([trial_data.pelvis_forward, trial_data.pelvis_up])
+    # the oscillation about the trial's progression (its mean forward speed) and mean height
+    t = trial_data.time - trial_data.time[0]
+    p_meas = np.vstack([trial_data.pelvis_forward - trial.speed * t, trial_data.pelvis_up])
     p_err = p_fit - (p_meas - p_meas.mean(axis=1, keepdims=True))
     names = ("hip_flexion", "knee_flexion")
     return {

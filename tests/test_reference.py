@@ -223,10 +223,11 @@ def test_read_opensim_mot(tmp_path):
 
 
 def test_read_mot_in_radians_and_custom_signs(tmp_path):
-    f = write_mot(tmp_path / "r.mot", sample_rows(), MOT.replace("inDegrees=yes", "inDegrees=no"))
+    rows = [(t, hip / 100, knee / 100) for t, hip, knee in sample_rows()]  # plausible radians
+    f = write_mot(tmp_path / "r.mot", rows, MOT.replace("inDegrees=yes", "inDegrees=no"))
     trial = read_gait_file(f, GaitColumns(knee_sign=1.0, hip_sign=-1.0))
-    assert trial.hip_flexion[1] == pytest.approx(-20 * math.sin(0.5))
-    assert trial.knee_flexion[0] == pytest.approx(-20.0)
+    assert trial.hip_flexion[1] == pytest.approx(-20 * math.sin(0.5) / 100)
+    assert trial.knee_flexion[0] == pytest.approx(-20.0 / 100)
 
 
 def test_read_csv_named_columns(tmp_path):

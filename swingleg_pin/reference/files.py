@@ -22,7 +22,7 @@ from swingleg_pin.errors import (
     ResourceLimitError,
 )
 from swingleg_pin.limits import MAX_GAIT_BYTES
-from swingleg_pin.validation import finite, read_text_file
+from swingleg_pin.validation import finite, read_text_file, regular_file
 
 #: Fewest samples accepted in a file.
 MIN_SAMPLES = 8
@@ -116,6 +116,7 @@ class GaitTrial:
         source: where the data came from.
         pelvis_tilt: rad, positive = posterior tilt, shape (m,), or None (upright).
         ankle_dorsiflexion: rad, positive = toes up, shape (m,), or None.
+        time_column: name of the file's time column (for messages).
     """
 
     time: np.ndarray
@@ -127,6 +128,7 @@ class GaitTrial:
     source: str = ""
     pelvis_tilt: np.ndarray | None = None
     ankle_dorsiflexion: np.ndarray | None = None
+    time_column: str = "time"
 
     @property
     def duration(self) -> float:
@@ -149,44 +151,113 @@ def _split(line: str, comma: bool) -> list[str]:
     return [c.strip() for c in line.split(",")] if comma else line.split()
 
 
-def _read_table(path: Path) -> tuple[list[str], np.ndarray, dict[str, str]]:
-    """``(column names, data (m, n), header key=value pairs)`` of a .mot/.sto/.csv file."""
-    text = read_gait_text(path)
-    lines = text.splitlines()
-    header: dict[str, str] = {}
-    start = 0
-    if path.suffix.lower() in (".mot", ".sto"):
-        for i, line in enumerate(lines):
-            if line.strip().lower() == "endheader":
-                start = i + 1
-                break
-            if "=" in line:
-                key, _, value = line.partition("=")
-                header[key.strip().lower()] = value.strip().lower()
-        else:
-            raise GaitDataError(f"{path}: OpenSim file without an 'endheader' line")
-        comma = False
-    else:
-        comma = True
-    body = [(i + 1, ln) for i, ln in enumerate(lines) if i >= start]
-    body = [(n, ln) for n, ln in body if ln.strip() and not ln.lstrip().startswith("#")]
-    if not body:
-        raise GaitDataError(f"{path}: no column names and no data")
-    names = _split(body[0][1], comma)
-    rows = []
-    for lineno, line in body[1:]:
-        cells = _split(line, comma)
-        if len(cells) != len(names):
-            raise GaitDataError(
-                f"{path}, line {lineno}: {len(cells)} values for {len(names)} columns"
-            )
-        try:
-            rows.append([float(c) for c in cells])
-        except ValueError:
-            bad = next(c for c in cells if not _is_float(c))
-            raise GaitDataError(f"{path}, line {lineno}: not a number: {bad!r}") from None
-    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+#: Extensions read as OpenSim storage files and as CSV; others need ``file_format``.
+OPENSIM_SUFFIXES = (".mot", ".sto")
+CSV_SUFFIXES = (".csv",)
+_MAX_HEADER_LINES = 10_000
+
+
+def _table_format(path: Path, file_format: str | None) -> bool:
+    """True for an OpenSim file, False for CSV; refuse an unknown extension."""
+    if file_format is not None:
+        if file_format not in ("csv", "mot", "sto"):
+            raise GaitDataError(f"file format must be csv, mot or sto, got {file_format!r}")
+        return file_format != "csv"
+    suffix = path.suffix.lower()
+    if suffix in OPENSIM_SUFFIXES:
+        return True
+    if suffix in CSV_SUFFIXES:
+        return False
+    raise GaitDataError(
+        f"{path}: unknown gait file type {suffix or '(no extension)'!r}: .mot, .sto, .csv or "
+        ".json; to read it as CSV or OpenSim say so (--format csv, file_format='csv')"
+    )
+
+
+def _read_table(
+    path: Path, opensim: bool
+) -> tuple[list[str], np.ndarray, dict[str, tuple[str, int]]]:
+    """``(column names, data (m, n), header key -> (value, line))`` of a .mot/.sto/.csv file.
+
+    The numbers are parsed by ``numpy.loadtxt`` (C speed, no Python objects per
+    cell); only when it fails is the file scanned line by line, to name the
+    line and the cell at fault.
+    """
+    header: dict[str, tuple[str, int]] = {}
+    try:
+        with path.open(encoding="utf-8-sig", newline="") as f:
+            lineno = 0
+            if opensim:
+                for line in f:
+                    lineno += 1
+                    if line.strip().lower() == "endheader":
+                        break
+                    if "=" in line:
+                        key, _, value = line.partition("=")
+                        header[key.strip().lower()] = (value.strip(), lineno)
+                    if lineno > _MAX_HEADER_LINES:
+                        raise GaitDataError(f"{path}: no 'endheader' in {lineno} lines")
+                else:
+                    raise GaitDataError(f"{path}: OpenSim file without an 'endheader' line")
+            names: list[str] | None = None
+            for line in f:
+                lineno += 1
+                if line.strip() and not line.lstrip().startswith("#"):
+                    names = _split(line, not opensim)
+                    break
+                if lineno > _MAX_HEADER_LINES:
+                    break
+            if names is None:
+                raise GaitDataError(f"{path}: no column names and no data")
+            start = lineno
+            try:
+                data = np.loadtxt(
+                    f, delimiter=None if opensim else ",", comments="#", ndmin=2, dtype=float
+                )
+            except ValueError:
+                data = None
+    except UnicodeDecodeError as exc:
+        raise GaitDataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise GaitDataError(f"{path}: cannot read gait file: {exc.strerror or exc}") from None
+    if data is None or (data.size and data.shape[1] != len(names)):
+        _raise_bad_row(path, start, len(names), not opensim)
+    if data.size == 0:
+        data = np.empty((0, len(names)))
     return names, data, header
+
+
+def regular_file_checked(path: Path) -> None:
+    """A gait file is a regular file under the size cap, and not binary."""
+    try:
+        regular_file(path, "gait file", MAX_GAIT_BYTES)
+        with path.open("rb") as f:
+            head = f.read(1 << 16)
+    except ResourceLimitError:
+        raise
+    except InputFileError as exc:
+        raise GaitDataError(str(exc)) from None
+    except OSError as exc:
+        raise GaitDataError(f"{path}: cannot read gait file: {exc.strerror or exc}") from None
+    if b"\x00" in head:
+        raise GaitDataError(f"gait file {path} is a binary file, not text")
+
+
+def _raise_bad_row(path: Path, start: int, columns: int, comma: bool) -> None:
+    """Find and name the first data line ``numpy.loadtxt`` could not read."""
+    with path.open(encoding="utf-8-sig", newline="") as f:
+        for lineno, line in enumerate(f, start=1):
+            if lineno <= start or not line.strip() or line.lstrip().startswith("#"):
+                continue
+            cells = _split(line.split("#", 1)[0], comma)
+            if len(cells) != columns:
+                raise GaitDataError(
+                    f"{path}, line {lineno}: {len(cells)} values for {columns} columns"
+                )
+            bad = next((c for c in cells if not _is_float(c)), None)
+            if bad is not None:
+                raise GaitDataError(f"{path}, line {lineno}: not a number: {bad!r}")
+    raise GaitDataError(f"{path}: unreadable data rows")
 
 
 def _is_float(text: str) -> bool:
@@ -206,17 +277,25 @@ def _find(names: list[str], wanted: str, path: Path, role: str) -> tuple[int, st
     )
 
 
-def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> GaitTrial:
+def read_gait_file(
+    path: str | Path, columns: GaitColumns | None = None, file_format: str | None = None
+) -> GaitTrial:
     """Read a gait file (``.mot``, ``.sto`` or ``.csv``) into a :class:`GaitTrial`.
+
+    ``file_format`` (``"csv"``, ``"mot"``, ``"sto"``) reads a file with another
+    extension; without it such a file is refused.
 
     Raises :class:`~swingleg_pin.errors.GaitDataError` naming the file and the
     problem: missing columns (listing those found), non-numeric cells, NaN or
     infinite values, non-increasing time, fewer than :data:`MIN_SAMPLES` rows,
-    or undecidable angle units.
+    undecidable or conflicting angle units (an ``inDegrees`` other than yes or
+    no, a unit that contradicts the header), or angles implausible for their
+    unit (see :data:`PLAUSIBLE_DEG`).
     """
     path = Path(path)
     cols = columns or GaitColumns()
-    names, data, header = _read_table(path)
+    regular_file_checked(path)
+    names, data, header = _read_table(path, _table_format(path, file_format))
 
     if cols.time is None:
         found = [n for n in _TIME_CANDIDATES if n in names]
@@ -278,10 +357,16 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
     scale = _angle_scale(cols, header, tuple(angle_names), path)
     hip = cols.hip_sign * scale * data[:, i_hip]
     knee = cols.knee_sign * scale * data[:, i_knee]
+    _check_plausible(path, hip, hip_name, "hip_flexion", scale)
+    _check_plausible(path, knee, knee_name, "knee_flexion", scale)
     fwd, up = (None if p is None else data[:, p[0]].copy() for p in pelvis)
     pelvis_tilt, dorsiflexion = (
         None if a is None else a[1] * scale * data[:, a[0]] for a in optional_angles
     )
+    for values, what in ((pelvis_tilt, "pelvis_tilt"), (dorsiflexion, "ankle_dorsiflexion")):
+        if values is not None:
+            index = optional_angles[0 if what == "pelvis_tilt" else 1][0]  # type: ignore[index]
+            _check_plausible(path, values, names[index], what, scale)
     return GaitTrial(
         t,
         hip,
@@ -292,16 +377,61 @@ def read_gait_file(path: str | Path, columns: GaitColumns | None = None) -> Gait
         source=str(path),
         pelvis_tilt=pelvis_tilt,
         ankle_dorsiflexion=dorsiflexion,
+        time_column=time_name,
+    )
+
+
+#: Ranges of clinical angles (deg, sign conventions applied) beyond which a column is taken
+#: to be in the wrong unit or sign and refused: (least, most).
+PLAUSIBLE_DEG = {
+    "hip_flexion": (-150.0, 150.0),
+    "knee_flexion": (-30.0, 180.0),  # hyperextension beyond 30 deg, flexion beyond 180 deg
+    "pelvis_tilt": (-90.0, 90.0),
+    "ankle_dorsiflexion": (-90.0, 90.0),
+}
+
+
+def _check_plausible(path: Path, values: np.ndarray, column: str, what: str, scale: float) -> None:
+    lo, hi = PLAUSIBLE_DEG[what]
+    deg = np.degrees(values)
+    k = int(np.argmax(np.maximum(lo - deg, deg - hi)))
+    if lo <= deg[k] <= hi:
+        return
+    unit = "rad" if scale == 1.0 else "deg"
+    hint = ""
+    if lo <= -deg[k] <= hi:
+        hint = "; is its sign right? (--hip-sign, --knee-sign, ...)"
+    elif unit == "rad" and lo <= deg[k] * math.pi / 180 <= hi:
+        hint = "; are the angles in degrees? (--angle-unit deg, GaitColumns(degrees=True))"
+    raise GaitDataError(
+        f"{path}: column {column!r} read in {unit} gives {what.replace('_', ' ')} of "
+        f"{deg[k]:.4g} deg in data row {k + 1}, outside the plausible {lo:g} to {hi:g} deg{hint}"
     )
 
 
 def _angle_scale(
-    cols: GaitColumns, header: dict[str, str], angle_names: tuple[str, ...], path: Path
+    cols: GaitColumns,
+    header: dict[str, tuple[str, int]],
+    angle_names: tuple[str, ...],
+    path: Path,
 ) -> float:
+    in_degrees = None
+    if "indegrees" in header:
+        value, line = header["indegrees"]
+        if value.lower() not in ("yes", "no"):
+            raise GaitDataError(
+                f"{path}, line {line}: inDegrees={value!r}; OpenSim writes yes or no"
+            )
+        in_degrees = value.lower() == "yes"
+        if cols.degrees is not None and cols.degrees != in_degrees:
+            raise GaitDataError(
+                f"{path}: --angle-unit {'deg' if cols.degrees else 'rad'} contradicts the "
+                f"file's inDegrees={value} (line {line})"
+            )
     if cols.degrees is not None:
         return math.pi / 180.0 if cols.degrees else 1.0
-    if "indegrees" in header:
-        return math.pi / 180.0 if header["indegrees"].startswith("y") else 1.0
+    if in_degrees is not None:
+        return math.pi / 180.0 if in_degrees else 1.0
     suffixes = {name.rsplit("_", 1)[-1] for name in angle_names}
     if suffixes == {"deg"}:
         return math.pi / 180.0

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -26,10 +27,14 @@ from swingleg_pin.errors import GaitDataError, InvalidParameterError, SwingLegEr
 from swingleg_pin.limits import STRIDE_RANGE_S
 from swingleg_pin.reference.files import GaitColumns, GaitTrial, read_gait_file, read_gait_text
 from swingleg_pin.reference.fourier import FourierSeries, estimate_period, fit_fourier
+from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ, SplineSeries, smooth_channels
+from swingleg_pin.reference.strides import Strides, detect_strides, mean_cycle, phase_of
 from swingleg_pin.validation import finite, in_range, positive
 
 if TYPE_CHECKING:
     from swingleg_pin.leg import Leg
+
+Follow = Literal["cycle", "trial"]
 
 #: A typical adult stride (heel strike to heel strike of the same foot), s.
 DEFAULT_STRIDE_S = 1.1
@@ -38,6 +43,177 @@ DEFAULT_SPEED = 1.3
 #: Harmonics used for the joint angles and the pelvis motion.
 ANGLE_HARMONICS = 10
 PELVIS_HARMONICS = 4
+
+
+@dataclass(frozen=True)
+class FitReport:
+    """How a reference follows its source trial (the JSON summary's ``reference`` section).
+
+    Attributes:
+        follow: ``"cycle"`` (the mean cycle, periodic) or ``"trial"`` (the trial itself).
+        stride_s: mean stride duration (s), None for a cycle-fraction file.
+        strides_detected: complete strides used (1 for a one-stride trial, 0 for a
+            cycle-fraction file).
+        stride_sd_s: standard deviation of the stride durations (s), or None.
+        stride_source: ``"detected"``, ``"given"``, ``"one stride"``, ``"cycle"`` or ``"trial"``.
+        estimate_at_edge: the period estimate lies at an end of its search range.
+        residual: per coordinate, ``(max, rms)`` of the reference minus the file's
+            own samples (rad for angles, m for the pelvis).
+        between_stride_sd: per coordinate, the RMS over the cycle of the
+            between-stride standard deviation (``cycle`` with several strides), or None.
+        speed_m_s: mean forward speed from the pelvis forward column, or None.
+    """
+
+    follow: str
+    stride_s: float | None
+    strides_detected: int
+    stride_sd_s: float | None
+    stride_source: str
+    estimate_at_edge: bool
+    residual: dict[str, tuple[float, float]]
+    between_stride_sd: dict[str, float] | None
+    speed_m_s: float | None
+
+    def angle_residual_deg(self) -> dict[str, tuple[float, float]]:
+        """``residual`` of the angle coordinates, in degrees."""
+        return {
+            k: (math.degrees(a), math.degrees(b))
+            for k, (a, b) in self.residual.items()
+            if k in ANGLE_COORDINATES
+        }
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready: angles in degrees, the pelvis in metres."""
+        residual_deg = self.angle_residual_deg()
+        doc: dict[str, object] = {
+            "follow": self.follow,
+            "stride_s": self.stride_s,
+            "strides_detected": self.strides_detected,
+            "stride_sd_s": self.stride_sd_s,
+            "stride_source": self.stride_source,
+            "estimate_at_edge": self.estimate_at_edge,
+            "fit_residual_deg": {k: {"max": a, "rms": b} for k, (a, b) in residual_deg.items()},
+            "fit_residual_m": {
+                k: {"max": a, "rms": b}
+                for k, (a, b) in self.residual.items()
+                if k not in ANGLE_COORDINATES
+            },
+        }
+        if self.between_stride_sd is not None:
+            doc["between_stride_sd_deg"] = {
+                k: math.degrees(v)
+                for k, v in self.between_stride_sd.items()
+                if k in ANGLE_COORDINATES
+            }
+        return doc
+
+    def worst_rms_deg(self) -> tuple[str, float]:
+        """The angle coordinate with the largest RMS residual, and that residual (deg)."""
+        rms = {k: b for k, (_, b) in self.angle_residual_deg().items()}
+        worst = max(rms, key=rms.__getitem__)
+        return worst, rms[worst]
+
+
+#: Coordinates of a gait trial that are angles (the others, pelvis_forward and pelvis_up, are m).
+ANGLE_COORDINATES = ("hip_flexion", "knee_flexion", "pelvis_tilt", "ankle_dorsiflexion")
+
+
+def _trial_channels(trial: GaitTrial) -> tuple[list[np.ndarray], list[str | None]]:
+    """The six channels of a trial (hip, knee, pelvis forward, up, tilt, ankle), zeros where
+    the file has none, and their names (None for the missing)."""
+    zero = np.zeros_like(trial.time)
+    data = [
+        ("hip_flexion", trial.hip_flexion),
+        ("knee_flexion", trial.knee_flexion),
+        ("pelvis_forward", trial.pelvis_forward),
+        ("pelvis_up", trial.pelvis_up),
+        ("pelvis_tilt", trial.pelvis_tilt),
+        ("ankle_dorsiflexion", trial.ankle_dorsiflexion),
+    ]
+    channels = [zero.copy() if v is None else np.asarray(v, dtype=float).copy() for _, v in data]
+    names = [None if v is None else n for n, v in data]
+    return channels, names
+
+
+def _progression(t: np.ndarray, forward: np.ndarray, strides: Strides) -> tuple[float, np.ndarray]:
+    """``(speed, oscillation)`` of a pelvis forward position: its mean slope over whole
+    strides (from stride start to stride end, exact for a periodic oscillation) and the
+    position less that progression and its mean."""
+    a, b = strides.starts[0], strides.starts[-1]
+    if strides.source in ("one stride",):
+        a, b = t[0], t[-1]
+    xa, xb = np.interp([a, b], t, forward)
+    speed = float((xb - xa) / (b - a))
+    osc = forward - speed * t
+    inside = (t >= a) & (t <= b)
+    return speed, osc - osc[inside].mean()
+
+
+@dataclass(frozen=True)
+class MeasuredGait:
+    """A measured trial followed as it is (``follow="trial"``): smoothed, over its own span.
+
+    Attributes:
+        channels: the six channels of :func:`_trial_channels` (hip and knee
+            flexion, pelvis forward oscillation and height about their means,
+            pelvis tilt, ankle dorsiflexion; rad and m) plus a constant 1, as a
+            smoothing spline over time from 0 (the trial's first sample) to its end.
+        name: label for reports.
+        speed: mean forward speed from the pelvis forward column (m/s), or None.
+        has_pelvis, has_tilt, has_ankle: which optional columns the file had.
+        fit: the smoothing residual against the file's samples.
+    """
+
+    channels: SplineSeries
+    name: str
+    speed: float | None
+    has_pelvis: bool
+    has_tilt: bool
+    has_ankle: bool
+    fit: FitReport
+
+    @property
+    def duration(self) -> float:
+        """Span of the trial (s)."""
+        return self.channels.duration
+
+    @classmethod
+    def from_trial(
+        cls, trial: GaitTrial, cutoff_hz: float = DEFAULT_SMOOTHING_HZ, name: str | None = None
+    ) -> MeasuredGait:
+        """Smooth a trial in seconds (see :mod:`swingleg_pin.reference.spline`)."""
+        if trial.cycle_time:
+            raise GaitDataError(
+                f"{trial.source}: a cycle-percent file has no time of its own to follow; "
+                "use follow='cycle'"
+            )
+        positive(cutoff_hz, "smoothing cutoff (Hz)")
+        t = trial.time - trial.time[0]
+        channels, names = _trial_channels(trial)
+        speed = None
+        if trial.pelvis_forward is not None:
+            speed = float(np.polyfit(t, trial.pelvis_forward, 1)[0])
+            osc = trial.pelvis_forward - speed * t
+            channels[2] = osc - osc.mean()
+        if trial.pelvis_up is not None:
+            channels[3] = channels[3] - channels[3].mean()
+        series = smooth_channels(t, np.vstack([*channels, np.ones_like(t)]), cutoff_hz)
+        smoothed = series.sample(t)
+        residual = {
+            what: (float(np.abs(e).max()), float(np.sqrt(np.mean(e**2))))
+            for what, e in zip(names, smoothed[:6] - np.vstack(channels), strict=True)
+            if what is not None
+        }
+        report = FitReport("trial", None, 0, None, "trial", False, residual, None, speed)
+        return cls(
+            series,
+            name or Path(trial.source).stem or "trial",
+            speed,
+            trial.pelvis_forward is not None or trial.pelvis_up is not None,
+            trial.pelvis_tilt is not None,
+            trial.ankle_dorsiflexion is not None,
+            report,
+        )
 
 
 @dataclass(frozen=True)
@@ -54,6 +230,9 @@ class ClinicalGait:
             added to the thigh's absolute angle; ``None``: pelvis upright.
         ankle: one channel, ankle dorsiflexion (rad, positive = toes up), for
             legs with an ankle joint; ``None``: the ankle is held at its zero.
+        speed: mean forward speed of the pelvis in the source data (m/s), if it
+            had a pelvis forward column.
+        fit: how well the cycle fits its source trial, if it came from one.
     """
 
     angles: FourierSeries
@@ -62,6 +241,8 @@ class ClinicalGait:
     stride_s: float | None = None
     pelvis_tilt: FourierSeries | None = None
     ankle: FourierSeries | None = None
+    speed: float | None = None
+    fit: FitReport | None = None
 
     def __post_init__(self) -> None:
         if self.angles.channels != 2 or self.angles.period != 1.0:
@@ -79,53 +260,95 @@ class ClinicalGait:
         harmonics: int = ANGLE_HARMONICS,
         stride_s: float | None = None,
         name: str | None = None,
+        stride_starts: Sequence[float] | None = None,
     ) -> ClinicalGait:
-        """Fit a periodic cycle to a trial.
+        """The mean gait cycle of a trial, fitted periodically (``follow="cycle"``).
 
         A trial timed as a cycle fraction (``cycle_percent``) is one cycle. A
-        trial in seconds has its stride duration estimated from the data (the
-        period whose Fourier fit leaves the least residual, within 0.8-1.25 of
-        the trial's span) unless ``stride_s`` is given. The cycle then starts
-        at the trial's first sample.
+        trial in seconds is cut into strides (:mod:`swingleg_pin.reference.strides`:
+        the period from the autocorrelation over the whole record, the strides
+        at the hip's maximum flexion, or at ``stride_starts``; with ``stride_s``
+        only the events are searched); every stride is time-normalized to 0-100 %
+        and their mean is fitted, the cycle starting at a stride's start. A trial
+        of about one stride (no periodicity standing out) is fitted as one
+        cycle from its first sample, its period the one whose Fourier fit leaves
+        the least residual within 0.8-1.25 of the trial's span (or ``stride_s``).
+
+        The result carries a :class:`FitReport` (``fit``): the strides, the fit
+        residual against the trial's own samples and the between-stride spread.
+        With a pelvis forward column, ``speed`` is its mean slope (m/s) and
+        the forward oscillation is taken about that progression.
         """
-        t = trial.time - trial.time[0]
-        angles = np.vstack([trial.hip_flexion, trial.knee_flexion])
+        label = name or Path(trial.source).stem or "gait"
+        if stride_s is not None:
+            in_range(stride_s, STRIDE_RANGE_S, "stride duration (s)")
+        t_abs = trial.time
+        hip, knee = trial.hip_flexion, trial.knee_flexion
         if trial.cycle_time:
-            period_data = 1.0
-            # a cycle that lists both 0 % and 100 % repeats the first sample
-            keep = trial.time < trial.time[0] + 1.0 - 1e-9
-            t, angles = t[keep], angles[:, keep]
-            stride = stride_s
+            keep = t_abs < t_abs[0] + 1.0 - 1e-9  # a cycle listing 0 % and 100 % repeats one
+            strides = Strides(np.array([t_abs[0], t_abs[0] + 1.0]), 1.0, 0.0, None, False, "cycle")
         else:
-            span = trial.duration
-            period_data = (
-                positive(stride_s, "stride duration (s)")
-                if stride_s is not None
-                else estimate_period(t, angles, (0.8 * span, 1.25 * span))
-            )
-            stride = period_data
-        n = min(harmonics, (t.size - 1) // 2)
-        series = fit_fourier(t / period_data, angles, 1.0, n)
+            keep = np.ones(t_abs.size, dtype=bool)
+            starts = None if stride_starts is None else np.asarray(stride_starts, dtype=float)
+            strides = detect_strides(t_abs, hip, knee, stride_s, starts, trial.source)
+        channels, names = _trial_channels(trial)
+        speed = None
+        if trial.pelvis_forward is not None and not trial.cycle_time:
+            speed, channels[2] = _progression(t_abs, trial.pelvis_forward, strides)
+        if trial.pelvis_up is not None:
+            channels[3] = channels[3] - channels[3][keep].mean()
+        if strides.source in ("cycle", "one stride"):
+            t = t_abs[keep] - t_abs[0]
+            period = 1.0 if trial.cycle_time else (
+                stride_s if stride_s is not None
+                else estimate_period(t, np.vstack([hip, knee]), (0.8 * t[-1], 1.25 * t[-1]))
+            )  # fmt: skip
+            n = min(harmonics, (t.size - 1) // 2)
+            fits = [fit_fourier(t / period, c[keep], 1.0, n) for c in channels]
+            stride = None if trial.cycle_time else float(period)
+            use, fraction = keep, t / period
+            count, sd_s, cycle = (0 if trial.cycle_time else 1), None, None
+        else:
+            cycle = mean_cycle(t_abs, np.vstack(channels), strides)
+            n = min(harmonics, (cycle.fraction.size - 1) // 2)
+            fits = [fit_fourier(cycle.fraction, row, 1.0, n) for row in cycle.mean]
+            use, fraction = phase_of(t_abs, strides)
+            fraction = fraction[use]
+            stride, count, sd_s = strides.period_s, strides.count, strides.sd_s
+        residual = {}
+        for k, what in enumerate(names):
+            if what is None:
+                continue
+            err = fits[k].sample(fraction)[0] - channels[k][use]
+            residual[what] = (float(np.abs(err).max()), float(np.sqrt(np.mean(err**2))))
+        sd = None
+        if cycle is not None:
+            sd = {
+                what: float(np.sqrt(np.mean(cycle.sd[k] ** 2)))
+                for k, what in enumerate(names)
+                if what is not None
+            }
+        report = FitReport(
+            follow="cycle",
+            stride_s=stride,
+            strides_detected=count,
+            stride_sd_s=sd_s,
+            stride_source=strides.source,
+            estimate_at_edge=strides.at_edge,
+            residual=residual,
+            between_stride_sd=sd,
+            speed_m_s=speed,
+        )
+        angles = FourierSeries.stack([fits[0], fits[1]])
         pelvis = None
         if trial.pelvis_forward is not None or trial.pelvis_up is not None:
-            # a missing one of the two stays still (zero oscillation)
-            zero = np.zeros_like(trial.time)
-            fwd = trial.pelvis_forward if trial.pelvis_forward is not None else zero
-            up = trial.pelvis_up if trial.pelvis_up is not None else zero
-            p = np.vstack([fwd, up])
-            if trial.cycle_time:
-                p = p[:, keep]
-            fit = fit_fourier(t / period_data, p, 1.0, min(PELVIS_HARMONICS, n))
-            pelvis = FourierSeries(1.0, np.zeros(2), fit.cos, fit.sin)
-        extra: list[FourierSeries | None] = []
-        for values in (trial.pelvis_tilt, trial.ankle_dorsiflexion):
-            if values is None:
-                extra.append(None)
-                continue
-            values = values[keep] if trial.cycle_time else values
-            extra.append(fit_fourier(t / period_data, values[None, :], 1.0, n))
-        label = name or Path(trial.source).stem or "gait"
-        return cls(series, pelvis, label, stride, pelvis_tilt=extra[0], ankle=extra[1])
+            # the oscillation about the mean (a missing one of the two stays still)
+            p = FourierSeries.stack([fits[2], fits[3]])
+            m = min(PELVIS_HARMONICS, p.harmonics)
+            pelvis = FourierSeries(1.0, np.zeros(2), p.cos[:, :m], p.sin[:, :m])
+        tilt = fits[4] if trial.pelvis_tilt is not None else None
+        ankle = fits[5] if trial.ankle_dorsiflexion is not None else None
+        return cls(angles, pelvis, label, stride, tilt, ankle, speed=speed, fit=report)
 
     def sample_deg(self, fraction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(hip_flexion_deg, knee_flexion_deg)`` at cycle fractions (for files and plots)."""
@@ -175,16 +398,46 @@ def normal_gait() -> ClinicalGait:
         return load_gait_coefficients(path)
 
 
-def load_gait(name_or_path: str | Path, columns: GaitColumns | None = None) -> ClinicalGait:
-    """``"normal"``, a coefficient ``.json``, or a gait data file (``.mot``/``.sto``/``.csv``)."""
+def load_gait(
+    name_or_path: str | Path,
+    columns: GaitColumns | None = None,
+    follow: Follow = "cycle",
+    stride_s: float | None = None,
+    stride_starts: Sequence[float] | None = None,
+    smoothing_hz: float = DEFAULT_SMOOTHING_HZ,
+    file_format: str | None = None,
+) -> ClinicalGait | MeasuredGait:
+    """``"normal"``, a coefficient ``.json``, or a gait data file (``.mot``/``.sto``/``.csv``).
+
+    A data file is followed as its mean cycle (``follow="cycle"``, a
+    :class:`ClinicalGait` with a :class:`FitReport`; ``stride_s`` and
+    ``stride_starts`` as :meth:`ClinicalGait.from_trial` takes them) or as the
+    trial itself (``follow="trial"``, a :class:`MeasuredGait` smoothed at
+    ``smoothing_hz``). ``file_format`` (``"csv"``, ``"mot"``) reads a file whose
+    extension is not one of those.
+    """
+    if follow not in ("cycle", "trial"):
+        raise InvalidParameterError(f"follow must be 'cycle' or 'trial', got {follow!r}")
     if str(name_or_path) == "normal":
+        if follow == "trial":
+            raise InvalidParameterError("the built-in 'normal' gait is a cycle: follow='cycle'")
         return normal_gait()
     path = Path(name_or_path)
     if not path.exists():
         raise GaitDataError(f"{path}: gait file not found (or use the built-in 'normal')")
-    if path.suffix.lower() == ".json":
+    if path.suffix.lower() == ".json" and file_format is None:
+        if follow == "trial" or stride_starts is not None:
+            raise InvalidParameterError(f"{path}: a coefficient file is a cycle, not a trial")
         return load_gait_coefficients(path)
-    return ClinicalGait.from_trial(read_gait_file(path, columns))
+    trial = read_gait_file(path, columns, file_format)
+    if follow == "trial":
+        if stride_s is not None or stride_starts is not None:
+            raise InvalidParameterError(
+                "stride_s and stride_starts do not apply to follow='trial' (the run follows "
+                "the trial's own time)"
+            )
+        return MeasuredGait.from_trial(trial, smoothing_hz)
+    return ClinicalGait.from_trial(trial, stride_s=stride_s, stride_starts=stride_starts)
 
 
 def _constant(value: float) -> FourierSeries:
@@ -197,13 +450,14 @@ class JointReference:
     """Desired joint trajectory ``q_d(t) = series(t) + drift t``, all coordinates.
 
     Attributes:
-        series: one channel per velocity coordinate, period = stride (s).
+        series: one channel per velocity coordinate: a :class:`FourierSeries` of
+            period = stride (s), or a :class:`SplineSeries` of a measured trial.
         drift: constant rate per coordinate (m/s for the forward hip origin), (nv,).
         names: coordinate names.
         duration: intended length of a run (s).
     """
 
-    series: FourierSeries
+    series: FourierSeries | SplineSeries
     drift: np.ndarray
     names: tuple[str, ...]
     duration: float
@@ -231,7 +485,7 @@ class JointReference:
 
 def gait_reference(
     leg: Leg,
-    gait: ClinicalGait | None = None,
+    gait: ClinicalGait | MeasuredGait | None = None,
     stride_s: float = DEFAULT_STRIDE_S,
     strides: float = 1.0,
     speed: float = DEFAULT_SPEED,
@@ -248,9 +502,12 @@ def gait_reference(
     and ``z =`` its vertical oscillation (about the URDF's hip height). Other
     coordinates are held at 0.
 
+    A :class:`MeasuredGait` is followed over its own span instead (``stride_s``,
+    ``strides`` and ``start_fraction`` do not apply): the run lasts the trial.
+
     Args:
         leg: a leg with hip and knee (``fixed``, ``movable``, ``human`` or a user URDF).
-        gait: the cycle (default :func:`normal_gait`).
+        gait: the cycle (default :func:`normal_gait`), or a measured trial.
         stride_s: stride duration (s).
         strides: number of strides the run should last.
         speed: forward walking speed of the hip origin (m/s).
@@ -268,10 +525,16 @@ def gait_reference(
     S, o = leg.absolute_map.matrix, leg.absolute_map.offset
     # channels: hip flexion, knee flexion, pelvis forward, pelvis up, pelvis tilt,
     # ankle dorsiflexion, constant 1
-    pelvis = gait.pelvis or FourierSeries(1.0, np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)))
-    tilt = gait.pelvis_tilt or _constant(0.0)
-    ankle = gait.ankle or _constant(0.0)
-    base = FourierSeries.stack([gait.angles, pelvis, tilt, ankle, _constant(1.0)])
+    base: FourierSeries | SplineSeries
+    if isinstance(gait, MeasuredGait):
+        base, has_ankle = gait.channels, gait.has_ankle
+    else:
+        zeros = np.zeros((2, 1))
+        pelvis = gait.pelvis or FourierSeries(1.0, np.zeros(2), zeros, zeros)
+        tilt = gait.pelvis_tilt or _constant(0.0)
+        ankle = gait.ankle or _constant(0.0)
+        base = FourierSeries.stack([gait.angles, pelvis, tilt, ankle, _constant(1.0)])
+        has_ankle = gait.ankle is not None
     # rows of E q = R c: absolute-angle targets (theta1 = hip + tilt, theta2 =
     # theta1 - knee, theta3 = theta2 + dorsiflexion), identity for the hip origin,
     # q = 0 otherwise (an ankle without data included)
@@ -281,7 +544,7 @@ def gait_reference(
         roles.hip: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
         roles.knee: [1.0, -1.0, 0.0, 0.0, 1.0, 0.0],
     }
-    if roles.ankle is not None and gait.ankle is not None:
+    if roles.ankle is not None and has_ankle:
         targets[roles.ankle] = [1.0, -1.0, 0.0, 0.0, 1.0, 1.0]
     for i in range(nv):
         if i in targets:
@@ -300,5 +563,7 @@ def gait_reference(
     drift = np.zeros(nv)
     if roles.hip_x is not None:
         drift[roles.hip_x] = speed
+    if isinstance(base, SplineSeries):
+        return JointReference(base.linear_map(L), drift, leg.joints.names, base.duration)
     series = base.linear_map(L).with_period(stride_s).shifted(start_fraction * stride_s)
     return JointReference(series, drift, leg.joints.names, strides * stride_s)
