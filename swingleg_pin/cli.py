@@ -10,6 +10,7 @@ import math
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
@@ -17,7 +18,12 @@ from typing import NoReturn
 import numpy as np
 
 from swingleg_pin import limits
-from swingleg_pin.errors import InvalidParameterError, SimulationError, SwingLegError
+from swingleg_pin.errors import (
+    GaitFitWarning,
+    InvalidParameterError,
+    SimulationError,
+    SwingLegError,
+)
 from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
 
 
@@ -53,6 +59,18 @@ def _number(
 
     parse.__name__ = "number"
     return parse
+
+
+def _times(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated increasing finite times (s)."""
+    parse = _number()
+    try:
+        times = tuple(parse(part) for part in text.split(","))
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"times in s separated by commas: {exc}") from None
+    if len(times) < 2 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
+        raise argparse.ArgumentTypeError(f"at least 2 increasing times (s), got {text!r}")
+    return times
 
 
 def _out_dir(text: str) -> str:
@@ -172,13 +190,18 @@ def _setup_from_args(args: argparse.Namespace, case: str):  # noqa: ANN202
         ),
         gait_columns=columns,
         ankle=args.ankle,
+        follow=args.follow,
+        stride_starts=args.stride_starts,
+        accept_poor_fit=args.accept_poor_fit,
+        smoothing_hz=args.smoothing_hz,
+        gait_format=args.gait_format,
     )
 
 
 def _run_cases(args: argparse.Namespace, cases: list[str], command: str) -> int:
     from swingleg_pin.plots import tracking_figures
     from swingleg_pin.results import RunDirectory
-    from swingleg_pin.tracking import metrics_table, run_tracking, save_run
+    from swingleg_pin.tracking import metrics_table, reference_line, run_tracking, save_run
 
     setups = [_setup_from_args(args, case) for case in cases]  # every option checked first
     _check_replay(args)
@@ -188,9 +211,14 @@ def _run_cases(args: argparse.Namespace, cases: list[str], command: str) -> int:
         for case, setup in zip(cases, setups, strict=True):
             bar = _Progress(f"case {case}", enabled=not args.quiet)
             try:
-                run = run_tracking(setup, progress=bar)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", GaitFitWarning)
+                    run = run_tracking(setup, progress=bar)
             finally:
                 bar.close()
+            for w in caught:
+                if issubclass(w.category, GaitFitWarning):
+                    print(f"swingleg: warning: {w.message}", file=sys.stderr)
             out = out_root / f"case_{case}" if len(cases) > 1 else out_root
             figures = []
             if not args.no_figures:
@@ -202,6 +230,7 @@ def _run_cases(args: argparse.Namespace, cases: list[str], command: str) -> int:
     print(metrics_table(summaries))
     print()
     for case, paths, figures, out, summary in written:
+        print(f"case {case}: {reference_line(summary)}")
         solver = summary["solver"]
         print(
             f"case {case}: {solver['rhs_evaluations']} right-hand sides, "
@@ -249,7 +278,7 @@ def _demo(args: argparse.Namespace) -> int:
     print("swingleg-pin demo: seed 000's swing leg tracking normal gait by computed torque,")
     print(
         f"knee stop at {args.stop_deg:g} deg of flexion (k = 42 N m/rad, c = 2.4 N m s/rad, "
-        f"r = {args.r:g} 1/rad), {args.strides:g} stride(s)\n"
+        f"r = {args.r:g} 1/rad), {args.strides or 1:g} stride(s)\n"
     )
     return _run_cases(args, ["A", "B"], "demo")
 
@@ -470,6 +499,7 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         DEFAULT_NATURAL_FREQUENCY,
     )
     from swingleg_pin.reference.gait import DEFAULT_SPEED
+    from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
     from swingleg_pin.tracking import DEFAULT_STOP_DEG
 
     p.add_argument("--leg", metavar="NAME|URDF", help="leg (default: fixed for A, movable for B)")
@@ -531,8 +561,36 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument(
         "--strides",
         type=_number(positive=True),
-        default=1.0,
-        help="strides to simulate (default 1)",
+        help="strides to simulate (default 1; not with --follow trial)",
+    )
+    p.add_argument(
+        "--follow",
+        choices=("cycle", "trial"),
+        default="cycle",
+        help="a gait file: its mean cycle over all strides (default), or the trial itself",
+    )
+    p.add_argument(
+        "--stride-starts",
+        type=_times,
+        metavar="T1,T2,...",
+        help="a gait file: stride start times (s), instead of detecting the strides",
+    )
+    p.add_argument(
+        "--accept-poor-fit",
+        action="store_true",
+        help=f"run even if the reference misses the file by > {limits.RESIDUAL_REFUSE_DEG:g} deg",
+    )
+    p.add_argument(
+        "--smoothing-hz",
+        type=_number(positive=True),
+        default=DEFAULT_SMOOTHING_HZ,
+        help=f"--follow trial: smoothing spline cutoff (default {DEFAULT_SMOOTHING_HZ:g} Hz)",
+    )
+    p.add_argument(
+        "--format",
+        dest="gait_format",
+        choices=("csv", "mot", "sto"),
+        help="read a gait file of another extension (.txt, .dat, ...) as this format",
     )
     p.add_argument(
         "--stride-s",
@@ -542,8 +600,10 @@ def _add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument(
         "--speed",
         type=_number(limits.SPEED_RANGE),
-        default=DEFAULT_SPEED,
-        help="hip-origin speed, case B (m/s)",
+        help=(
+            "hip-origin speed, case B (m/s; default: the slope of --pelvis-forward-column, "
+            f"else {DEFAULT_SPEED:g})"
+        ),
     )
     p.add_argument(
         "--stop-deg",

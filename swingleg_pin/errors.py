@@ -125,6 +125,10 @@ class WorkBudgetError(IntegrationError):
         return self
 
 
+class GaitFitWarning(UserWarning):
+    """A gait reference fits its file less well than it should (see ``check_fit``)."""
+
+
 class VisualizationError(SwingLegError, RuntimeError):
     """The viewer cannot start (port in use, ...) or a result cannot be shown."""
 
@@ -136,6 +140,7 @@ class ResultFileError(InputFileError, VisualizationError):
 __all__ = [
     "DivergenceError",
     "GaitDataError",
+    "GaitFitWarning",
     "GraphError",
     "InputFileError",
     "IntegrationError",

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -31,11 +32,13 @@ from swingleg_pin.control.computed_torque import (
     TrackingGains,
     perturbed_leg,
 )
-from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     DAMPING_RATIO_RANGE,
     NATURAL_FREQUENCY_RANGE,
+    RESIDUAL_REFUSE_DEG,
+    RESIDUAL_WARN_DEG,
     SHARPNESS_RANGE,
     SPEED_RANGE,
     STOP_FLEXION_RANGE_DEG,
@@ -47,10 +50,14 @@ from swingleg_pin.reference.gait import (
     DEFAULT_SPEED,
     DEFAULT_STRIDE_S,
     ClinicalGait,
+    FitReport,
+    Follow,
     JointReference,
+    MeasuredGait,
     gait_reference,
     load_gait,
 )
+from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
 from swingleg_pin.results import leg_spec, write_json
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
@@ -76,9 +83,12 @@ class TrackingSetup:
         leg: built-in name or URDF path; ``None`` = ``fixed`` for A, ``movable`` for B.
             ``human`` gets hip-origin joints for case B.
         gait: ``"normal"`` or a gait file (``.mot``/``.sto``/``.csv``) or coefficient ``.json``.
-        strides: number of strides simulated.
-        stride_s: stride duration (s); ``None`` = the file's own (or 1.1 s).
-        speed: forward speed of the hip origin in case B (m/s).
+        strides: number of strides simulated; ``None`` = 1 (a cycle) or the trial's
+            own length (``follow="trial"``, where giving it is refused).
+        stride_s: stride duration (s); ``None`` = the file's own (or 1.1 s). With a
+            gait data file the trial is refitted with this stride (not re-timed).
+        speed: forward speed of the hip origin in case B (m/s); ``None`` = the
+            slope of the gait file's pelvis forward column if it has one, else 1.3.
         stop_deg: knee flexion at which the stop engages (deg); ``None`` = the
             leg's own stop (a straight knee).
         impact_compensation: include the stop in the controller's model.
@@ -90,14 +100,21 @@ class TrackingSetup:
         gait_columns: column names, units and signs of a gait data file.
         ankle: keep the ``human`` leg's ankle joint (it follows the gait file's
             ankle column if one is named, else it is held at 0).
+        follow: ``"cycle"`` (the mean cycle of a file's strides, periodic) or
+            ``"trial"`` (the file's own motion over its own time span, smoothed).
+        stride_starts: stride start times (s) of a gait file, instead of detecting them.
+        accept_poor_fit: run even when the reference misses the file's samples by
+            more than ``RESIDUAL_REFUSE_DEG`` RMS.
+        smoothing_hz: cutoff of the smoothing spline for ``follow="trial"`` (Hz).
+        gait_format: ``"csv"`` or ``"mot"`` for a gait file of another extension.
     """
 
     case: Case = "A"
     leg: str | None = None
     gait: str = "normal"
-    strides: float = 1.0
+    strides: float | None = None
     stride_s: float | None = None
-    speed: float = DEFAULT_SPEED
+    speed: float | None = None
     stop_deg: float | None = DEFAULT_STOP_DEG
     impact_compensation: bool = True
     mismatch: float = 0.0
@@ -109,14 +126,28 @@ class TrackingSetup:
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
     gait_columns: GaitColumns | None = None
     ankle: bool = False
+    follow: Follow = "cycle"
+    stride_starts: tuple[float, ...] | None = None
+    accept_poor_fit: bool = False
+    smoothing_hz: float = DEFAULT_SMOOTHING_HZ
+    gait_format: str | None = None
 
     def __post_init__(self) -> None:
         if self.case not in ("A", "B"):
             raise InvalidParameterError(f"case must be 'A' or 'B', got {self.case!r}")
-        positive(self.strides, "number of strides")
+        if self.strides is not None:
+            positive(self.strides, "number of strides")
         if self.stride_s is not None:
             in_range(self.stride_s, STRIDE_RANGE_S, "stride duration (s)")
-        in_range(self.speed, SPEED_RANGE, "walking speed (m/s)")
+        if self.speed is not None:
+            in_range(self.speed, SPEED_RANGE, "walking speed (m/s)")
+        if self.follow not in ("cycle", "trial"):
+            raise InvalidParameterError(f"follow must be 'cycle' or 'trial', got {self.follow!r}")
+        if self.follow == "trial" and self.strides is not None:
+            raise InvalidParameterError(
+                "strides do not apply to follow='trial' (--follow trial): the run lasts the trial"
+            )
+        positive(self.smoothing_hz, "smoothing cutoff (Hz)")
         if self.stop_deg is not None:
             in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
         in_range(self.natural_frequency, NATURAL_FREQUENCY_RANGE, "natural frequency (rad/s)")
@@ -212,10 +243,27 @@ def run_tracking(
     setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
     start = time.perf_counter()
     plant = load_plant(setup)
-    gait = load_gait(setup.gait, setup.gait_columns)
-    stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
-    output_samples(stride_s * setup.strides, setup.integrator)  # refuse before any work
-    reference = gait_reference(plant, gait, stride_s, setup.strides, setup.speed)
+    from_file = setup.gait != "normal" and not str(setup.gait).lower().endswith(".json")
+    gait = load_gait(
+        setup.gait,
+        setup.gait_columns,
+        follow=setup.follow,
+        stride_s=setup.stride_s if from_file else None,
+        stride_starts=setup.stride_starts,
+        smoothing_hz=setup.smoothing_hz,
+        file_format=setup.gait_format,
+    )
+    if gait.fit is not None:
+        check_fit(gait.fit, setup.accept_poor_fit, gait.name)
+    speed, speed_source = _speed(setup, gait)
+    if isinstance(gait, MeasuredGait):
+        stride_s, strides, duration = None, None, gait.duration
+    else:
+        stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
+        strides = setup.strides if setup.strides is not None else 1.0
+        duration = stride_s * strides
+    output_samples(duration, setup.integrator)  # refuse before any work
+    reference = gait_reference(plant, gait, stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
     model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
     gains = TrackingGains.from_frequency(plant.nv, setup.natural_frequency, setup.damping_ratio)
     controller = ComputedTorque(
@@ -232,12 +280,65 @@ def run_tracking(
     )
     result.stats["saturated_evaluations"] = controller.saturations
     result.stats["total_wall_time_s"] = time.perf_counter() - start
-    summary = summarize(setup, plant, result, stride_s, gait.name)
+    summary = summarize(setup, plant, result, stride_s, gait.name, strides)
+    summary["speed_m_s"] = speed if plant.joints.hip_x is not None else None
+    summary["speed_source"] = speed_source if plant.joints.hip_x is not None else None
+    summary["reference"] = reference_section(gait)
     return TrackingRun(setup, plant, reference, gait, result, summary)
 
 
+def _speed(setup: TrackingSetup, gait: ClinicalGait | MeasuredGait) -> tuple[float, str]:
+    """The hip origin's speed and where it came from."""
+    if setup.speed is not None:
+        return setup.speed, "--speed"
+    if gait.speed is not None:
+        return gait.speed, "pelvis forward column"
+    return DEFAULT_SPEED, "default"
+
+
+def check_fit(report: FitReport, accept_poor_fit: bool = False, name: str = "gait") -> None:
+    """Refuse a reference that misses its file by more than ``RESIDUAL_REFUSE_DEG`` RMS
+    (unless ``accept_poor_fit``); warn above ``RESIDUAL_WARN_DEG`` and for a stride
+    estimate at the edge of its search range (:class:`GaitFitWarning`)."""
+    if report.estimate_at_edge:
+        warnings.warn(
+            f"{name}: the stride estimate ({report.stride_s:.3f} s) lies at the edge of its "
+            "search range; check it, or give --stride-s or --stride-starts",
+            GaitFitWarning,
+            stacklevel=2,
+        )
+    if not report.angle_residual_deg():
+        return
+    worst, rms = report.worst_rms_deg()
+    if rms > RESIDUAL_REFUSE_DEG and not accept_poor_fit:
+        raise GaitDataError(
+            f"{name}: the {report.follow} reference misses the file's {worst} by {rms:.3g} deg "
+            f"RMS, more than {RESIDUAL_REFUSE_DEG:g} deg (wrong stride, columns or units?); "
+            "--accept-poor-fit runs it anyway"
+        )
+    if rms > RESIDUAL_WARN_DEG:
+        warnings.warn(
+            f"{name}: the {report.follow} reference misses the file's {worst} by {rms:.3g} deg "
+            f"RMS (more than {RESIDUAL_WARN_DEG:g} deg)",
+            GaitFitWarning,
+            stacklevel=2,
+        )
+
+
+def reference_section(gait: ClinicalGait | MeasuredGait) -> dict[str, object]:
+    """The summary's ``reference`` section: how the reference follows its source."""
+    if gait.fit is None:
+        return {"follow": "cycle", "stride_source": "coefficients", "stride_s": gait.stride_s}
+    return gait.fit.as_dict()
+
+
 def summarize(
-    setup: TrackingSetup, plant: Leg, result: SimulationResult, stride_s: float, gait_name: str
+    setup: TrackingSetup,
+    plant: Leg,
+    result: SimulationResult,
+    stride_s: float | None,
+    gait_name: str,
+    strides: float | None = None,
 ) -> dict[str, object]:
     """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
     names = list(result.names)
@@ -254,11 +355,11 @@ def summarize(
             "unit": units[i],
             "max_error": float(np.max(np.abs(e))),
             "rms_error": float(np.sqrt(np.mean(e**2))),
-            "max_error_percent_of_range": 100.0 * float(np.max(np.abs(e))) / span if span else 0.0,
+            "max_error_percent_of_range": percent_of_range(float(np.max(np.abs(e))), span),
             "max_velocity_error": float(np.max(np.abs(ev))),
             "rms_velocity_error": float(np.sqrt(np.mean(ev**2))),
-            "max_velocity_error_percent_of_range": (
-                100.0 * float(np.max(np.abs(ev))) / vspan if vspan else 0.0
+            "max_velocity_error_percent_of_range": percent_of_range(
+                float(np.max(np.abs(ev))), vspan
             ),
             "range": span,
             "peak_torque": float(np.max(np.abs(result.tau[:, i]))),
@@ -277,7 +378,7 @@ def summarize(
         "case": setup.case,
         "leg": plant.name,
         "gait": gait_name,
-        "strides": setup.strides,
+        "strides": strides,
         "stride_s": stride_s,
         "duration_s": float(result.t[-1]),
         "impact_compensation": setup.impact_compensation,
@@ -300,6 +401,16 @@ def summarize(
         "saturation_fraction": limit_hits,
         "solver": {k: v for k, v in result.stats.items()},
     }
+
+
+#: A coordinate whose desired range over a run is at most this (rad, m, or per s) has no range
+#: to speak of: its error as a % of range is reported as n/a (JSON null).
+DEGENERATE_RANGE = 1e-9
+
+
+def percent_of_range(error: float, span: float) -> float | None:
+    """``100 error / span``, or None when ``span`` is round-off (see ``DEGENERATE_RANGE``)."""
+    return 100.0 * error / span if span > DEGENERATE_RANGE else None
 
 
 def save_run(run: TrackingRun, out_dir: str | Path) -> dict[str, Path]:
@@ -344,10 +455,35 @@ def metrics_table(summaries: list[dict[str, object]]) -> str:
                     label if j == 0 else "",
                     name,
                     f"{c['max_error']:.2e} {c['unit']}",
-                    f"{c['max_error_percent_of_range']:.2e}",
-                    f"{c['max_velocity_error_percent_of_range']:.2e}",
+                    _percent(c["max_error_percent_of_range"]),
+                    _percent(c["max_velocity_error_percent_of_range"]),
                     f"{c['peak_torque']:.3g} {unit}",
                     engaged if j == 0 else "",
                 )
             )
     return format_table(rows)
+
+
+def _percent(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.2e}"
+
+
+def reference_line(summary: dict[str, object]) -> str:
+    """One line on how the reference follows its source (for the command line)."""
+    ref = summary.get("reference") or {}
+    if not isinstance(ref, dict) or "fit_residual_deg" not in ref:
+        return f"reference: {ref.get('follow', 'cycle')} (shipped coefficients)"
+    text = f"reference: follow {ref['follow']}"
+    if ref.get("strides_detected"):
+        text += f", {ref['strides_detected']} stride(s) ({ref['stride_source']})"
+        if ref.get("stride_s"):
+            text += f" of {ref['stride_s']:.3f} s"
+        if ref.get("stride_sd_s"):
+            text += f" +- {ref['stride_sd_s']:.3f} s"
+    residual = ref["fit_residual_deg"]
+    parts = [f"{k} {v['rms']:.2f} (max {v['max']:.2f})" for k, v in residual.items()]
+    text += "; fit residual RMS deg: " + ", ".join(parts)
+    if ref.get("between_stride_sd_deg"):
+        sd = ", ".join(f"{k} {v:.2f}" for k, v in ref["between_stride_sd_deg"].items())
+        text += f"; between-stride SD deg: {sd}"
+    return text

@@ -118,6 +118,33 @@ class FitReport:
 ANGLE_COORDINATES = ("hip_flexion", "knee_flexion", "pelvis_tilt", "ankle_dorsiflexion")
 
 
+#: Lowest sampling rate of a trial followed as it is (Hz).
+MIN_TRIAL_RATE_HZ = 20.0
+#: Fewest samples per stride a trial must have.
+MIN_SAMPLES_PER_STRIDE = 20
+
+
+def _check_time_unit(trial: GaitTrial, stride_s: float) -> None:
+    """Refuse a stride outside ``STRIDE_RANGE_S`` or sampled too coarsely, naming the time
+    column and the likely unit."""
+    column, (lo, hi) = trial.time_column, STRIDE_RANGE_S
+    if not lo <= stride_s <= hi:
+        if stride_s > hi:
+            hint = f"; is {column!r} in milliseconds?" if stride_s > 100 else ""
+        else:
+            hint = f"; is {column!r} in minutes, or the trial too short?"
+        raise GaitDataError(
+            f"{trial.source}: time column {column!r} gives a stride of {stride_s:.4g} s, outside "
+            f"{lo:g}-{hi:g} s{hint}"
+        )
+    per_stride = stride_s / float(np.median(np.diff(trial.time)))
+    if per_stride < MIN_SAMPLES_PER_STRIDE:
+        raise GaitDataError(
+            f"{trial.source}: time column {column!r} gives {per_stride:.3g} samples per stride "
+            f"of {stride_s:.3g} s, fewer than {MIN_SAMPLES_PER_STRIDE}"
+        )
+
+
 def _trial_channels(trial: GaitTrial) -> tuple[list[np.ndarray], list[str | None]]:
     """The six channels of a trial (hip, knee, pelvis forward, up, tilt, ankle), zeros where
     the file has none, and their names (None for the missing)."""
@@ -188,6 +215,13 @@ class MeasuredGait:
                 "use follow='cycle'"
             )
         positive(cutoff_hz, "smoothing cutoff (Hz)")
+        dt = float(np.median(np.diff(trial.time)))
+        if dt > 1.0 / MIN_TRIAL_RATE_HZ:
+            hint = " (is it in milliseconds?)" if dt > 1.0 else ""
+            raise GaitDataError(
+                f"{trial.source}: time column {trial.time_column!r} spaces samples "
+                f"{dt:.4g} s apart{hint}: a trial to follow needs {MIN_TRIAL_RATE_HZ:g} Hz or more"
+            )
         t = trial.time - trial.time[0]
         channels, names = _trial_channels(trial)
         speed = None
@@ -303,6 +337,8 @@ class ClinicalGait:
                 stride_s if stride_s is not None
                 else estimate_period(t, np.vstack([hip, knee]), (0.8 * t[-1], 1.25 * t[-1]))
             )  # fmt: skip
+            if not trial.cycle_time:
+                _check_time_unit(trial, period)
             n = min(harmonics, (t.size - 1) // 2)
             fits = [fit_fourier(t / period, c[keep], 1.0, n) for c in channels]
             stride = None if trial.cycle_time else float(period)
@@ -315,6 +351,7 @@ class ClinicalGait:
             use, fraction = phase_of(t_abs, strides)
             fraction = fraction[use]
             stride, count, sd_s = strides.period_s, strides.count, strides.sd_s
+            _check_time_unit(trial, stride)
         residual = {}
         for k, what in enumerate(names):
             if what is None:
@@ -388,7 +425,21 @@ def load_gait_coefficients(path: str | Path) -> ClinicalGait:
             stride_s = in_range(stride_s, STRIDE_RANGE_S, "'stride_s' (s)")
         except InvalidParameterError as exc:
             raise GaitDataError(f"{path}: {exc}") from None
-    return ClinicalGait(angles, pelvis, name, stride_s)
+    return ClinicalGait(angles, pelvis, name, stride_s, fit=_coefficient_report(doc, stride_s))
+
+
+def _coefficient_report(doc: dict, stride_s: float | None) -> FitReport | None:
+    """The fit errors a coefficient file records (``fit_error_deg``), as a :class:`FitReport`."""
+    errors = doc.get("fit_error_deg")
+    try:
+        residual = {
+            k: (math.radians(float(v["max"])), math.radians(float(v["rms"])))
+            for k, v in errors.items()
+            if k in ANGLE_COORDINATES
+        }
+    except (AttributeError, TypeError, KeyError, ValueError):
+        return None
+    return FitReport("cycle", stride_s, 1, None, "coefficients", False, residual, None, None)
 
 
 def normal_gait() -> ClinicalGait:
