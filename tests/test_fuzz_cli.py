@@ -155,7 +155,8 @@ def check(answer: dict, argv: list[str]) -> None:
     err = answer["stderr"]
     assert answer["code"] in (0, 1, 2), (argv, answer)
     assert "Traceback" not in err, (argv, err)
-    assert err.count("\n") <= 1, (argv, err)
+    errors = [line for line in err.splitlines() if not line.startswith("swingleg: warning:")]
+    assert len(errors) <= 1, (argv, err)  # one error line (warnings about the fit may precede)
 
 
 @given(

@@ -114,7 +114,10 @@ def estimate_stride(
     if hi <= lo or hi < 3 * dt:
         return None, False
     acf = autocorrelation(y)
-    k_lo, k_hi = max(1, int(math.ceil(lo / dt))), min(acf.size - 2, int(math.floor(hi / dt)))
+    # peaks are searched 5 % beyond the range, so that one right at an end is seen as a peak
+    # (and reported as at the edge) rather than lost to its multiple
+    k_lo = max(1, int(math.floor(0.95 * lo / dt)))
+    k_hi = min(acf.size - 2, int(math.ceil(1.05 * hi / dt)))
     if k_hi <= k_lo:
         return None, False
     window = acf[k_lo : k_hi + 1]
@@ -132,8 +135,9 @@ def estimate_stride(
     a, b, c = acf[k - 1], acf[k], acf[k + 1]
     den = a - 2 * b + c
     shift = 0.5 * (a - c) / den if den < 0 else 0.0
-    at_edge = first == 0 or first == window.size - 1
-    return float((k + shift) * dt), at_edge
+    period = float((k + shift) * dt)
+    at_edge = period < lo + dt or period > hi - dt
+    return period, at_edge
 
 
 def hip_events(t: np.ndarray, hip: np.ndarray, period: float) -> np.ndarray:
