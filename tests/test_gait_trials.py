@@ -336,3 +336,17 @@ def test_the_measured_trial_both_ways(tmp_path, follow):
     # the trial hyperextends to +1.06 deg near t = 0.58 s: a straight-knee stop engages
     assert run.summary["stop"]["activations_s"]
     assert math.isfinite(run.summary["coordinates"]["knee"]["max_error"])
+
+
+def test_cli_stride_starts_and_stride_refit(tmp_path, capsys):
+    t, y, _ = make_trial(1.1, strides=8, variation=0.0, start=0.0, noise_deg=0.0, drift_deg=0.0)
+    path = write_trial(tmp_path / "w.csv", t, y)
+    base = ["track", "--gait", str(path), "--no-figures", "--quiet"]
+    out = tmp_path / "given"
+    assert main([*base, "--stride-starts", "0,1.1,2.2,3.3", "--out", str(out)]) == 0
+    ref = json.loads((out / "summary.json").read_text())["reference"]
+    assert ref["stride_source"] == "given" and ref["strides_detected"] == 3
+    assert ref["stride_s"] == pytest.approx(1.1)
+    assert "3 stride(s) (given) of 1.100 s" in capsys.readouterr().out
+    assert main([*base, "--stride-starts", "1,0.5", "--out", str(tmp_path / "x")]) == 2
+    assert "argument --stride-starts: at least 2 increasing times" in capsys.readouterr().err
