@@ -63,6 +63,13 @@ from swingleg_pin.validation import as_vector
 GRAVITY = 9.81
 
 
+def _solve(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``matrix^-1 x`` for vectors along the last axis of ``x`` (..., n)."""
+    n = matrix.shape[0]
+    flat = x.reshape(-1, n).T
+    return np.linalg.solve(matrix, flat).T.reshape(x.shape)
+
+
 @dataclass(frozen=True)
 class AbsoluteMap:
     """Affine map ``theta = S q + o`` between joint and absolute coordinates.
@@ -107,29 +114,31 @@ class AbsoluteMap:
         """``S^-1``, shape (nv, nv)."""
         return np.linalg.inv(self.matrix)
 
+    # Every map takes one vector (n,) or any stack of them (..., n): a trajectory
+    # (m, n) maps row by row.
     def to_absolute(self, q: np.ndarray) -> np.ndarray:
-        """Absolute coordinates of joint configuration ``q``."""
-        return self.matrix @ q + self.offset
+        """Absolute coordinates ``S q + o`` of joint configurations ``q``, (..., n)."""
+        return np.asarray(q) @ self.matrix.T + self.offset
 
     def from_absolute(self, theta: np.ndarray) -> np.ndarray:
-        """Joint configuration of absolute coordinates ``theta``."""
-        return np.linalg.solve(self.matrix, theta - self.offset)
+        """Joint configurations ``S^-1 (theta - o)`` of absolute coordinates, (..., n)."""
+        return _solve(self.matrix, np.asarray(theta) - self.offset)
 
     def velocity_to_absolute(self, v: np.ndarray) -> np.ndarray:
-        """``theta_dot = S v`` (also for accelerations)."""
-        return self.matrix @ v
+        """``theta_dot = S v`` (also for accelerations), (..., n)."""
+        return np.asarray(v) @ self.matrix.T
 
     def velocity_from_absolute(self, theta_dot: np.ndarray) -> np.ndarray:
-        """``v = S^-1 theta_dot`` (also for accelerations)."""
-        return np.linalg.solve(self.matrix, theta_dot)
+        """``v = S^-1 theta_dot`` (also for accelerations), (..., n)."""
+        return _solve(self.matrix, np.asarray(theta_dot))
 
     def force_to_joint(self, tau_theta: np.ndarray) -> np.ndarray:
-        """Generalized force in joint coordinates, ``tau_q = S^T tau_theta``."""
-        return self.matrix.T @ tau_theta
+        """Generalized force in joint coordinates, ``tau_q = S^T tau_theta``, (..., n)."""
+        return np.asarray(tau_theta) @ self.matrix
 
     def force_to_absolute(self, tau_q: np.ndarray) -> np.ndarray:
-        """Generalized force in absolute coordinates, ``S^-T tau_q``."""
-        return np.linalg.solve(self.matrix.T, tau_q)
+        """Generalized force in absolute coordinates, ``S^-T tau_q``, (..., n)."""
+        return _solve(self.matrix.T, np.asarray(tau_q))
 
     def matrix_to_absolute(self, m_q: np.ndarray) -> np.ndarray:
         """``S^-T X S^-1`` for an inertia-like or Coriolis-like matrix X."""

@@ -28,7 +28,10 @@ also derive from the matching built-in (``ValueError``, ``FileNotFoundError``,
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # no import of numpy here: the command line starts with this module
+    import numpy as np
 
 
 class SwingLegError(Exception):

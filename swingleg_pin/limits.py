@@ -53,6 +53,8 @@ FPS_RANGE = (1e-3, 240.0)
 REPLAY_SPEED_RANGE = (1e-4, 1e4)
 SERVE_RANGE_S = (0.0, 30 * 86400.0)
 CONTROL_PERIOD_RANGE_S = (1e-7, 1.0)
+CONSENSUS_ALPHA_RANGE = (1e-6, 1e3)  # velocity coupling
+CONSENSUS_BETA_RANGE = (1e-6, 1e7)  # Laplacian scale
 
 #: Fit of a gait reference to its file's samples (RMS of the worst angle, deg): above the
 #: first a warning, above the second a refusal unless ``accept_poor_fit`` (--accept-poor-fit).

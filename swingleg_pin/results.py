@@ -35,12 +35,16 @@ import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, ResultFileError, SwingLegError
 from swingleg_pin.limits import MAX_RESULT_BYTES
+
+if TYPE_CHECKING:
+    from swingleg_pin.experiments.consensus import ConsensusRun
+    from swingleg_pin.experiments.tracking import TrackingRun
 
 #: Name of the manifest a run directory keeps.
 MANIFEST = "swingleg-manifest.json"
@@ -103,6 +107,61 @@ def write_json(path: str | os.PathLike[str], doc: object) -> Path:
 def save_npz(path: str | os.PathLike[str], **arrays: np.ndarray) -> Path:
     """Write ``arrays`` as an uncompressed ``.npz`` archive atomically."""
     return atomic_write(path, lambda f: np.savez(f, **arrays))
+
+
+# ------------------------------------------------------------ run results
+def save_tracking_run(run: TrackingRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a tracking run's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+    from dataclasses import asdict
+
+    from swingleg_pin.experiments.tracking import leg_options
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"result": out / "result.npz", "summary": out / "summary.json"}
+    spec = leg_spec(run.setup.leg_name, leg_options(run.setup), out)
+    run.result.save(paths["result"], leg_spec=spec)
+    doc = dict(run.summary)
+    setup = asdict(run.setup)
+    setup["integrator"] = asdict(run.setup.integrator)
+    setup["gait_columns"] = asdict(run.setup.gait_columns) if run.setup.gait_columns else None
+    doc["setup"] = setup
+    write_json(paths["summary"], doc)
+    return paths
+
+
+def save_consensus_run(run: ConsensusRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a consensus run's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+    from dataclasses import asdict
+
+    from swingleg_pin.experiments.consensus import engaged_samples, leg_options
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"result": out / "result.npz", "summary": out / "summary.json"}
+    spec = leg_spec(run.setup.leg, leg_options(run.setup), out)
+    save_npz(
+        paths["result"],
+        kind=np.array("consensus"),
+        leg=np.array(run.leg.name),
+        leg_spec=np.array(json.dumps(spec)),
+        q_des=np.array([run.agents.configuration(d) for d in run.delta]),
+        stop_engaged=engaged_samples(run.t, run.activations),
+        names=np.array(run.leg.joints.names),
+        agent_names=np.array(run.agents.names),
+        t=run.t,
+        x=run.x,
+        xdot=run.xdot,
+        delta=run.delta,
+        gamma=run.gamma,
+        tau=run.tau,
+        q=np.array([run.agents.configuration(x) for x in run.x]),
+        activations=np.array(run.activations, dtype=float).reshape(-1, 2),
+    )
+    doc = dict(run.summary)
+    doc["setup"] = asdict(run.setup)
+    write_json(paths["summary"], doc)
+    return paths
 
 
 # ------------------------------------------------------------ run directories

@@ -1,110 +1,14 @@
-"""Beyond seed 000: the tracking runs repeated on the human leg, without impact
-compensation, with model mismatch, and with the stop's sharpness r swept toward
-the exact switch. Each study returns JSON-ready rows; :func:`run_all` writes
-them with a comparison figure per study.
+"""Compatibility module.
+
+Compatibility: the names of ``swingleg_pin.studies`` now live in
+:mod:`swingleg_pin.experiments.studies` and :mod:`swingleg_pin.reports.studies`. Kept so that
+code written against earlier versions keeps working; new code imports from the modules named
+here.
 """
 
-from __future__ import annotations
-
-from dataclasses import replace
-from pathlib import Path
-
-import numpy as np
-
-from swingleg_pin.plots import comparison_figure
-from swingleg_pin.results import write_json, write_text
-from swingleg_pin.tracking import TrackingRun, TrackingSetup, metrics_table, run_tracking
-
-#: Sharpness values of the convergence study (1/rad).
-SHARPNESS_SWEEP = (1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
-
-
-def _max_errors(run: TrackingRun) -> dict[str, float]:
-    return {n: c["max_error"] for n, c in run.summary["coordinates"].items()}  # type: ignore[union-attr]
-
-
-def compensation_and_mismatch(case: str, leg: str | None = None) -> list[TrackingRun]:
-    """Case ``case``: compensated, uncompensated, and 10 % / 20 % model mismatch."""
-    base = TrackingSetup(case=case, leg=leg)  # type: ignore[arg-type]
-    setups = [
-        base,
-        replace(base, impact_compensation=False),
-        replace(base, mismatch=0.1),
-        replace(base, mismatch=0.2),
-    ]
-    return [run_tracking(s) for s in setups]
-
-
-def sharpness_convergence(case: str = "A") -> list[dict[str, object]]:
-    """Uncompensated runs with the smooth stop for each r, against the exact switch.
-
-    Returns rows ``{r, max_state_difference_rad, activations}``; the exact
-    switch's row has ``r = inf``.
-    """
-    base = TrackingSetup(case=case, impact_compensation=False)  # type: ignore[arg-type]
-    exact = run_tracking(replace(base, switch="exact"))
-    rows: list[dict[str, object]] = []
-    for r in SHARPNESS_SWEEP:
-        run = run_tracking(replace(base, sharpness=r))
-        diff = float(np.abs(run.result.q - exact.result.q).max())
-        rows.append(
-            {
-                "r": r,
-                "max_angle_difference_to_exact_rad": diff,
-                "activations_s": run.result.activations,
-                "rhs_evaluations": run.result.stats["rhs_evaluations"],
-            }
-        )
-    rows.append(
-        {
-            "r": float("inf"),
-            "max_angle_difference_to_exact_rad": 0.0,
-            "activations_s": exact.result.activations,
-            "rhs_evaluations": exact.result.stats["rhs_evaluations"],
-        }
-    )
-    return rows
-
-
-def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[str, object]:
-    """Run every study, write ``studies.json``, tables and figures; return the document."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    doc: dict[str, object] = {}
-    tables = []
-    for case, leg in (("A", None), ("B", None), ("A", "human"), ("B", "human")):
-        runs = compensation_and_mismatch(case, leg)
-        key = f"case_{case}_{runs[0].plant.name}"
-        doc[key] = [
-            {
-                "impact_compensation": r.setup.impact_compensation,
-                "mismatch": r.setup.mismatch,
-                "max_error": _max_errors(r),
-                "peak_torque": {
-                    n: c["peak_torque"]
-                    for n, c in r.summary["coordinates"].items()  # type: ignore[union-attr]
-                },
-                "activations_s": r.result.activations,
-            }
-            for r in runs
-        ]
-        tables.append(metrics_table([r.summary for r in runs]))
-        labels = ["compensated", "no compensation", "mismatch 10 %", "mismatch 20 %"]
-        comparison_figure(
-            [(lab, r.plant, r.result) for lab, r in zip(labels, runs, strict=True)],
-            out / f"{key}_knee_error",
-            formats=formats,
-        )
-    conv = sharpness_convergence("A")
-    doc["sharpness_convergence_case_A"] = conv
-    lines = ["r (1/rad)   max |q_r - q_exact| (rad)   RHS evaluations"]
-    for row in conv:
-        lines.append(
-            f"{row['r']:<10g}  {row['max_angle_difference_to_exact_rad']:<26.3e}  "
-            f"{row['rhs_evaluations']}"
-        )
-    tables.append("\n".join(lines))
-    write_text(out / "studies.txt", "\n\n".join(tables) + "\n")
-    write_json(out / "studies.json", doc)
-    doc["_tables"] = tables
-    return doc
+from swingleg_pin.experiments.studies import (  # noqa: F401
+    SHARPNESS_SWEEP,
+    compensation_and_mismatch,
+    sharpness_convergence,
+)
+from swingleg_pin.reports.studies import run_all  # noqa: F401

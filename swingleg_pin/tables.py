@@ -1,13 +1,13 @@
-"""Plain-text tables for the command line."""
+"""Compatibility module.
 
-from __future__ import annotations
+Compatibility: the names of ``swingleg_pin.tables`` now live in
+:mod:`swingleg_pin.reports.tables`. Kept so that code written against earlier versions keeps
+working; new code imports from the modules named here.
+"""
 
-from collections.abc import Sequence
-
-
-def format_table(rows: Sequence[Sequence[str]]) -> str:
-    """Left-aligned columns, the first row as header with a rule under it."""
-    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+from swingleg_pin.reports.tables import (  # noqa: F401
+    consensus_table,
+    format_table,
+    metrics_table,
+    reference_line,
+)

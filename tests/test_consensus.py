@@ -253,7 +253,7 @@ def test_cli_consensus(tmp_path, capsys):
     assert s["step"]["0"]["steady_state_error"] < 1e-6
     assert main(["consensus", "--beta", "-1", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "argument --beta: must be > 0" in err and "\n" not in err
+    assert "argument --beta: must be in" in err and "\n" not in err
 
 
 def test_controller_and_leg_copy_and_pickle():

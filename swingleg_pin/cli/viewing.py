@@ -1,0 +1,123 @@
+"""Commands that show results: ``view``, ``figures``; replays after a run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from swingleg_pin.errors import InvalidParameterError, SwingLegError
+from swingleg_pin.models.loader import load_leg
+
+
+def check_replay(args: argparse.Namespace) -> None:
+    """Refuse replay options that cannot work before a run starts (the frames are checked
+    against the run's own length once it is known)."""
+    if getattr(args, "play", False) or getattr(args, "html", None):
+        from swingleg_pin.visualization.scene import frame_count
+
+        frame_count(0.0, args.fps, args.replay_speed, args.max_frames)
+    if getattr(args, "html", None):
+        probe_writable(Path(args.html), "--html")
+
+
+def probe_writable(path: Path, option: str) -> None:
+    """Refuse ``path`` now, not after a run, if a file cannot be written there."""
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".swingleg-probe-"):
+            pass
+    except OSError as exc:
+        raise InvalidParameterError(
+            f"{option} {path}: cannot write there ({exc.strerror or exc})"
+        ) from None
+
+
+def view(args: argparse.Namespace) -> int:
+    from swingleg_pin.visualization import load_run
+    from swingleg_pin.visualization.replay import animation_html, pose_html, write_html
+
+    if args.result is None and args.leg is None:
+        raise SwingLegError("give --leg NAME|URDF or --result RUN.npz")
+    if args.html:
+        probe_writable(Path(args.html), "--html")
+    run = load_run(args.result, args.leg) if args.result else None
+    leg = run.leg if run is not None else load_leg(args.leg)
+    if args.html:
+        html = (
+            animation_html(leg, run.frames, args.fps, args.replay_speed, args.max_frames)
+            if run is not None
+            else pose_html(leg)
+        )
+        path = write_html(html, args.html)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB, opens offline in a browser)")
+        return 0
+    return serve(leg, run, args)
+
+
+def serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
+    import signal
+
+    from swingleg_pin.visualization import LegScene, LocalViewer
+    from swingleg_pin.visualization.scene import frame_count
+
+    if run is not None:  # refuse an oversized replay before starting a server
+        span = float(run.frames.t[-1] - run.frames.t[0])
+        frame_count(span, args.fps, args.replay_speed, args.max_frames)
+    # a terminated command stops its server too (the with-block below closes it)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    with LocalViewer(port=args.port) as live:
+        scene = LegScene(leg, live.viewer)
+        if run is not None:
+            scene.animate(run.frames, args.fps, args.replay_speed, max_frames=args.max_frames)
+            replay = float(run.frames.t[-1] - run.frames.t[0]) / args.replay_speed
+        else:
+            scene.show(np.zeros(leg.nq))
+            replay = 0.0
+        serve = args.serve_s if args.serve_s is not None else max(replay + 2.0, 10.0)
+        print(f"meshcat viewer: {live.url}  (127.0.0.1 only)", flush=True)
+        try:
+            if args.keep_serving:
+                print("serving until Ctrl-C", flush=True)
+                while live.running:
+                    time.sleep(0.5)
+            else:
+                print(f"serving for {serve:.0f} s (--keep-serving to stay)", flush=True)
+                deadline = time.monotonic() + serve
+                while live.running and time.monotonic() < deadline:
+                    time.sleep(min(0.5, max(0.0, deadline - time.monotonic())))
+        except KeyboardInterrupt:
+            pass  # Ctrl-C ends a viewing session normally
+    print("viewer stopped")
+    return 0
+
+
+def play(result_path: Path, args: argparse.Namespace) -> None:
+    """``--play``/``--html`` after a run: replay its result."""
+    from swingleg_pin.visualization import load_run
+    from swingleg_pin.visualization.replay import animation_html, write_html
+
+    run = load_run(result_path)
+    if getattr(args, "html", None):
+        html = animation_html(run.leg, run.frames, args.fps, args.replay_speed, args.max_frames)
+        path = write_html(html, args.html)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    if getattr(args, "play", False):
+        serve(run.leg, run, args)
+
+
+def figures(args: argparse.Namespace) -> int:
+    from swingleg_pin.reports.gallery import SECTIONS, gallery
+    from swingleg_pin.results import RunDirectory
+
+    out = Path(args.out)
+    formats = ("png", "svg") if args.svg else ("png",)
+    with RunDirectory(out, "figures"):
+        files = gallery(out, formats)
+    print(f"{len(files)} figures ({' and '.join(formats)}) in {out}: {', '.join(SECTIONS)}")
+    return 0

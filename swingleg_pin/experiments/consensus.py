@@ -1,0 +1,348 @@
+"""Seed 001's experiment: leader-follower consensus on a leg, one scenario in one mode.
+
+:func:`run_consensus` builds the graph, the target formation, the controller
+and runs one scenario in one mode (data only; the paper's whole set is
+:mod:`swingleg_pin.experiments.seed001`).
+
+Scenarios (agent coordinates, absolute angles by default):
+
+``step``
+    A constant formation. Inverted leg: seed 001's targets, (0.94 pi, 0.06 pi)
+    for the linear model and (0.9 pi, 0.05 pi) for the nonlinear one, from
+    the upright state or seed 001's "initial condition 1" (``--initial
+    offset``: theta_A = 1.1 pi, theta_B = -0.05, rates -0.1 and -0.05 rad/s).
+    Other legs: ``x_ref + 0.2 / (i + 1)`` (rad or m) for agent ``i``.
+``sine``
+    Inverted leg: (pi + 0.1 pi sin 2 pi t, 0.1 pi sin 4 pi t) linear, (pi +
+    0.1 pi sin 2 pi t, 0.05 pi sin 2 pi t) nonlinear. Other legs: ``x_ref +
+    0.1 pi sin 2 pi t`` for agent 0 and ``0.05 pi sin 2 pi t`` for the others.
+    As in the paper the velocity target ``gamma`` is 0 for step and sine.
+``gait``
+    The normal-gait reference of the tracking runs (seed 000's swing leg):
+    ``delta(t)`` its agent positions, ``gamma(t)`` their rates.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from swingleg_pin.control.consensus import (
+    AgentMap,
+    ConsensusController,
+    Mode,
+    consensus_matrices,
+    linear_response,
+)
+from swingleg_pin.control.graphs import make_graph
+from swingleg_pin.errors import InvalidParameterError, ResourceLimitError, SimulationError
+from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    CONSENSUS_ALPHA_RANGE,
+    CONSENSUS_BETA_RANGE,
+    CONTROL_PERIOD_RANGE_S,
+    MAX_CONTROL_UPDATES,
+    MAX_SAMPLES,
+    STOP_FLEXION_RANGE_DEG,
+)
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.reference.gait import gait_reference, normal_gait
+from swingleg_pin.simulation.simulate import IntegratorOptions, output_samples, simulate
+from swingleg_pin.validation import in_range, positive
+
+Scenario = Literal["step", "sine", "gait"]
+
+#: Seed 001's nonlinear "initial condition 1": (theta_A, theta_B, rates).
+SEED001_OFFSET_START = (1.1 * math.pi, -0.05, -0.1, -0.05)
+
+
+@dataclass(frozen=True)
+class ConsensusSetup:
+    """One consensus run.
+
+    Attributes:
+        leg: built-in name or URDF (``human`` keeps its ankle with ``ankle=True``).
+        graph: ``"path"``, ``"complete"`` or a graph file.
+        alpha, beta: velocity coupling and the Laplacian's scale (both > 0).
+        scenario: ``"step"``, ``"sine"`` or ``"gait"``.
+        mode: ``"linear"``, ``"relinearize"`` or ``"exact"``.
+        duration: s (default 5 for step and sine, one stride for gait).
+        initial: ``"rest"`` (the default point, or the gait's start) or ``"offset"``.
+        agents: ``"absolute"`` (seed angles) or ``"joint"``.
+        control_period: sampling period of the controller (s).
+        torque_limit: symmetric torque limit (N m), or None.
+        ankle: keep the human leg's ankle (3 agents).
+        stop_deg: knee stop at this flexion (deg) for the gait scenario.
+        max_samples, max_rhs_evaluations: the run's limits (see
+            :class:`~swingleg_pin.simulation.IntegratorOptions`).
+    """
+
+    leg: str = "inverted"
+    graph: str = "path"
+    alpha: float = 0.3
+    beta: float = 200.0
+    scenario: Scenario = "step"
+    mode: Mode = "relinearize"
+    duration: float | None = None
+    initial: Literal["rest", "offset"] = "rest"
+    agents: Literal["absolute", "joint"] = "absolute"
+    control_period: float = 1e-3
+    torque_limit: float | None = None
+    ankle: bool = False
+    stop_deg: float = 3.0
+    max_samples: int = MAX_SAMPLES
+    max_rhs_evaluations: int | None = None
+
+    def __post_init__(self) -> None:
+        in_range(self.alpha, CONSENSUS_ALPHA_RANGE, "alpha")
+        in_range(self.beta, CONSENSUS_BETA_RANGE, "beta")
+        in_range(self.control_period, CONTROL_PERIOD_RANGE_S, "control period (s)")
+        in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
+        positive(self.max_samples, "max_samples")
+        if self.max_rhs_evaluations is not None:
+            positive(self.max_rhs_evaluations, "max_rhs_evaluations")
+        if self.scenario not in ("step", "sine", "gait"):
+            raise InvalidParameterError(
+                f"scenario must be step, sine or gait, not {self.scenario!r}"
+            )
+        if self.mode not in ("linear", "relinearize", "exact"):
+            raise InvalidParameterError(
+                f"mode must be linear, relinearize or exact, not {self.mode!r}"
+            )
+        if self.duration is not None:
+            positive(self.duration, "duration (s)")
+        if self.torque_limit is not None:
+            positive(self.torque_limit, "torque limit (N m)")
+
+
+@dataclass
+class ConsensusRun:
+    """A finished consensus run: arrays in agent coordinates plus the summary."""
+
+    setup: ConsensusSetup
+    leg: Leg
+    agents: AgentMap
+    t: np.ndarray
+    x: np.ndarray  # agent positions (m, n)
+    xdot: np.ndarray  # agent rates (m, n)
+    delta: np.ndarray  # target positions (m, n)
+    gamma: np.ndarray  # target rates (m, n)
+    tau: np.ndarray  # joint torques (m, n)
+    activations: list[tuple[float, float]]
+    summary: dict[str, object]
+
+    def save(self, out_dir: str | Path) -> dict[str, Path]:
+        """Write ``result.npz`` and ``summary.json`` (``results.save_consensus_run``)."""
+        from swingleg_pin.results import save_consensus_run
+
+        return save_consensus_run(self, out_dir)
+
+
+def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np.ndarray:
+    """Per sample of ``t``: whether it lies in one of the ``(start, end)`` intervals."""
+    on = np.zeros(t.size, dtype=bool)
+    for a, b in activations:
+        on |= (t >= a) & (t <= b)
+    return on
+
+
+def leg_options(setup: ConsensusSetup) -> dict[str, object]:
+    options: dict[str, object] = {}
+    if setup.leg == "human" and setup.ankle:
+        options["ankle_joint"] = True
+    if setup.scenario == "gait" and setup.leg != "inverted":
+        options["stop_angle"] = -math.radians(setup.stop_deg)
+    return options
+
+
+def _load(setup: ConsensusSetup) -> Leg:
+    return load_leg(setup.leg, **leg_options(setup))
+
+
+def _targets(setup: ConsensusSetup, leg: Leg, agents: AgentMap, x_ref: np.ndarray):
+    """``(target(t) -> (delta, gamma), duration)`` of a scenario."""
+    n = leg.nv
+    linear = setup.mode == "linear"
+    seed = leg.name == "inverted" and n == 2
+    if setup.scenario == "step":
+        if seed:
+            delta = np.array(
+                [0.94 * math.pi, 0.06 * math.pi] if linear else [0.9 * math.pi, 0.05 * math.pi]
+            )
+        else:
+            delta = x_ref + 0.2 / (np.arange(n) + 1.0)
+        zero = np.zeros(n)
+        return (lambda t: (delta, zero)), setup.duration or 5.0
+    if setup.scenario == "sine":
+        if seed:
+            a2, w2 = (0.1 * math.pi, 4 * math.pi) if linear else (0.05 * math.pi, 2 * math.pi)
+            amp = np.array([0.1 * math.pi, a2])
+            w = np.array([2 * math.pi, w2])
+        else:
+            amp = np.full(n, 0.05 * math.pi)
+            amp[0] = 0.1 * math.pi
+            w = np.full(n, 2 * math.pi)
+        zero = np.zeros(n)
+        return (lambda t: (x_ref + amp * np.sin(w * t), zero)), setup.duration or 5.0
+    ref = gait_reference(leg, normal_gait())
+    T = agents.T
+
+    def gait(t: float) -> tuple[np.ndarray, np.ndarray]:
+        q, v, _ = ref.evaluate(t)
+        return T @ q + agents.c, T @ v
+
+    return gait, setup.duration or ref.duration
+
+
+def _default_point(setup: ConsensusSetup, leg: Leg) -> np.ndarray:
+    """The linearization's default point: q = 0 (upright inverted pendulum, hanging
+    swing leg), or for the gait the reference's mean posture, which keeps the
+    knee out of the stop (a stop at 3 deg of flexion is engaged at q = 0)."""
+    if setup.scenario != "gait":
+        return np.zeros(leg.nv)
+    ref = gait_reference(leg, normal_gait())
+    q_mean = ref.series.mean.copy()
+    if leg.joints.hip_x is not None:
+        q_mean[leg.joints.hip_x] = 0.0
+    return q_mean
+
+
+def _initial_state(
+    setup: ConsensusSetup, leg: Leg, agents: AgentMap, target
+) -> tuple[np.ndarray, np.ndarray]:
+    n = leg.nv
+    if setup.initial == "offset":
+        if leg.name != "inverted" or n != 2:
+            raise InvalidParameterError("initial='offset' is seed 001's start of the inverted leg")
+        y = np.array(SEED001_OFFSET_START)
+        return agents.configuration(y[:2]), np.linalg.solve(agents.T, y[2:])
+    if setup.scenario == "gait":
+        delta, gamma = target(0.0)
+        return agents.configuration(delta), np.linalg.solve(agents.T, gamma)
+    return np.zeros(n), np.zeros(n)
+
+
+def _step_metrics(t, x, delta, x0) -> dict[str, object]:
+    out = {}
+    for i in range(x.shape[1]):
+        size = abs(delta[-1, i] - x0[i])
+        band = max(0.02 * size, 1e-9)
+        outside = np.flatnonzero(np.abs(x[:, i] - delta[-1, i]) > band)
+        settle = (
+            float(t[outside[-1] + 1])
+            if outside.size and outside[-1] + 1 < t.size
+            else (float("inf") if outside.size else 0.0)
+        )
+        over = float(np.max(np.sign(delta[-1, i] - x0[i]) * (x[:, i] - delta[-1, i]), initial=0.0))
+        out[str(i)] = {
+            "settling_time_2pct_s": settle,
+            "steady_state_error": float(abs(x[-1, i] - delta[-1, i])),
+            "overshoot": max(over, 0.0),
+        }
+    return out
+
+
+def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> ConsensusRun:
+    """Run one consensus experiment (keywords are :class:`ConsensusSetup` fields)."""
+    setup = setup or ConsensusSetup(**kwargs)  # type: ignore[arg-type]
+    start = time.perf_counter()
+    leg = _load(setup)
+    agents = AgentMap.absolute(leg) if setup.agents == "absolute" else AgentMap.joint(leg)
+    graph = make_graph(setup.graph, agents.names)
+    F = graph.grounded(setup.beta)
+    n = leg.nv
+    q_ref = _default_point(setup, leg)
+    x_ref = agents.positions(q_ref)
+    target, duration = _targets(setup, leg, agents, x_ref)
+    q0, v0 = _initial_state(setup, leg, agents, target)
+    dt = setup.control_period
+    options = IntegratorOptions(
+        rtol=1e-8,
+        atol=1e-10,
+        output_dt=dt,
+        max_samples=setup.max_samples,
+        max_rhs_evaluations=setup.max_rhs_evaluations,
+    )
+    updates = duration / dt
+    if updates > MAX_CONTROL_UPDATES:
+        raise ResourceLimitError(
+            f"duration {duration:g} s / control period {dt:g} s = {updates:.3g} controller "
+            f"updates, more than the limit of {MAX_CONTROL_UPDATES} (--duration, --control-period)"
+        )
+    output_samples(duration, options)
+    activations: list[tuple[float, float]] = []
+    stats: dict[str, object] = {}
+    if setup.mode == "linear":
+        y0 = np.concatenate((agents.positions(q0), agents.T @ v0))
+        try:
+            res = linear_response(leg, F, setup.alpha, target, y0, duration, dt, agents, q_ref)
+        except (np.linalg.LinAlgError, FloatingPointError) as exc:
+            raise SimulationError(
+                f"{leg.name}: the linear closed loop cannot be evaluated (alpha "
+                f"{setup.alpha:g}, beta {setup.beta:g}): {exc}"
+            ) from None
+        t, x, xdot, tau = res.t, res.y[:, :n], res.y[:, n:], res.tau
+        H, _ = consensus_matrices(F, setup.alpha)
+        stats["closed_loop_minus_H"] = float(np.abs(res.H - H).max())
+        stats["closed_loop_eigenvalues"] = [
+            [float(z.real), float(z.imag)] for z in np.linalg.eigvals(res.H)
+        ]
+    else:
+        ctl = ConsensusController(
+            leg,
+            F,
+            setup.alpha,
+            target,
+            setup.mode,
+            agents,
+            q_ref=q_ref,
+            torque_limit=setup.torque_limit,
+        )
+        sim = simulate(
+            leg,
+            ctl,
+            duration,
+            q0=q0,
+            v0=v0,
+            options=options,
+            control_period=dt,
+        )
+        t = sim.t
+        x = sim.q @ agents.T.T + agents.c
+        xdot = sim.v @ agents.T.T
+        tau = sim.tau
+        activations = sim.activations
+        stats = dict(sim.stats)
+        stats["gain_updates"] = ctl.gain_updates
+        stats["saturated_steps"] = ctl.saturations
+    targets = [target(ti) for ti in t]
+    delta = np.array([d for d, _ in targets])
+    gamma = np.array([g for _, g in targets])
+    err = x - delta
+    summary: dict[str, object] = {
+        "leg": leg.name,
+        "agents": list(agents.names),
+        "graph": setup.graph,
+        "alpha": setup.alpha,
+        "beta": setup.beta,
+        "scenario": setup.scenario,
+        "mode": setup.mode,
+        "duration_s": float(t[-1]),
+        "max_error": [float(e) for e in np.abs(err).max(axis=0)],
+        "rms_error": [float(e) for e in np.sqrt(np.mean(err**2, axis=0))],
+        "max_error_after_1s": [float(e) for e in np.abs(err[t >= 1.0]).max(axis=0)]
+        if t[-1] > 1.0
+        else None,
+        "peak_torque": [float(e) for e in np.abs(tau).max(axis=0)],
+        "stop_activations_s": activations,
+        "wall_time_s": time.perf_counter() - start,
+        "solver": stats,
+    }
+    if setup.scenario == "step":
+        summary["step"] = _step_metrics(t, x, delta, x[0])
+    return ConsensusRun(setup, leg, agents, t, x, xdot, delta, gamma, tau, activations, summary)

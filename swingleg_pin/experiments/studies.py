@@ -1,0 +1,63 @@
+"""Beyond seed 000: the tracking runs repeated on the human leg, without impact
+compensation, with model mismatch, and with the stop's sharpness r swept toward
+the exact switch. Each study returns JSON-ready rows; :func:`run_all` writes
+them with a comparison figure per study.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from swingleg_pin.experiments.tracking import TrackingRun, TrackingSetup, run_tracking
+
+#: Sharpness values of the convergence study (1/rad).
+SHARPNESS_SWEEP = (1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
+
+
+def max_errors(run: TrackingRun) -> dict[str, float]:
+    return {n: c["max_error"] for n, c in run.summary["coordinates"].items()}  # type: ignore[union-attr]
+
+
+def compensation_and_mismatch(case: str, leg: str | None = None) -> list[TrackingRun]:
+    """Case ``case``: compensated, uncompensated, and 10 % / 20 % model mismatch."""
+    base = TrackingSetup(case=case, leg=leg)  # type: ignore[arg-type]
+    setups = [
+        base,
+        replace(base, impact_compensation=False),
+        replace(base, mismatch=0.1),
+        replace(base, mismatch=0.2),
+    ]
+    return [run_tracking(s) for s in setups]
+
+
+def sharpness_convergence(case: str = "A") -> list[dict[str, object]]:
+    """Uncompensated runs with the smooth stop for each r, against the exact switch.
+
+    Returns rows ``{r, max_state_difference_rad, activations}``; the exact
+    switch's row has ``r = inf``.
+    """
+    base = TrackingSetup(case=case, impact_compensation=False)  # type: ignore[arg-type]
+    exact = run_tracking(replace(base, switch="exact"))
+    rows: list[dict[str, object]] = []
+    for r in SHARPNESS_SWEEP:
+        run = run_tracking(replace(base, sharpness=r))
+        diff = float(np.abs(run.result.q - exact.result.q).max())
+        rows.append(
+            {
+                "r": r,
+                "max_angle_difference_to_exact_rad": diff,
+                "activations_s": run.result.activations,
+                "rhs_evaluations": run.result.stats["rhs_evaluations"],
+            }
+        )
+    rows.append(
+        {
+            "r": float("inf"),
+            "max_angle_difference_to_exact_rad": 0.0,
+            "activations_s": exact.result.activations,
+            "rhs_evaluations": exact.result.stats["rhs_evaluations"],
+        }
+    )
+    return rows

@@ -1,0 +1,410 @@
+"""Seed 000's experiment end to end: a swing leg tracking gait by computed torque.
+
+:func:`run_tracking` loads the plant, builds the gait reference and the
+controller (with its own, possibly mismatched, model), simulates, and returns
+the result with a summary of the metrics. Data only: writing is
+:func:`swingleg_pin.results.save_tracking_run`, drawing :mod:`swingleg_pin.figures`.
+
+Stop placement. The normal-gait cycle never straightens the knee fully (its
+least flexion is 2.1 deg, in terminal swing and in mid-stance), so a stop at a
+straight knee would never engage on it. By default the stop is put at 3 deg of
+knee flexion (``stop_deg=3``), which makes it engage twice per stride, as the
+paper's Fig. 6 shows it engaging once; the measured trial, which hyperextends
+to +1.06 deg, engages a stop at a straight knee (``stop_deg=0``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from swingleg_pin.control.computed_torque import (
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_NATURAL_FREQUENCY,
+    ComputedTorque,
+    TrackingGains,
+    perturbed_leg,
+)
+from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError
+from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    DAMPING_RATIO_RANGE,
+    NATURAL_FREQUENCY_RANGE,
+    RESIDUAL_REFUSE_DEG,
+    RESIDUAL_WARN_DEG,
+    SHARPNESS_RANGE,
+    SPEED_RANGE,
+    STOP_FLEXION_RANGE_DEG,
+    STRIDE_RANGE_S,
+)
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.reference.files import GaitColumns
+from swingleg_pin.reference.gait import (
+    DEFAULT_SPEED,
+    DEFAULT_STRIDE_S,
+    ClinicalGait,
+    FitReport,
+    Follow,
+    JointReference,
+    MeasuredGait,
+    gait_reference,
+    load_gait,
+)
+from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
+from swingleg_pin.simulation.simulate import (
+    IntegratorOptions,
+    SimulationResult,
+    output_samples,
+    simulate,
+)
+from swingleg_pin.validation import in_range, positive
+
+Case = Literal["A", "B"]
+
+#: Default knee flexion (deg) at which the stop engages in tracking runs (see module doc).
+DEFAULT_STOP_DEG = 3.0
+
+
+@dataclass(frozen=True)
+class TrackingSetup:
+    """Everything that defines a tracking run.
+
+    Attributes:
+        case: ``"A"`` (fixed hip) or ``"B"`` (hip origin moves).
+        leg: built-in name or URDF path; ``None`` = ``fixed`` for A, ``movable`` for B.
+            ``human`` gets hip-origin joints for case B.
+        gait: ``"normal"`` or a gait file (``.mot``/``.sto``/``.csv``) or coefficient ``.json``.
+        strides: number of strides simulated; ``None`` = 1 (a cycle) or the trial's
+            own length (``follow="trial"``, where giving it is refused).
+        stride_s: stride duration (s); ``None`` = the file's own (or 1.1 s). With a
+            gait data file the trial is refitted with this stride (not re-timed).
+        speed: forward speed of the hip origin in case B (m/s); ``None`` = the
+            slope of the gait file's pelvis forward column if it has one, else 1.3.
+        stop_deg: knee flexion at which the stop engages (deg); ``None`` = the
+            leg's own stop (a straight knee).
+        impact_compensation: include the stop in the controller's model.
+        mismatch: fractional error of the controller model's masses and lengths.
+        natural_frequency, damping_ratio: error dynamics of every coordinate (rad/s, 1).
+        torque_limit: ``None``, ``"urdf"`` (the URDF effort limits) or N m / N.
+        sharpness: the stop's r (1/rad); ``switch``: ``"smooth"`` or ``"exact"``.
+        integrator: integration settings.
+        gait_columns: column names, units and signs of a gait data file.
+        ankle: keep the ``human`` leg's ankle joint (it follows the gait file's
+            ankle column if one is named, else it is held at 0).
+        follow: ``"cycle"`` (the mean cycle of a file's strides, periodic) or
+            ``"trial"`` (the file's own motion over its own time span, smoothed).
+        stride_starts: stride start times (s) of a gait file, instead of detecting them.
+        accept_poor_fit: run even when the reference misses the file's samples by
+            more than ``RESIDUAL_REFUSE_DEG`` RMS.
+        smoothing_hz: cutoff of the smoothing spline for ``follow="trial"`` (Hz).
+        gait_format: ``"csv"`` or ``"mot"`` for a gait file of another extension.
+    """
+
+    case: Case = "A"
+    leg: str | None = None
+    gait: str = "normal"
+    strides: float | None = None
+    stride_s: float | None = None
+    speed: float | None = None
+    stop_deg: float | None = DEFAULT_STOP_DEG
+    impact_compensation: bool = True
+    mismatch: float = 0.0
+    natural_frequency: float = DEFAULT_NATURAL_FREQUENCY
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    torque_limit: float | str | None = None
+    sharpness: float = 1.0e6
+    switch: Literal["smooth", "exact"] = "smooth"
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+    gait_columns: GaitColumns | None = None
+    ankle: bool = False
+    follow: Follow = "cycle"
+    stride_starts: tuple[float, ...] | None = None
+    accept_poor_fit: bool = False
+    smoothing_hz: float = DEFAULT_SMOOTHING_HZ
+    gait_format: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.case not in ("A", "B"):
+            raise InvalidParameterError(f"case must be 'A' or 'B', got {self.case!r}")
+        if self.strides is not None:
+            positive(self.strides, "number of strides")
+        if self.stride_s is not None:
+            in_range(self.stride_s, STRIDE_RANGE_S, "stride duration (s)")
+        if self.speed is not None:
+            in_range(self.speed, SPEED_RANGE, "walking speed (m/s)")
+        if self.follow not in ("cycle", "trial"):
+            raise InvalidParameterError(f"follow must be 'cycle' or 'trial', got {self.follow!r}")
+        if self.follow == "trial" and self.strides is not None:
+            raise InvalidParameterError(
+                "strides do not apply to follow='trial' (--follow trial): the run lasts the trial"
+            )
+        positive(self.smoothing_hz, "smoothing cutoff (Hz)")
+        if self.stop_deg is not None:
+            in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
+        in_range(self.natural_frequency, NATURAL_FREQUENCY_RANGE, "natural frequency (rad/s)")
+        in_range(self.damping_ratio, DAMPING_RATIO_RANGE, "damping ratio")
+        in_range(self.sharpness, SHARPNESS_RANGE, "stop sharpness r (1/rad)")
+        if self.switch not in ("smooth", "exact"):
+            raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
+        if self.torque_limit is not None and not isinstance(self.torque_limit, str):
+            positive(self.torque_limit, "torque limit (N m)")
+        if not (math.isfinite(self.mismatch) and -0.9 < self.mismatch < 10.0):
+            raise InvalidParameterError(
+                f"model mismatch must be a fraction in (-0.9, 10), got {self.mismatch!r}"
+            )
+        if isinstance(self.torque_limit, str) and self.torque_limit != "urdf":
+            raise InvalidParameterError(
+                f"torque_limit must be a number, 'urdf' or None, got {self.torque_limit!r}"
+            )
+        if self.ankle and self.leg_name != "human":
+            raise InvalidParameterError(
+                f"ankle=True keeps the human leg's ankle; leg {self.leg_name!r} has its own joints"
+            )
+
+    @property
+    def leg_name(self) -> str:
+        """The leg actually loaded."""
+        return self.leg or ("fixed" if self.case == "A" else "movable")
+
+
+@dataclass
+class TrackingRun:
+    """A finished tracking run."""
+
+    setup: TrackingSetup
+    plant: Leg
+    reference: JointReference
+    gait: ClinicalGait
+    result: SimulationResult
+    summary: dict[str, object]
+
+
+def leg_options(setup: TrackingSetup) -> dict[str, object]:
+    """The :func:`load_leg` options of a setup's plant."""
+    options: dict[str, object] = {"r": setup.sharpness, "switch": setup.switch}
+    if setup.stop_deg is not None:
+        options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
+    if setup.leg_name == "human" and setup.case == "B":
+        options["movable"] = True
+    if setup.ankle:
+        options["ankle_joint"] = True
+    return options
+
+
+def load_plant(setup: TrackingSetup) -> Leg:
+    """The simulated leg of a setup, with its knee stop."""
+    name = setup.leg_name
+    leg = load_leg(name, **leg_options(setup))
+    has_origin = leg.joints.hip_x is not None and leg.joints.hip_z is not None
+    if setup.case == "A" and has_origin:
+        raise InvalidParameterError(
+            f"case A needs a fixed hip, but leg {name!r} has hip-origin joints (use case B)"
+        )
+    if setup.case == "B" and not has_origin:
+        raise InvalidParameterError(
+            f"case B needs hip-origin joints (hip_x, hip_z), leg {name!r} has none (use case A)"
+        )
+    if leg.stop is None:
+        raise InvalidParameterError(f"leg {name!r} has no knee stop")
+    return leg
+
+
+def _torque_limit(setup: TrackingSetup, leg: Leg) -> np.ndarray | None:
+    if setup.torque_limit is None:
+        return None
+    if setup.torque_limit == "urdf":
+        lim = np.array([leg.model.effortLimit[leg.model.joints[j].idx_v] for j in _joint_ids(leg)])
+        return lim
+    return np.full(leg.nv, positive(float(setup.torque_limit), "torque limit"))
+
+
+def _joint_ids(leg: Leg) -> list[int]:
+    return [leg.model.getJointId(n) for n in leg.joints.names]
+
+
+def run_tracking(
+    setup: TrackingSetup | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    **kwargs: object,
+) -> TrackingRun:
+    """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
+
+    ``progress(t, duration)`` is called as the simulation advances.
+    """
+    setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
+    start = time.perf_counter()
+    plant = load_plant(setup)
+    from_file = setup.gait != "normal" and not str(setup.gait).lower().endswith(".json")
+    gait = load_gait(
+        setup.gait,
+        setup.gait_columns,
+        follow=setup.follow,
+        stride_s=setup.stride_s if from_file else None,
+        stride_starts=setup.stride_starts,
+        smoothing_hz=setup.smoothing_hz,
+        file_format=setup.gait_format,
+    )
+    if gait.fit is not None:
+        check_fit(gait.fit, setup.accept_poor_fit, gait.name)
+    speed, speed_source = _speed(setup, gait)
+    if isinstance(gait, MeasuredGait):
+        stride_s, strides, duration = None, None, gait.duration
+    else:
+        stride_s = setup.stride_s or gait.stride_s or DEFAULT_STRIDE_S
+        strides = setup.strides if setup.strides is not None else 1.0
+        duration = stride_s * strides
+    output_samples(duration, setup.integrator)  # refuse before any work
+    reference = gait_reference(plant, gait, stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
+    model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
+    gains = TrackingGains.from_frequency(plant.nv, setup.natural_frequency, setup.damping_ratio)
+    controller = ComputedTorque(
+        model,
+        reference,
+        gains,
+        compensate_impact=setup.impact_compensation,
+        torque_limit=_torque_limit(setup, plant),
+    )
+    duration = reference.duration
+    report = None if progress is None else (lambda t: progress(t, duration))
+    result = simulate(
+        plant, controller, duration, reference, options=setup.integrator, progress=report
+    )
+    result.stats["saturated_evaluations"] = controller.saturations
+    result.stats["total_wall_time_s"] = time.perf_counter() - start
+    summary = summarize(setup, plant, result, stride_s, gait.name, strides)
+    summary["speed_m_s"] = speed if plant.joints.hip_x is not None else None
+    summary["speed_source"] = speed_source if plant.joints.hip_x is not None else None
+    summary["reference"] = reference_section(gait)
+    return TrackingRun(setup, plant, reference, gait, result, summary)
+
+
+def _speed(setup: TrackingSetup, gait: ClinicalGait | MeasuredGait) -> tuple[float, str]:
+    """The hip origin's speed and where it came from."""
+    if setup.speed is not None:
+        return setup.speed, "--speed"
+    if gait.speed is not None:
+        return gait.speed, "pelvis forward column"
+    return DEFAULT_SPEED, "default"
+
+
+def check_fit(report: FitReport, accept_poor_fit: bool = False, name: str = "gait") -> None:
+    """Refuse a reference that misses its file by more than ``RESIDUAL_REFUSE_DEG`` RMS
+    (unless ``accept_poor_fit``); warn above ``RESIDUAL_WARN_DEG`` and for a stride
+    estimate at the edge of its search range (:class:`GaitFitWarning`)."""
+    if report.estimate_at_edge:
+        warnings.warn(
+            f"{name}: the stride estimate ({report.stride_s:.3f} s) lies at the edge of its "
+            "search range; check it, or give --stride-s or --stride-starts",
+            GaitFitWarning,
+            stacklevel=2,
+        )
+    if not report.angle_residual_deg():
+        return
+    worst, rms = report.worst_rms_deg()
+    if rms > RESIDUAL_REFUSE_DEG and not accept_poor_fit:
+        raise GaitDataError(
+            f"{name}: the {report.follow} reference misses the file's {worst} by {rms:.3g} deg "
+            f"RMS, more than {RESIDUAL_REFUSE_DEG:g} deg (wrong stride, columns or units?); "
+            "--accept-poor-fit runs it anyway"
+        )
+    if rms > RESIDUAL_WARN_DEG:
+        warnings.warn(
+            f"{name}: the {report.follow} reference misses the file's {worst} by {rms:.3g} deg "
+            f"RMS (more than {RESIDUAL_WARN_DEG:g} deg)",
+            GaitFitWarning,
+            stacklevel=2,
+        )
+
+
+def reference_section(gait: ClinicalGait | MeasuredGait) -> dict[str, object]:
+    """The summary's ``reference`` section: how the reference follows its source."""
+    if gait.fit is None:
+        return {"follow": "cycle", "stride_source": "coefficients", "stride_s": gait.stride_s}
+    return gait.fit.as_dict()
+
+
+def summarize(
+    setup: TrackingSetup,
+    plant: Leg,
+    result: SimulationResult,
+    stride_s: float | None,
+    gait_name: str,
+    strides: float | None = None,
+) -> dict[str, object]:
+    """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
+    names = list(result.names)
+    units = [
+        "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
+    ]
+    coords: dict[str, dict[str, float | str]] = {}
+    for i, name in enumerate(names):
+        e = result.q[:, i] - result.q_des[:, i]
+        ev = result.v[:, i] - result.v_des[:, i]
+        span = float(np.ptp(result.q_des[:, i]))
+        vspan = float(np.ptp(result.v_des[:, i]))
+        coords[name] = {
+            "unit": units[i],
+            "max_error": float(np.max(np.abs(e))),
+            "rms_error": float(np.sqrt(np.mean(e**2))),
+            "max_error_percent_of_range": percent_of_range(float(np.max(np.abs(e))), span),
+            "max_velocity_error": float(np.max(np.abs(ev))),
+            "rms_velocity_error": float(np.sqrt(np.mean(ev**2))),
+            "max_velocity_error_percent_of_range": percent_of_range(
+                float(np.max(np.abs(ev))), vspan
+            ),
+            "range": span,
+            "peak_torque": float(np.max(np.abs(result.tau[:, i]))),
+            "peak_layer_torque": float(np.max(np.abs(result.tau_layers[:, i]))),
+        }
+    limit_hits = None
+    if setup.torque_limit is not None:
+        lim = _torque_limit(setup, plant)
+        limit_hits = {
+            n: float(np.mean(np.abs(result.tau[:, i]) >= lim[i] * (1 - 1e-12)))  # type: ignore[index]
+            for i, n in enumerate(names)
+        }
+    stop = plant.stop
+    assert stop is not None
+    return {
+        "case": setup.case,
+        "leg": plant.name,
+        "gait": gait_name,
+        "strides": strides,
+        "stride_s": stride_s,
+        "duration_s": float(result.t[-1]),
+        "impact_compensation": setup.impact_compensation,
+        "mismatch": setup.mismatch,
+        "gains": {
+            "natural_frequency_rad_s": setup.natural_frequency,
+            "damping_ratio": setup.damping_ratio,
+        },
+        "stop": {
+            "knee_flexion_deg": setup.stop_deg,
+            "stiffness": stop.params.stiffness,
+            "damping": stop.params.damping,
+            "sharpness": stop.params.sharpness,
+            "switch": stop.params.switch,
+            "activations_s": [list(a) for a in result.activations],
+            "engaged_time_s": float(sum(b - a for a, b in result.activations)),
+            "peak_stop_torque": float(np.max(result.stop_torque)),
+        },
+        "coordinates": coords,
+        "saturation_fraction": limit_hits,
+        "solver": {k: v for k, v in result.stats.items()},
+    }
+
+
+#: A coordinate whose desired range over a run is at most this (rad, m, or per s) has no range
+#: to speak of: its error as a % of range is reported as n/a (JSON null).
+DEGENERATE_RANGE = 1e-9
+
+
+def percent_of_range(error: float, span: float) -> float | None:
+    """``100 error / span``, or None when ``span`` is round-off (see ``DEGENERATE_RANGE``)."""
+    return 100.0 * error / span if span > DEGENERATE_RANGE else None

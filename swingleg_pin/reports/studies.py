@@ -1,0 +1,58 @@
+"""The studies beyond seed 000, reported: studies.json, studies.txt and comparison figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from swingleg_pin.experiments.studies import (
+    compensation_and_mismatch,
+    max_errors,
+    sharpness_convergence,
+)
+from swingleg_pin.figures.comparison import comparison_figure
+from swingleg_pin.reports.tables import metrics_table
+from swingleg_pin.results import write_json, write_text
+
+
+def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[str, object]:
+    """Run every study, write ``studies.json``, tables and figures; return the document."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    doc: dict[str, object] = {}
+    tables = []
+    for case, leg in (("A", None), ("B", None), ("A", "human"), ("B", "human")):
+        runs = compensation_and_mismatch(case, leg)
+        key = f"case_{case}_{runs[0].plant.name}"
+        doc[key] = [
+            {
+                "impact_compensation": r.setup.impact_compensation,
+                "mismatch": r.setup.mismatch,
+                "max_error": max_errors(r),
+                "peak_torque": {
+                    n: c["peak_torque"]
+                    for n, c in r.summary["coordinates"].items()  # type: ignore[union-attr]
+                },
+                "activations_s": r.result.activations,
+            }
+            for r in runs
+        ]
+        tables.append(metrics_table([r.summary for r in runs]))
+        labels = ["compensated", "no compensation", "mismatch 10 %", "mismatch 20 %"]
+        comparison_figure(
+            [(lab, r.plant, r.result) for lab, r in zip(labels, runs, strict=True)],
+            out / f"{key}_knee_error",
+            formats=formats,
+        )
+    conv = sharpness_convergence("A")
+    doc["sharpness_convergence_case_A"] = conv
+    lines = ["r (1/rad)   max |q_r - q_exact| (rad)   RHS evaluations"]
+    for row in conv:
+        lines.append(
+            f"{row['r']:<10g}  {row['max_angle_difference_to_exact_rad']:<26.3e}  "
+            f"{row['rhs_evaluations']}"
+        )
+    tables.append("\n".join(lines))
+    write_text(out / "studies.txt", "\n\n".join(tables) + "\n")
+    write_json(out / "studies.json", doc)
+    doc["_tables"] = tables
+    return doc
