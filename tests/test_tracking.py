@@ -284,7 +284,7 @@ def test_bad_setups_are_refused():
 
 
 def test_smooth_stop_converges_to_the_exact_switch(monkeypatch):
-    from swingleg_pin import studies
+    from swingleg_pin.experiments import studies
 
     monkeypatch.setattr(studies, "SHARPNESS_SWEEP", (1e3, 1e5, 1e7))
     rows = studies.sharpness_convergence("A")

@@ -1,0 +1,111 @@
+"""The layout above the simulator: one home for each default, experiments without matplotlib,
+the names of earlier versions still importable."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import pytest
+
+from swingleg_pin.cli import build_parser
+from swingleg_pin.cli.options import (
+    COLUMN_FIELDS,
+    CONSENSUS_FIELDS,
+    INTEGRATOR_FIELDS,
+    TRACKING_FIELDS,
+    consensus_setup,
+    tracking_setup,
+)
+from swingleg_pin.experiments.consensus import ConsensusSetup
+from swingleg_pin.experiments.tracking import TrackingSetup
+from swingleg_pin.reference.files import GaitColumns
+from swingleg_pin.simulation import IntegratorOptions
+
+
+@pytest.mark.parametrize("command, case", [("track", "A"), ("demo", "A"), ("demo", "B")])
+def test_tracking_commands_default_to_the_dataclasses(command, case):
+    args = build_parser().parse_args([command])
+    setup = tracking_setup(args, case)
+    assert setup == TrackingSetup(case=case)
+    assert setup.integrator == IntegratorOptions()  # one integrator default (was 1e-8 on the CLI)
+    assert setup.gait_columns is None  # GaitColumns() defaults apply
+
+
+def test_track_case_b_defaults():
+    args = build_parser().parse_args(["track", "--case", "B"])
+    assert tracking_setup(args, args.case) == TrackingSetup(case="B")
+
+
+def test_consensus_command_defaults_to_the_dataclass():
+    args = build_parser().parse_args(["consensus"])
+    assert consensus_setup(args) == ConsensusSetup()
+
+
+def test_every_option_reaches_its_field():
+    args = build_parser().parse_args(
+        ["track", "--omega", "12", "--zeta", "0.7", "--r", "1e5", "--rtol", "1e-7", "--dt", "0.002",
+         "--hip-sign", "-1", "--knee-column", "k", "--angle-unit", "deg", "--max-rhs", "5000",
+         "--follow", "cycle", "--smoothing-hz", "8", "--no-impact-compensation", "--leg-stop"]
+    )  # fmt: skip
+    s = tracking_setup(args, "A")
+    assert (s.natural_frequency, s.damping_ratio, s.sharpness) == (12.0, 0.7, 1e5)
+    assert s.integrator == IntegratorOptions(rtol=1e-7, output_dt=0.002, max_rhs_evaluations=5000)
+    assert s.gait_columns == GaitColumns(hip_sign=-1.0, knee="k", degrees=True)
+    assert not s.impact_compensation and s.stop_deg is None and s.smoothing_hz == 8.0
+
+
+def test_the_option_tables_name_real_fields():
+    for table, cls in (
+        (TRACKING_FIELDS, TrackingSetup),
+        (INTEGRATOR_FIELDS, IntegratorOptions),
+        (COLUMN_FIELDS, GaitColumns),
+        (CONSENSUS_FIELDS, ConsensusSetup),
+    ):
+        names = {f.name for f in dataclasses.fields(cls)}
+        assert set(table.values()) <= names, set(table.values()) - names
+
+
+def test_help_quotes_the_dataclass_defaults():
+    track = build_parser()._subparsers._group_actions[0].choices["track"]  # noqa: SLF001
+    helps = {a.dest: a.help or "" for a in track._actions}  # noqa: SLF001
+    assert f"default {TrackingSetup.natural_frequency:g}" in helps["omega"]
+    assert f"default {IntegratorOptions.rtol:g}" in helps["rtol"]
+    assert f"default {TrackingSetup.sharpness:g}" in helps["r"]
+
+
+def test_experiments_and_results_import_without_matplotlib():
+    code = """
+import sys
+sys.modules["matplotlib"] = None  # any import of matplotlib now fails
+from swingleg_pin.experiments import run_consensus, run_tracking
+from swingleg_pin.experiments import seed001, studies
+from swingleg_pin import results
+run = run_tracking(strides=0.2)
+loaded = sys.modules.get("matplotlib") is not None
+print(run.summary["duration_s"], loaded)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    duration, loaded = out.stdout.split()
+    assert float(duration) == pytest.approx(0.22) and loaded == "False"
+
+
+def test_names_of_earlier_versions_still_import():
+    from swingleg_pin import consensus_runs, plots, plots_consensus, studies, tables, tracking
+    from swingleg_pin.experiments import consensus as new_consensus
+    from swingleg_pin.experiments import tracking as new_tracking
+    from swingleg_pin.figures import tracking as new_figures
+    from swingleg_pin.results import save_tracking_run
+
+    assert tracking.run_tracking is new_tracking.run_tracking
+    assert tracking.save_run is save_tracking_run
+    assert consensus_runs.run_consensus is new_consensus.run_consensus
+    assert plots.tracking_figures is new_figures.tracking_figures
+    assert callable(plots_consensus.seed001_figures) and callable(studies.run_all)
+    assert callable(tables.format_table) and callable(consensus_runs.reproduce_seed001)
+    import swingleg_pin as sl
+
+    assert sl.run_tracking is new_tracking.run_tracking and callable(sl.load_run)
+    assert callable(sl.simulate) and callable(sl.run_consensus)
