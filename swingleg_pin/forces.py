@@ -221,9 +221,37 @@ class KneeStop(ForceLayer):
         )
 
     def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-        """``(delta, delta_dot)``: how far (rad) and how fast past the stop."""
+        """``(delta, delta_dot)``: how far (rad) and how fast past the stop.
+
+        ``q``, ``v`` may be one state (nv,) or a stack of states (..., nv); the
+        results are then arrays (...).
+        """
         s = self.direction
-        return s * (q[self.index] - self.stop_position), s * v[self.index]
+        return s * (q[..., self.index] - self.stop_position), s * v[..., self.index]
+
+    # The switching law, written once: the stop pushes exactly while delta > 0 and
+    # k delta + c delta_dot > 0 (no adhesion). Everything else (the simulator's events,
+    # the per-sample outputs, the summaries) asks these methods.
+    def switching_function(
+        self, delta: np.ndarray | float, delta_dot: np.ndarray | float
+    ) -> np.ndarray | float:
+        """``g = min(k delta, k delta + c delta_dot)``: positive exactly while the stop pushes.
+
+        Its zero crossings are the engagements (``delta = 0`` with the knee moving
+        in) and the no-adhesion releases (``k delta + c delta_dot = 0``). For a pure
+        damper (``k = 0``) it is ``delta`` itself (its release at ``delta_dot = 0`` is
+        inside the smooth law). Scalars or arrays alike.
+        """
+        k, c = self.params.stiffness, self.params.damping
+        if k == 0.0:
+            return delta
+        return np.minimum(k * delta, k * delta + c * delta_dot)
+
+    def engaged_mask(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Per state of a stack (..., nv): whether the stop pushes, (...) booleans."""
+        delta, delta_dot = self.penetration(np.asarray(q), np.asarray(v))
+        p = self.params
+        return (delta > 0.0) & (p.stiffness * delta + p.damping * delta_dot > 0.0)
 
     def _evaluate(self, delta: float, delta_dot: float) -> tuple[float, float, float]:
         """``(F, dF/d delta, dF/d delta_dot)`` at one state (scalar fast path)."""
@@ -262,9 +290,7 @@ class KneeStop(ForceLayer):
 
     def engaged(self, q: np.ndarray, v: np.ndarray) -> bool:
         """True when the stop pushes (``delta > 0`` and ``k delta + c delta_dot > 0``)."""
-        delta, delta_dot = self.penetration(q, v)
-        p = self.params
-        return delta > 0.0 and p.stiffness * delta + p.damping * delta_dot > 0.0
+        return bool(self.engaged_mask(q, v))
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> float:
         """``F >= 0`` (N m), the magnitude of the torque resisting hyperextension."""

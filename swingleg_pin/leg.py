@@ -159,11 +159,16 @@ class Leg:
         return self._geometry
 
     # ----------------------------------------------------------------- checks
-    def _q(self, q: object) -> np.ndarray:
+    def check_configuration(self, q: object) -> np.ndarray:
+        """``q`` as a real float64 vector (nq,), or :class:`InvalidStateError` naming it."""
         return as_vector(q, self.model.nq, f"{self.name}: configuration q")
 
-    def _v(self, v: object, what: str = "velocity v") -> np.ndarray:
+    def check_velocity(self, v: object, what: str = "velocity v") -> np.ndarray:
+        """``v`` (or another ``what`` of size nv) as a real float64 vector, or raise."""
         return as_vector(v, self.model.nv, f"{self.name}: {what}")
+
+    _q = check_configuration
+    _v = check_velocity
 
     def _check_result(self, result: np.ndarray, **inputs: np.ndarray) -> np.ndarray:
         """Raise on a non-finite result, naming the non-finite input if any."""

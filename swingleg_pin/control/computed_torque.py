@@ -121,9 +121,9 @@ class ComputedTorque:
                 f"gains have {self.gains.kp.shape[0]} entries, the leg {self.model.name!r} "
                 f"has {nv} coordinates"
             )
-        if self.reference.series.channels != nv:
+        if self.reference.nv != nv:
             raise InvalidParameterError(
-                f"the reference has {self.reference.series.channels} coordinates, the leg "
+                f"the reference has {self.reference.nv} coordinates, the leg "
                 f"{self.model.name!r} has {nv}"
             )
         if self.torque_limit is not None:

@@ -121,7 +121,7 @@ class TrackingSetup:
     sharpness: float = 1.0e6
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
-    gait_columns: GaitColumns | None = None
+    gait_columns: GaitColumns | None = field(default_factory=GaitColumns)
     ankle: bool = False
     follow: Follow = "cycle"
     stride_starts: tuple[float, ...] | None = None

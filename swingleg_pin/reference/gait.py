@@ -526,12 +526,24 @@ class JointReference:
             return q + self._drift * t, v + self._drift, a
         return q, v, a
 
+    @property
+    def nv(self) -> int:
+        """Number of coordinates."""
+        return self.series.channels
+
+    def coordinate(self, i: int) -> JointReference:
+        """The reference of coordinate ``i`` alone (one channel, its drift included)."""
+        one = np.zeros((1, self.nv))
+        one[0, i] = 1.0
+        return JointReference(
+            self.series.linear_map(one), self._drift[[i]], (self.names[i],), self.duration
+        )
+
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q_d, v_d, a_d)`` at times ``t``, each (len(t), nv)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        q = self.series.sample(t, 0).T + np.outer(t, self._drift)
-        v = self.series.sample(t, 1).T + self._drift
-        return q, v, self.series.sample(t, 2).T
+        q, v, a = self.series.sample_all(t)
+        return q.T + np.outer(t, self._drift), v.T + self._drift, a.T
 
 
 def gait_reference(

@@ -202,41 +202,29 @@ def output_samples(duration: float, options: IntegratorOptions) -> int:
 def _stop_event(
     stop: KneeStop, reference: JointReference | None, nv: int
 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    """``g = min(k delta, k delta + c delta_dot)``: positive exactly while the stop pushes.
+    """The stop's switching function (:meth:`KneeStop.switching_function`) along a run's state.
 
-    Vectorized over times (m,) and states (m, 2 nv). Zero crossings are the
-    engagements (``delta = 0`` with the knee moving in) and the releases (the
-    no-adhesion surface ``k delta + c delta_dot = 0``, or ``delta = 0`` when
-    ``c = 0``).
+    Vectorized over times (m,) and states (m, 2 nv); in error coordinates the
+    knee's desired position and rate (:meth:`JointReference.coordinate`) are
+    added back first. Carries ``g.scalar(t, y)`` for one state (root finding).
     """
     i, s, q0 = stop.index, stop.direction, stop.stop_position
-    k, c = stop.params.stiffness, stop.params.damping
-    if reference is not None:
-        knee = reference.series.linear_map(np.eye(nv)[[i]])
+    switching = stop.switching_function
+    knee = reference.coordinate(i) if reference is not None else None
 
     def g(t: np.ndarray, y: np.ndarray) -> np.ndarray:
         qi, vi = y[:, i], y[:, nv + i]
-        if reference is not None:
-            qk, vk, _ = knee.sample_all(t)
-            qi = qi + qk[0] + reference.drift[i] * t
-            vi = vi + vk[0] + reference.drift[i]
-        delta = s * (qi - q0)
-        if k == 0.0:
-            return delta
-        return np.minimum(k * delta, k * delta + c * s * vi)
+        if knee is not None:
+            qk, vk, _ = knee.sample(t)
+            qi, vi = qi + qk[:, 0], vi + vk[:, 0]
+        return switching(s * (qi - q0), s * vi)
 
     def scalar(t: float, y: np.ndarray) -> float:
         qi, vi = y.item(i), y.item(nv + i)
-        if reference is not None:
+        if knee is not None:
             qk, vk, _ = knee.evaluate(t)
-            drift = reference.drift[i]
-            qi += qk.item(0) + drift * t
-            vi += vk.item(0) + drift
-        delta = s * (qi - q0)
-        if k == 0.0:
-            return delta
-        kd = k * delta
-        return min(kd, kd + c * s * vi)
+            qi, vi = qi + qk.item(0), vi + vk.item(0)
+        return float(switching(s * (qi - q0), s * vi))
 
     g.scalar = scalar  # type: ignore[attr-defined]
     return g
@@ -277,16 +265,16 @@ def simulate(
     positive(duration, "simulation duration (s)")
     nv = plant.nv
     use_err = opts.error_coordinates and reference is not None
-    if reference is not None and reference.series.channels != nv:
+    if reference is not None and reference.nv != nv:
         raise InvalidParameterError(
-            f"reference has {reference.series.channels} coordinates, leg {plant.name!r} has {nv}"
+            f"reference has {reference.nv} coordinates, leg {plant.name!r} has {nv}"
         )
     if q0 is None or v0 is None:
         qr, vr, _ = reference.evaluate(0.0) if reference is not None else (np.zeros(nv),) * 3
         q0 = qr if q0 is None else q0
         v0 = vr if v0 is None else v0
-    q0 = plant._q(q0).copy()
-    v0 = plant._v(v0, "initial velocity v0").copy()
+    q0 = plant.check_configuration(q0).copy()
+    v0 = plant.check_velocity(v0, "initial velocity v0").copy()
     for what, x in (("q0", q0), ("v0", v0)):
         if not np.all(np.isfinite(x)):
             raise InvalidParameterError(f"initial state {what} is not finite: {x}")
@@ -540,14 +528,13 @@ def _assemble(
         if controller is not None:
             desired = (q_des[n], v_des[n], a_des[n]) if reference is not None else None
             tau[n] = controller(grid[n], q[n], v[n], desired)
-        tau_layers[n] = plant._layers_sum(q[n], v[n])
+        tau_layers[n] = plant.layer_torque(q[n], v[n])
     if saturations_before is not None:
         controller.saturations = saturations_before  # type: ignore[union-attr]
     stop = plant.stop
     if stop is not None:
-        pen = stop.direction * (q[:, stop.index] - stop.stop_position)
-        lin = stop.params.stiffness * pen + stop.params.damping * stop.direction * v[:, stop.index]
-        engaged = (pen > 0.0) & (lin > 0.0)
+        pen, _ = stop.penetration(q, v)
+        engaged = stop.engaged_mask(q, v)
         stop_torque = np.array([stop.stop_torque(q[n], v[n]) for n in range(grid.size)])
     else:
         pen = np.full(grid.size, np.nan)
