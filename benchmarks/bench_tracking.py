@@ -93,7 +93,8 @@ def bench(compensate: bool, repeat: int, rk4_budget: float) -> dict:
 
     qd, vd, _ = ref.evaluate(0.0)
     y0 = np.concatenate((qd, vd))
-    opts_tight = IntegratorOptions(rtol=1e-13, atol=1e-15)
+    # the reference is sampled on RK4's own grid, up to millions of points
+    opts_tight = IntegratorOptions(rtol=1e-13, atol=1e-15, max_samples=10**8)
 
     def rk4_error(steps: int) -> float:
         h = STRIDE / steps

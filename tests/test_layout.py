@@ -30,7 +30,7 @@ def test_tracking_commands_default_to_the_dataclasses(command, case):
     setup = tracking_setup(args, case)
     assert setup == TrackingSetup(case=case)
     assert setup.integrator == IntegratorOptions()  # one integrator default (was 1e-8 on the CLI)
-    assert setup.gait_columns is None  # GaitColumns() defaults apply
+    assert setup.gait_columns == GaitColumns()  # its own defaults
 
 
 def test_track_case_b_defaults():
