@@ -1,10 +1,12 @@
 """swingleg-pin: dynamics and control of a human swing leg, built on Pinocchio.
 
-Quick start::
+Quick start:
 
-    import swingleg_pin as sl
-    leg = sl.load_leg("fixed")          # seed 000 Case A with the knee stop
-    M = leg.mass_matrix([0.2, -0.4])
+>>> import swingleg_pin as sl
+>>> leg = sl.load_leg("fixed")  # seed 000 Case A with the knee stop
+>>> M = leg.mass_matrix([0.2, -0.4])
+>>> M.shape, bool(abs(M[0, 1] - M[1, 0]) < 1e-15)
+((2, 2), True)
 
 The names below are loaded on first use (PEP 562), so that ``import
 swingleg_pin`` and the command line start at once; ``from swingleg_pin import

@@ -77,6 +77,16 @@ class AbsoluteMap:
     Attributes:
         matrix: ``S``, shape (nv, nv), constant and invertible.
         offset: ``o``, shape (nv,), radians for angles, 0 for prismatic joints.
+
+    Example:
+        A trajectory maps row by row (the fixed leg: ``theta2 = theta1 + q_knee``):
+
+        >>> import numpy as np
+        >>> from swingleg_pin import load_leg
+        >>> amap = load_leg("fixed").absolute_map
+        >>> amap.to_absolute(np.array([[0.0, 0.0], [0.1, -0.2]]))
+        array([[ 0. ,  0. ],
+               [ 0.1, -0.1]])
     """
 
     matrix: np.ndarray

@@ -241,6 +241,12 @@ class KneeStop(ForceLayer):
         in) and the no-adhesion releases (``k delta + c delta_dot = 0``). For a pure
         damper (``k = 0``) it is ``delta`` itself (its release at ``delta_dot = 0`` is
         inside the smooth law). Scalars or arrays alike.
+
+        Example:
+            >>> from swingleg_pin import load_leg
+            >>> stop = load_leg("fixed").stop  # k = 42 N m/rad, c = 2.4 N m s/rad
+            >>> round(float(stop.switching_function(0.01, -0.5)), 6)  # past it, leaving fast
+            -0.78
         """
         k, c = self.params.stiffness, self.params.damping
         if k == 0.0:

@@ -50,7 +50,16 @@ def finite(value: object, what: str) -> float:
 
 
 def positive(value: object, what: str) -> float:
-    """``value`` as a float if finite and > 0, else raise."""
+    """``value`` as a float if finite and > 0, else raise.
+
+    Example:
+        >>> positive(3, "stiffness k")
+        3.0
+        >>> positive("5", "stiffness k")
+        Traceback (most recent call last):
+        ...
+        swingleg_pin.errors.InvalidParameterError: stiffness k must be a real number, got '5'
+    """
     v = real(value, what)
     if not math.isfinite(v) or v <= 0.0:
         raise InvalidParameterError(f"{what} must be a finite number > 0, got {_show(value)}")

@@ -302,7 +302,7 @@ class ConsensusController:
 
         With ``M da/dq = -d RNEA/dq + d tau_layers/dq`` (RNEA derivatives at the
         acceleration ``a = FD(q, v, tau)``, likewise for ``v``) and
-        ``B_v^-1 = M T^-1``, the solution of ``A - B K = H``, ``B W = Q`` is
+        ``B_v^-1 = M T^-1``, the solution of ``A - B K = H``, ``B W = Q`` is::
 
             K = [(d tau_layers/dq - d RNEA/dq) T^-1 + M T^-1 F,
                  (d tau_layers/dv - d RNEA/dv) T^-1 + alpha M T^-1 F],

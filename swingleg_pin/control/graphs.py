@@ -114,7 +114,12 @@ class Graph:
     # ---------------------------------------------------------- constructors
     @classmethod
     def path(cls, n: int, names: Sequence[str] = ()) -> Graph:
-        """Leader - agent 0 - agent 1 - ... - agent n-1 (seed 001's Fig. 2a for n = 2)."""
+        """Leader - agent 0 - agent 1 - ... - agent n-1 (seed 001's Fig. 2a for n = 2).
+
+        Example:
+            >>> Graph.path(2).grounded(200.0)  # seed 001's eq. (31) times beta
+            array([[ 400., -200.],
+                   [-200.,  200.]])"""
         edges = [(n, 0)] + [(i, i + 1) for i in range(n - 1)]
         return cls(n, tuple(edges), tuple(names))
 

@@ -236,6 +236,14 @@ def run_tracking(
     """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
 
     ``progress(t, duration)`` is called as the simulation advances.
+
+    Example:
+        >>> from swingleg_pin import run_tracking
+        >>> run = run_tracking(case="A", strides=0.5)
+        >>> run.summary["duration_s"], run.summary["reference"]["follow"]
+        (0.55, 'cycle')
+        >>> bool(run.summary["coordinates"]["knee"]["max_error"] < 1e-9)
+        True
     """
     setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
     start = time.perf_counter()

@@ -398,6 +398,13 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
     Raises:
         UnknownModelError, LegFileNotFoundError, ModelFileError, MissingJointError,
         InvalidParameterError.
+
+    Example:
+        >>> from swingleg_pin import load_leg
+        >>> load_leg("human").joints.names
+        ('right_hip_Z', 'right_knee_Z')
+        >>> load_leg("fixed", k=40.0, stop_angle=0.02).stop.params.stiffness
+        40.0
     """
     key = str(name_or_path)
     options = dict(overrides)

@@ -260,6 +260,14 @@ def simulate(
     Raises:
         SimulationError: if the run diverges (non-finite state or the solver
             fails), naming the time and the state.
+
+    Example:
+        A passive swing of the fixed leg onto its knee stop:
+
+        >>> from swingleg_pin import load_leg, simulate
+        >>> result = simulate(load_leg("fixed"), None, 0.5, q0=[0.3, -0.6], v0=[0.0, 0.0])
+        >>> result.q.shape, len(result.activations)
+        ((501, 2), 1)
     """
     opts = options or IntegratorOptions()
     positive(duration, "simulation duration (s)")
