@@ -46,5 +46,5 @@ def listening(pid: int) -> list[tuple[str, int]]:
 
 
 def is_loopback(address: str) -> bool:
-    """True for 127.0.0.0/8 and ::1 (not for 0.0.0.0 or ::)."""
+    """True for the loopback range 127/8 and ::1 (not for the wildcard addresses)."""
     return ipaddress.ip_address(address).is_loopback
