@@ -133,7 +133,7 @@ NUMERIC = {
     "track": ["--strides", "--stride-s", "--speed", "--stop-deg", "--mismatch", "--omega"]
     + ["--zeta", "--torque-limit", "--r", "--rtol", "--atol", "--dt", "--hip-sign"]
     + ["--knee-sign", "--ankle-sign", "--pelvis-tilt-sign", "--max-samples", "--max-rhs"]
-    + ["--fps", "--replay-speed", "--max-frames"],
+    + ["--fps", "--replay-speed", "--max-frames", "--smoothing-hz", "--stride-starts"],
     "demo": ["--strides", "--stop-deg", "--r", "--dt", "--max-samples"],
     "consensus": ["--alpha", "--beta", "--duration", "--control-period", "--torque-limit"]
     + ["--stop-deg", "--max-samples", "--max-rhs", "--fps", "--replay-speed"],
