@@ -58,7 +58,9 @@ def reference_line(summary: dict[str, object]) -> str:
     if not isinstance(ref, dict) or "fit_residual_deg" not in ref:
         return f"reference: {ref.get('follow', 'cycle')} (shipped coefficients)"
     text = f"reference: follow {ref['follow']}"
-    if ref.get("strides_detected"):
+    if ref.get("stride_source") == "coefficients":
+        text += " (a fitted cycle, shipped as coefficients)"
+    elif ref.get("strides_detected"):
         text += f", {ref['strides_detected']} stride(s) ({ref['stride_source']})"
         if ref.get("stride_s"):
             text += f" of {ref['stride_s']:.3f} s"
