@@ -177,13 +177,18 @@ def _children(pid: int) -> list[int]:
     return kids
 
 
-def test_view_command_listens_on_loopback_only():
-    proc = subprocess.Popen(
+def serving_view_command() -> subprocess.Popen:
+    """``swingleg view --leg fixed --keep-serving`` started in the background."""
+    return subprocess.Popen(
         [sys.executable, "-m", "swingleg_pin", "view", "--leg", "fixed", "--keep-serving"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def test_view_command_listens_on_loopback_only():
+    proc = serving_view_command()
     try:
         url = next(w for w in proc.stdout.readline().split() if w.startswith("http://"))
         servers = _children(proc.pid)
@@ -264,12 +269,7 @@ def test_killed_view_command_leaves_no_server(how):
     import signal
     import time
 
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "swingleg_pin", "view", "--leg", "fixed", "--keep-serving"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = serving_view_command()
     try:
         line = proc.stdout.readline()
         url = next(w for w in line.split() if w.startswith("http://"))
