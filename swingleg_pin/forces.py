@@ -18,7 +18,7 @@ import math
 import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy import integrate
@@ -180,6 +180,14 @@ class KneeStop(ForceLayer):
     stop_position: float = 0.0
     params: SelfImpactParameters = field(default_factory=SelfImpactParameters)
     name: str = "knee_stop"
+    # hot-path constants, set in __post_init__ (not arguments, not compared)
+    _k: float = field(init=False, repr=False, compare=False)
+    _c: float = field(init=False, repr=False, compare=False)
+    _r: float = field(init=False, repr=False, compare=False)
+    _rf: float = field(init=False, repr=False, compare=False)
+    _exact: bool = field(init=False, repr=False, compare=False)
+    _cutoff: float = field(init=False, repr=False, compare=False)
+    _hot: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.direction not in (1.0, -1.0):
@@ -220,7 +228,7 @@ class KneeStop(ForceLayer):
             ),
         )
 
-    def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    def penetration(self, q: np.ndarray, v: np.ndarray) -> tuple[Any, Any]:
         """``(delta, delta_dot)``: how far (rad) and how fast past the stop.
 
         ``q``, ``v`` may be one state (nv,) or a stack of states (..., nv); the
@@ -257,7 +265,7 @@ class KneeStop(ForceLayer):
         """Per state of a stack (..., nv): whether the stop pushes, (...) booleans."""
         delta, delta_dot = self.penetration(np.asarray(q), np.asarray(v))
         p = self.params
-        return (delta > 0.0) & (p.stiffness * delta + p.damping * delta_dot > 0.0)
+        return np.asarray((delta > 0.0) & (p.stiffness * delta + p.damping * delta_dot > 0.0))
 
     def _evaluate(self, delta: float, delta_dot: float) -> tuple[float, float, float]:
         """``(F, dF/d delta, dF/d delta_dot)`` at one state (scalar fast path)."""
@@ -405,6 +413,10 @@ class ViscousDamping(ForceLayer):
     indices: tuple[int, ...]
     coefficients: tuple[float, ...]
     name: str = "joint_damping"
+    # hot-path constants, set in __post_init__ (not arguments, not compared)
+    _idx: np.ndarray = field(init=False, repr=False, compare=False)
+    _b: np.ndarray = field(init=False, repr=False, compare=False)
+    _entries: JacobianEntries = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.indices) != len(self.coefficients):

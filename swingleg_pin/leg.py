@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -81,6 +81,8 @@ class Leg:
     source: Path | None = None
     geometry_builder: Callable[[], tuple[pin.GeometryModel, pin.GeometryModel]] | None = None
     data: pin.Data = field(init=False, repr=False)
+    #: Pinocchio's buffers of the derivative hot path (rebuilt with ``data``).
+    _work: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.data = self.model.createData()

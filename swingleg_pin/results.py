@@ -46,6 +46,10 @@ if TYPE_CHECKING:
     from swingleg_pin.experiments.consensus import ConsensusRun
     from swingleg_pin.experiments.tracking import TrackingRun
 
+#: A run's summary: a JSON-ready document (str keys; numbers, strings, lists, dicts, None).
+#: Its keys are documented with the function that builds it (``summarize``, ``run_consensus``).
+Summary = dict[str, Any]
+
 #: Name of the manifest a run directory keeps.
 MANIFEST = "swingleg-manifest.json"
 
@@ -106,7 +110,8 @@ def write_json(path: str | os.PathLike[str], doc: object) -> Path:
 
 def save_npz(path: str | os.PathLike[str], **arrays: np.ndarray) -> Path:
     """Write ``arrays`` as an uncompressed ``.npz`` archive atomically."""
-    return atomic_write(path, lambda f: np.savez(f, **arrays))
+    savez: Any = np.savez  # numpy's stubs type the keyword arrays as its own flags
+    return atomic_write(path, lambda f: savez(f, **arrays))
 
 
 # ------------------------------------------------------------ run results

@@ -24,10 +24,9 @@ def consensus(args: argparse.Namespace) -> int:
     print(consensus_table([run.summary]))
     solver = run.summary["solver"]
     extra = ""
-    if "real_time_factor" in solver:  # type: ignore[operator]
+    if "real_time_factor" in solver:
         extra = (
-            f"; {solver['gain_updates']} gain updates, "  # type: ignore[index]
-            f"{solver['real_time_factor']:.1f}x real time"  # type: ignore[index]
+            f"; {solver['gain_updates']} gain updates, {solver['real_time_factor']:.1f}x real time"
         )
     print(
         f"\nresults in {paths['result']}, summary in {paths['summary']}"
@@ -48,11 +47,11 @@ def seed001(args: argparse.Namespace) -> int:
         doc = reproduce_seed001(args.out)
     for key in ("linear_step", "nonlinear_step", "exact_vs_relinearize", "graphs", "three_joints"):
         print(f"{key}:")
-        print(consensus_table(doc[key]))  # type: ignore[arg-type]
+        print(consensus_table(doc[key]))
         print()
     for key in ("gait_comparison_case_A", "gait_comparison_case_B"):
         print(f"{key} (max error per agent, rad; peak torque):")
-        for name, row in doc[key].items():  # type: ignore[union-attr]
+        for name, row in doc[key].items():
             if name == "figure":
                 continue
             if "diverged" in row:
@@ -61,5 +60,5 @@ def seed001(args: argparse.Namespace) -> int:
                 err = ", ".join(f"{e:.2e}" for e in row["max_error"])
                 tau = ", ".join(f"{e:.3g}" for e in row["peak_torque"])
                 print(f"  {name:<24} error [{err}]  torque [{tau}]")
-    print(f"\n{len(doc['figures'])} figures and seed001_summary.json in {args.out}")  # type: ignore[arg-type]
+    print(f"\n{len(doc['figures'])} figures and seed001_summary.json in {args.out}")
     return 0

@@ -130,6 +130,6 @@ def study(args: argparse.Namespace) -> int:
 
     with RunDirectory(args.out, "study"):
         doc = run_all(args.out)
-    print("\n\n".join(doc["_tables"]))  # type: ignore[arg-type]
+    print("\n\n".join(doc["_tables"]))
     print(f"\nstudies.json, studies.txt and comparison figures in {args.out}")
     return 0

@@ -217,7 +217,7 @@ class ConsensusController:
     mode: Mode = "relinearize"
     agents: AgentMap | None = None
     q_ref: np.ndarray | None = None
-    torque_limit: np.ndarray | None = None
+    torque_limit: float | np.ndarray | None = None
     saturations: int = field(default=0, init=False)
     gain_updates: int = field(default=0, init=False)
 
@@ -281,7 +281,7 @@ class ConsensusController:
             X[:, :n],
             X[:, n : 2 * n],
             X[:, 2 * n :],
-            memoryview(X).cast("B").cast("d"),
+            X.data.cast("B").cast("d"),
             n,
             self._G,
             dtau_views if self._m_full else None,

@@ -51,11 +51,14 @@ from swingleg_pin.limits import (
     STOP_FLEXION_RANGE_DEG,
 )
 from swingleg_pin.models.loader import load_leg
+from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
+from swingleg_pin.results import Summary
 from swingleg_pin.simulation.simulate import IntegratorOptions, output_samples, simulate
 from swingleg_pin.validation import in_range, positive
 
 Scenario = Literal["step", "sine", "gait"]
+Initial = Literal["rest", "offset"]
 
 #: Seed 001's nonlinear "initial condition 1": (theta_A, theta_B, rates).
 SEED001_OFFSET_START = (1.1 * math.pi, -0.05, -0.1, -0.05)
@@ -89,7 +92,7 @@ class ConsensusSetup:
     scenario: Scenario = "step"
     mode: Mode = "relinearize"
     duration: float | None = None
-    initial: Literal["rest", "offset"] = "rest"
+    initial: Initial = "rest"
     agents: Literal["absolute", "joint"] = "absolute"
     control_period: float = 1e-3
     torque_limit: float | None = None
@@ -134,7 +137,7 @@ class ConsensusRun:
     gamma: np.ndarray  # target rates (m, n)
     tau: np.ndarray  # joint torques (m, n)
     activations: list[tuple[float, float]]
-    summary: dict[str, object]
+    summary: Summary
 
     def save(self, out_dir: str | Path) -> dict[str, Path]:
         """Write ``result.npz`` and ``summary.json`` (``results.save_consensus_run``)."""
@@ -151,8 +154,8 @@ def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np
     return on
 
 
-def leg_options(setup: ConsensusSetup) -> dict[str, object]:
-    options: dict[str, object] = {}
+def leg_options(setup: ConsensusSetup) -> Summary:
+    options: Summary = {}
     if setup.leg == "human" and setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":
@@ -205,8 +208,9 @@ def _default_point(setup: ConsensusSetup, leg: Leg) -> np.ndarray:
     knee out of the stop (a stop at 3 deg of flexion is engaged at q = 0)."""
     if setup.scenario != "gait":
         return np.zeros(leg.nv)
-    ref = gait_reference(leg, normal_gait())
-    q_mean = ref.series.mean.copy()
+    series = gait_reference(leg, normal_gait()).series
+    assert isinstance(series, FourierSeries)  # the normal gait is a cycle
+    q_mean = series.mean.copy()
     if leg.joints.hip_x is not None:
         q_mean[leg.joints.hip_x] = 0.0
     return q_mean
@@ -227,7 +231,7 @@ def _initial_state(
     return np.zeros(n), np.zeros(n)
 
 
-def _step_metrics(t, x, delta, x0) -> dict[str, object]:
+def _step_metrics(t, x, delta, x0) -> Summary:
     out = {}
     for i in range(x.shape[1]):
         size = abs(delta[-1, i] - x0[i])
@@ -276,7 +280,7 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
         )
     output_samples(duration, options)
     activations: list[tuple[float, float]] = []
-    stats: dict[str, object] = {}
+    stats: Summary = {}
     if setup.mode == "linear":
         y0 = np.concatenate((agents.positions(q0), agents.T @ v0))
         try:
@@ -324,7 +328,7 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
     delta = np.array([d for d, _ in targets])
     gamma = np.array([g for _, g in targets])
     err = x - delta
-    summary: dict[str, object] = {
+    summary: Summary = {
         "leg": leg.name,
         "agents": list(agents.names),
         "graph": setup.graph,

@@ -14,8 +14,15 @@ from dataclasses import replace
 import numpy as np
 
 from swingleg_pin.errors import SimulationError
-from swingleg_pin.experiments.consensus import ConsensusRun, ConsensusSetup, run_consensus
+from swingleg_pin.experiments.consensus import (
+    ConsensusRun,
+    ConsensusSetup,
+    Initial,
+    Scenario,
+    run_consensus,
+)
 from swingleg_pin.experiments.tracking import run_tracking
+from swingleg_pin.results import Summary
 
 #: Torque limits of the saturation runs (N m; None = no limit).
 SATURATION_LIMITS = (None, 60.0, 15.0, 8.0)
@@ -42,13 +49,15 @@ def seed001_runs() -> dict[str, list[ConsensusRun | str]]:
             run_consensus(replace(base, scenario=scen, mode="linear", alpha=a, beta=b))
             for a, b in linear_sets
         ]
+    starts: tuple[Initial, ...] = ("offset", "rest")
     runs["nonlinear_step"] = [
-        run_consensus(replace(base, scenario="step", initial=ic)) for ic in ("offset", "rest")
+        run_consensus(replace(base, scenario="step", initial=ic)) for ic in starts
     ]
     runs["nonlinear_sine"] = [run_consensus(replace(base, scenario="sine"))]
+    pairs: tuple[tuple[Scenario, Initial], ...] = (("step", "offset"), ("sine", "rest"))
     runs["exact_vs_relinearize"] = [
         run_consensus(replace(base, scenario=s, mode=m, initial=ic))
-        for s, ic in (("step", "offset"), ("sine", "rest"))
+        for s, ic in pairs
         for m in ("relinearize", "exact")
     ]
     runs["graphs"] = [
@@ -69,7 +78,7 @@ def seed001_runs() -> dict[str, list[ConsensusRun | str]]:
 
 def gait_comparison(
     case: str = "A",
-) -> tuple[dict[str, object], list[Curve], list[tuple[float, float]], int]:
+) -> tuple[Summary, list[Curve], list[tuple[float, float]], int]:
     """Consensus (exact, relinearize) against computed torque on normal gait.
 
     Returns the metrics by controller (a diverged one as its message), the
@@ -77,7 +86,7 @@ def gait_comparison(
     consensus run's, else computed torque's) and the knee's coordinate index.
     """
     leg = "fixed" if case == "A" else "movable"
-    rows: dict[str, object] = {}
+    rows: Summary = {}
     ct = run_tracking(case=case)
     res = ct.result
     amap = ct.plant.absolute_map

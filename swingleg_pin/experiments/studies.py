@@ -11,13 +11,14 @@ from dataclasses import replace
 import numpy as np
 
 from swingleg_pin.experiments.tracking import TrackingRun, TrackingSetup, run_tracking
+from swingleg_pin.results import Summary
 
 #: Sharpness values of the convergence study (1/rad).
 SHARPNESS_SWEEP = (1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
 
 
 def max_errors(run: TrackingRun) -> dict[str, float]:
-    return {n: c["max_error"] for n, c in run.summary["coordinates"].items()}  # type: ignore[union-attr]
+    return {n: c["max_error"] for n, c in run.summary["coordinates"].items()}
 
 
 def compensation_and_mismatch(case: str, leg: str | None = None) -> list[TrackingRun]:
@@ -32,7 +33,7 @@ def compensation_and_mismatch(case: str, leg: str | None = None) -> list[Trackin
     return [run_tracking(s) for s in setups]
 
 
-def sharpness_convergence(case: str = "A") -> list[dict[str, object]]:
+def sharpness_convergence(case: str = "A") -> list[Summary]:
     """Uncompensated runs with the smooth stop for each r, against the exact switch.
 
     Returns rows ``{r, max_state_difference_rad, activations}``; the exact
@@ -40,7 +41,7 @@ def sharpness_convergence(case: str = "A") -> list[dict[str, object]]:
     """
     base = TrackingSetup(case=case, impact_compensation=False)  # type: ignore[arg-type]
     exact = run_tracking(replace(base, switch="exact"))
-    rows: list[dict[str, object]] = []
+    rows: list[Summary] = []
     for r in SHARPNESS_SWEEP:
         run = run_tracking(replace(base, sharpness=r))
         diff = float(np.abs(run.result.q - exact.result.q).max())

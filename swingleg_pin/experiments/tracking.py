@@ -57,6 +57,7 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
+from swingleg_pin.results import Summary
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     SimulationResult,
@@ -180,14 +181,14 @@ class TrackingRun:
     setup: TrackingSetup
     plant: Leg
     reference: JointReference
-    gait: ClinicalGait
+    gait: ClinicalGait | MeasuredGait
     result: SimulationResult
-    summary: dict[str, object]
+    summary: Summary
 
 
-def leg_options(setup: TrackingSetup) -> dict[str, object]:
+def leg_options(setup: TrackingSetup) -> Summary:
     """The :func:`load_leg` options of a setup's plant."""
-    options: dict[str, object] = {"r": setup.sharpness, "switch": setup.switch}
+    options: Summary = {"r": setup.sharpness, "switch": setup.switch}
     if setup.stop_deg is not None:
         options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
     if setup.leg_name == "human" and setup.case == "B":
@@ -330,7 +331,7 @@ def check_fit(report: FitReport, accept_poor_fit: bool = False, name: str = "gai
         )
 
 
-def reference_section(gait: ClinicalGait | MeasuredGait) -> dict[str, object]:
+def reference_section(gait: ClinicalGait | MeasuredGait) -> Summary:
     """The summary's ``reference`` section: how the reference follows its source."""
     if gait.fit is None:
         return {"follow": "cycle", "stride_source": "coefficients", "stride_s": gait.stride_s}
@@ -344,13 +345,13 @@ def summarize(
     stride_s: float | None,
     gait_name: str,
     strides: float | None = None,
-) -> dict[str, object]:
+) -> Summary:
     """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
     names = list(result.names)
     units = [
         "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
     ]
-    coords: dict[str, dict[str, float | str]] = {}
+    coords: dict[str, dict[str, float | str | None]] = {}
     for i, name in enumerate(names):
         e = result.q[:, i] - result.q_des[:, i]
         ev = result.v[:, i] - result.v_des[:, i]

@@ -15,6 +15,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yourdfpy
@@ -62,14 +63,14 @@ class LinkSpec:
             )
 
     @classmethod
-    def uniform_rod(cls, name: str, mass: float, length: float, **kw: object) -> LinkSpec:
+    def uniform_rod(cls, name: str, mass: float, length: float, **kw: Any) -> LinkSpec:
         """Uniform slender rod: com at l/2, centroidal inertia m l^2 / 12."""
         positive(mass, f"mass of link {name!r} (kg)")
         positive(length, f"length of link {name!r} (m)")
         return cls(name, length, mass, 0.5 * length, mass * length**2 / 12.0, **kw)
 
     @classmethod
-    def point_mass(cls, name: str, mass: float, length: float, **kw: object) -> LinkSpec:
+    def point_mass(cls, name: str, mass: float, length: float, **kw: Any) -> LinkSpec:
         """Massless rod with a point mass at its distal end."""
         positive(length, f"length of link {name!r} (m)")
         return cls(name, length, mass, length, 0.0, **kw)
@@ -162,8 +163,8 @@ def _material(name: str, rgba: tuple[float, float, float, float]) -> yourdfpy.Ma
 def build_urdf(spec: LegSpec) -> yourdfpy.URDF:
     """The yourdfpy URDF object of a leg."""
     y = yourdfpy
-    links: list[y.Link] = [y.Link(name="base")]
-    joints: list[y.Joint] = []
+    links: list[yourdfpy.Link] = [y.Link(name="base")]
+    joints: list[yourdfpy.Joint] = []
     parent = "base"
     axis_y = np.array([0.0, -1.0, 0.0])
     if spec.movable:

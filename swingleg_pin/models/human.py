@@ -115,5 +115,6 @@ def build_human_leg(
         geoms = out
     else:
         model = pin.appendModel(carrier, reduced, frame, mount)
+    assert model is not None  # geometry=True had visual and collision models to merge
     model.name = f"human_{side}_leg"
     return model, geoms, urdf, keep

@@ -221,7 +221,7 @@ def _make_leg(
     roles: dict[str, str | None],
     geometry_builder: Callable[[], tuple[pin.GeometryModel, pin.GeometryModel]] | None,
     required: Sequence[str],
-) -> tuple[Leg, dict[str, float]]:
+) -> tuple[Leg, dict[int, float]]:
     label = str(source) if source is not None else name
     for j in range(1, model.njoints):
         jm = model.joints[j]
@@ -368,7 +368,7 @@ def _urdf_geometry(
     model: pin.Model, xml: str, package_dirs: tuple[str, ...]
 ) -> tuple[pin.GeometryModel, pin.GeometryModel]:
     """Visual and collision geometry of a URDF leg (module level: picklable)."""
-    return tuple(  # type: ignore[return-value]
+    return tuple(
         pin.buildGeomFromUrdfString(model, xml, t, package_dirs=list(package_dirs))
         for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
     )
@@ -464,7 +464,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         package_dirs = (str(source.parent),) if source is not None else ()
         urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
         roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
-        leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)  # type: ignore[arg-type]
+        leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)
     _check_inertia(leg)
     _install_layers(leg, signs, options)
     return leg

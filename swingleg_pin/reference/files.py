@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -222,6 +223,7 @@ def _read_table(
         raise GaitDataError(f"{path}: cannot read gait file: {exc.strerror or exc}") from None
     if data is None or (data.size and data.shape[1] != len(names)):
         _raise_bad_row(path, start, len(names), not opensim)
+    assert data is not None  # _raise_bad_row raised otherwise
     if data.size == 0:
         data = np.empty((0, len(names)))
     return names, data, header
@@ -243,7 +245,7 @@ def regular_file_checked(path: Path) -> None:
         raise GaitDataError(f"gait file {path} is a binary file, not text")
 
 
-def _raise_bad_row(path: Path, start: int, columns: int, comma: bool) -> None:
+def _raise_bad_row(path: Path, start: int, columns: int, comma: bool) -> NoReturn:
     """Find and name the first data line ``numpy.loadtxt`` could not read."""
     with path.open(encoding="utf-8-sig", newline="") as f:
         for lineno, line in enumerate(f, start=1):
@@ -310,15 +312,16 @@ def read_gait_file(
     i_hip, hip_name = _find(names, cols.hip_flexion, path, "hip flexion")
     i_knee, knee_name = _find(names, cols.knee, path, "knee angle")
     picked = [(i_time, time_name), (i_hip, hip_name), (i_knee, knee_name)]
-    pelvis = []
+    pelvis: list[tuple[int, str] | None] = []
     for wanted, role in ((cols.pelvis_forward, "pelvis forward"), (cols.pelvis_up, "pelvis up")):
         if wanted is not None:
-            pelvis.append(_find(names, wanted, path, role))
-            picked.append(pelvis[-1])
+            column = _find(names, wanted, path, role)
+            pelvis.append(column)
+            picked.append(column)
         else:
             pelvis.append(None)
     angle_names = [hip_name, knee_name]
-    optional_angles = []  # (column index, sign) of pelvis tilt and ankle, or None
+    optional_angles: list[tuple[int, float] | None] = []  # (column, sign) of tilt and ankle
     for wanted, sign, role in (
         (cols.pelvis_tilt, cols.pelvis_tilt_sign, "pelvis tilt"),
         (cols.ankle, cols.ankle_sign, "ankle angle"),
@@ -326,10 +329,10 @@ def read_gait_file(
         if wanted is None:
             optional_angles.append(None)
             continue
-        found = _find(names, wanted, path, role)
-        picked.append(found)
-        angle_names.append(found[1])
-        optional_angles.append((found[0], sign))
+        index, name = _find(names, wanted, path, role)
+        picked.append((index, name))
+        angle_names.append(name)
+        optional_angles.append((index, sign))
 
     if data.shape[0] < MIN_SAMPLES:
         raise GaitDataError(
@@ -363,10 +366,14 @@ def read_gait_file(
     pelvis_tilt, dorsiflexion = (
         None if a is None else a[1] * scale * data[:, a[0]] for a in optional_angles
     )
-    for values, what in ((pelvis_tilt, "pelvis_tilt"), (dorsiflexion, "ankle_dorsiflexion")):
-        if values is not None:
-            index = optional_angles[0 if what == "pelvis_tilt" else 1][0]  # type: ignore[index]
-            _check_plausible(path, values, names[index], what, scale)
+    for values, what, optional in zip(
+        (pelvis_tilt, dorsiflexion),
+        ("pelvis_tilt", "ankle_dorsiflexion"),
+        optional_angles,
+        strict=True,
+    ):
+        if values is not None and optional is not None:
+            _check_plausible(path, values, names[optional[0]], what, scale)
     return GaitTrial(
         t,
         hip,

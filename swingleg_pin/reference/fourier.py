@@ -10,7 +10,7 @@ so positions, velocities and accelerations are smooth and exact for any time.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +33,16 @@ class FourierSeries:
     mean: np.ndarray
     cos: np.ndarray
     sin: np.ndarray
+    # evaluation constants, set in __post_init__ (not arguments, not compared)
+    _kw: np.ndarray = field(init=False, repr=False, compare=False)
+    _vel_cos: np.ndarray = field(init=False, repr=False, compare=False)
+    _vel_sin: np.ndarray = field(init=False, repr=False, compare=False)
+    _acc_cos: np.ndarray = field(init=False, repr=False, compare=False)
+    _acc_sin: np.ndarray = field(init=False, repr=False, compare=False)
+    _kw2: np.ndarray = field(init=False, repr=False, compare=False)
+    _shift: np.ndarray = field(init=False, repr=False, compare=False)
+    _stacked: np.ndarray = field(init=False, repr=False, compare=False)
+    _mean3: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         positive(self.period, "Fourier series period")

@@ -431,6 +431,8 @@ def load_gait_coefficients(path: str | Path) -> ClinicalGait:
 def _coefficient_report(doc: dict, stride_s: float | None) -> FitReport | None:
     """The fit errors a coefficient file records (``fit_error_deg``), as a :class:`FitReport`."""
     errors = doc.get("fit_error_deg")
+    if not isinstance(errors, dict):
+        return None
     try:
         residual = {
             k: (math.radians(float(v["max"])), math.radians(float(v["rms"])))
@@ -493,7 +495,7 @@ def load_gait(
 
 def _constant(value: float) -> FourierSeries:
     """A one-channel series equal to ``value`` (period 1)."""
-    return FourierSeries(1.0, [value], np.zeros((1, 1)), np.zeros((1, 1)))
+    return FourierSeries(1.0, np.array([value]), np.zeros((1, 1)), np.zeros((1, 1)))
 
 
 @dataclass(frozen=True)

@@ -8,12 +8,12 @@ from swingleg_pin.experiments.consensus import ConsensusRun
 from swingleg_pin.experiments.seed001 import SATURATION_LIMITS, gait_comparison, seed001_runs
 from swingleg_pin.figures.comparison import error_curves_figure
 from swingleg_pin.figures.consensus import seed001_figures
-from swingleg_pin.results import write_json
+from swingleg_pin.results import Summary, write_json
 
 
 def compare_with_computed_torque(
     case: str = "A", figure: Path | None = None, formats: tuple[str, ...] = ("png",)
-) -> dict[str, object]:
+) -> Summary:
     """The two papers joined (:func:`~swingleg_pin.experiments.seed001.gait_comparison`); with
     ``figure``, the knee (shank) angle error of each controller drawn there."""
     rows, curves, shading, knee = gait_comparison(case)
@@ -30,14 +30,12 @@ def compare_with_computed_torque(
     return rows
 
 
-def reproduce_seed001(
-    out_dir: str | Path, formats: tuple[str, ...] = ("png",)
-) -> dict[str, object]:
+def reproduce_seed001(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> Summary:
     """All of seed 001's runs (and the comparisons beyond it): figures plus summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = seed001_runs()
-    doc: dict[str, object] = {}
+    doc: Summary = {}
     doc["saturation"] = [
         r.summary if isinstance(r, ConsensusRun) else {"torque_limit": lim, "diverged": r}
         for r, lim in zip(runs["saturation"], SATURATION_LIMITS, strict=True)

@@ -11,14 +11,14 @@ from swingleg_pin.experiments.studies import (
 )
 from swingleg_pin.figures.comparison import comparison_figure
 from swingleg_pin.reports.tables import metrics_table
-from swingleg_pin.results import write_json, write_text
+from swingleg_pin.results import Summary, write_json, write_text
 
 
-def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[str, object]:
+def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> Summary:
     """Run every study, write ``studies.json``, tables and figures; return the document."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    doc: dict[str, object] = {}
+    doc: Summary = {}
     tables = []
     for case, leg in (("A", None), ("B", None), ("A", "human"), ("B", "human")):
         runs = compensation_and_mismatch(case, leg)
@@ -28,10 +28,7 @@ def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> dict[st
                 "impact_compensation": r.setup.impact_compensation,
                 "mismatch": r.setup.mismatch,
                 "max_error": max_errors(r),
-                "peak_torque": {
-                    n: c["peak_torque"]
-                    for n, c in r.summary["coordinates"].items()  # type: ignore[union-attr]
-                },
+                "peak_torque": {n: c["peak_torque"] for n, c in r.summary["coordinates"].items()},
                 "activations_s": r.result.activations,
             }
             for r in runs

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from swingleg_pin.results import Summary
+
 
 def format_table(rows: Sequence[Sequence[str]]) -> str:
     """Left-aligned columns, the first row as header with a rule under it."""
@@ -13,7 +15,7 @@ def format_table(rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def metrics_table(summaries: list[dict[str, object]]) -> str:
+def metrics_table(summaries: list[Summary]) -> str:
     """A plain-text table of the main metrics of one or more runs."""
     rows = [
         (
@@ -29,10 +31,10 @@ def metrics_table(summaries: list[dict[str, object]]) -> str:
     for s in summaries:
         label = f"case {s['case']} {s['leg']}" + ("" if s["impact_compensation"] else " no-comp")
         if s["mismatch"]:
-            label += f" mismatch {100 * float(s['mismatch']):g}%"  # type: ignore[arg-type]
+            label += f" mismatch {100 * float(s['mismatch']):g}%"
         stop = s["stop"]
-        engaged = "; ".join(f"{a:.3f}-{b:.3f}" for a, b in stop["activations_s"]) or "never"  # type: ignore[index]
-        for j, (name, c) in enumerate(s["coordinates"].items()):  # type: ignore[union-attr]
+        engaged = "; ".join(f"{a:.3f}-{b:.3f}" for a, b in stop["activations_s"]) or "never"
+        for j, (name, c) in enumerate(s["coordinates"].items()):
             unit = "N" if c["unit"] == "m" else "N m"
             rows.append(
                 (
@@ -52,7 +54,7 @@ def _percent(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.2e}"
 
 
-def reference_line(summary: dict[str, object]) -> str:
+def reference_line(summary: Summary) -> str:
     """One line on how the reference follows its source (for the command line)."""
     ref = summary.get("reference") or {}
     if not isinstance(ref, dict) or "fit_residual_deg" not in ref:
@@ -75,7 +77,7 @@ def reference_line(summary: dict[str, object]) -> str:
     return text
 
 
-def consensus_table(summaries: list[dict[str, object]]) -> str:
+def consensus_table(summaries: list[Summary]) -> str:
     """Plain-text metrics of consensus runs, one row per agent."""
     rows = [
         (
@@ -93,19 +95,19 @@ def consensus_table(summaries: list[dict[str, object]]) -> str:
         label = (
             f"{s['leg']} {s['scenario']} {s['mode']} {s['graph']} a={s['alpha']:g} b={s['beta']:g}"
         )
-        after = s.get("max_error_after_1s") or [float("nan")] * len(s["agents"])  # type: ignore[arg-type]
-        for i, name in enumerate(s["agents"]):  # type: ignore[arg-type]
-            step = (s.get("step") or {}).get(str(i), {})  # type: ignore[union-attr]
+        after = s.get("max_error_after_1s") or [float("nan")] * len(s["agents"])
+        for i, name in enumerate(s["agents"]):
+            step = (s.get("step") or {}).get(str(i), {})
             rows.append(
                 (
                     label if i == 0 else "",
                     str(name),
-                    f"{s['max_error'][i]:.3e}",  # type: ignore[index]
-                    f"{s['rms_error'][i]:.3e}",  # type: ignore[index]
+                    f"{s['max_error'][i]:.3e}",
+                    f"{s['rms_error'][i]:.3e}",
                     f"{after[i]:.3e}",
                     f"{step['settling_time_2pct_s']:.3f}" if step else "-",
                     f"{step['steady_state_error']:.2e}" if step else "-",
-                    f"{s['peak_torque'][i]:.3g}",  # type: ignore[index]
+                    f"{s['peak_torque'][i]:.3g}",
                 )
             )
     return format_table(rows)

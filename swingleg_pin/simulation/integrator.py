@@ -185,6 +185,7 @@ def integrate(
             filled = stop
         if hit is not None:
             if t_new - hit > 1e-12 + 1e-9 * h:  # landing did not converge: interpolate
+                assert Q is not None  # built by the event search that found ``hit``
                 x = np.array([(hit - t) / h])
                 return Outcome(hit, (y + h * (_powers(x) @ Q.T))[0], True, filled, h_free)
             return Outcome(t_new, y_new, True, filled, h_free if landings else h)

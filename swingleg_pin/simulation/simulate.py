@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -217,7 +217,7 @@ def _stop_event(
         if knee is not None:
             qk, vk, _ = knee.sample(t)
             qi, vi = qi + qk[:, 0], vi + vk[:, 0]
-        return switching(s * (qi - q0), s * vi)
+        return np.asarray(switching(s * (qi - q0), s * vi))
 
     def scalar(t: float, y: np.ndarray) -> float:
         qi, vi = y.item(i), y.item(nv + i)
@@ -291,7 +291,7 @@ def simulate(
     zero = np.zeros(nv)
     sampled = control_period is not None
     if sampled:
-        positive(control_period, "control period (s)")  # type: ignore[arg-type]
+        positive(control_period, "control period (s)")
         updates = duration / control_period  # type: ignore[operator]
         if updates > MAX_CONTROL_UPDATES:
             raise ResourceLimitError(
@@ -304,7 +304,7 @@ def simulate(
     held = [zero]  # the torque held by a sampled controller
     samples: list[tuple[float, np.ndarray]] = []
 
-    last = [0.0, None]  # time and state of the latest evaluation, for error messages
+    last: list[Any] = [0.0, None]  # time and state of the latest evaluation, for error messages
 
     if not plant.layers:  # no layer: straight to Pinocchio (a NaN makes the step fail)
         model, data = plant.model, plant.data
@@ -541,7 +541,7 @@ def _assemble(
         controller.saturations = saturations_before  # type: ignore[union-attr]
     stop = plant.stop
     if stop is not None:
-        pen, _ = stop.penetration(q, v)
+        pen = np.asarray(stop.penetration(q, v)[0])
         engaged = stop.engaged_mask(q, v)
         stop_torque = np.array([stop.stop_torque(q[n], v[n]) for n in range(grid.size)])
     else:

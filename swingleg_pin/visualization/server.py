@@ -86,9 +86,9 @@ class LocalViewer:
             if m := re.match(r"web_url=(\S+)", line):
                 web_url = m.group(1)
         if zmq_url is None or web_url is None:
-            err = (
-                self._proc.stderr.read().decode().strip().splitlines() if self._proc.poll() else []
-            )  # type: ignore[union-attr]
+            stderr = self._proc.stderr
+            died = self._proc.poll() is not None and stderr is not None
+            err = stderr.read().decode().strip().splitlines() if died and stderr else []
             self.close()
             reason = err[-1] if err else "no answer"
             raise VisualizationError(f"the meshcat server did not start: {reason}")
