@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -230,6 +230,106 @@ def _stop_event(
     return g
 
 
+class ClosedLoop:
+    """The state equation of a leg under a controller: ``y' = rhs(t, y)``.
+
+    The state is ``y = (q, v)``, or with a reference the tracking error
+    ``y = (q - q_d(t), v - v_d(t))`` (error coordinates: the integrator's error
+    control then sees the error, not the motion). A sampled controller is called
+    only by :meth:`sample_controller`, its torque held in between (zero-order
+    hold); otherwise it is evaluated in every right-hand side.
+
+    Attributes:
+        rhs: the right-hand side (a closure over the leg's hot paths).
+        samples: ``(time, torque)`` of every sample of a sampled controller.
+        last_t, last_y: the latest evaluation (for error messages).
+    """
+
+    def __init__(
+        self,
+        plant: Leg,
+        controller: Controller | None,
+        reference: JointReference | None,
+        sampled: bool,
+    ) -> None:
+        self.plant = plant
+        self.controller = controller
+        self.reference = reference
+        self.sampled = sampled
+        self.samples: list[tuple[float, np.ndarray]] = []
+        self.last_t: float = 0.0
+        self.last_y: np.ndarray | None = None
+        self._zero = np.zeros(plant.nv)
+        self._held = [self._zero]  # the torque a sampled controller holds
+        self.rhs = self._make_rhs()
+
+    def _make_rhs(self) -> Callable[[float, np.ndarray], np.ndarray]:
+        plant, controller, reference = self.plant, self.controller, self.reference
+        nv, zero, held, sampled = plant.nv, self._zero, self._held, self.sampled
+        fd = plant.forward_dynamics
+        if not plant.layers:  # no layer: straight to Pinocchio (a NaN makes the step fail)
+            model, data = plant.model, plant.data
+
+            def accel(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+                return pin.aba(model, data, q, v, tau)
+        else:
+            accel = fd
+        loop = self
+
+        def rhs(t: float, y: np.ndarray) -> np.ndarray:
+            loop.last_t, loop.last_y = t, y
+            if sampled:
+                if reference is None:
+                    return np.concatenate((y[nv:], accel(y[:nv], y[nv:], held[0])))
+                qd, vd, ad = reference.evaluate(t)
+                a = accel(qd + y[:nv], vd + y[nv:], held[0])
+                return np.concatenate((y[nv:], a - ad))
+            if reference is not None:
+                desired = reference.evaluate(t)
+                q = desired[0] + y[:nv]
+                v = desired[1] + y[nv:]
+                tau = controller(t, q, v, desired) if controller is not None else zero
+                return np.concatenate((y[nv:], fd(q, v, tau) - desired[2]))
+            q, v = y[:nv], y[nv:]
+            tau = controller(t, q, v) if controller is not None else zero
+            return np.concatenate((v, fd(q, v, tau)))
+
+        return rhs
+
+    def to_state(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` of the integrated state ``y`` at time ``t``."""
+        nv = self.plant.nv
+        if self.reference is not None:
+            qd, vd, _ = self.reference.evaluate(t)
+            return qd + y[:nv], vd + y[nv:]
+        return y[:nv], y[nv:]
+
+    def from_state(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The integrated state ``y`` of ``(q, v)`` at time ``t``."""
+        if self.reference is not None:
+            qd, vd, _ = self.reference.evaluate(t)
+            return np.concatenate((q - qd, v - vd))
+        return np.concatenate((q, v))
+
+    def sample_controller(self, t: float, y: np.ndarray) -> None:
+        """Call the sampled controller at ``(t, y)`` and hold its torque (checked finite)."""
+        q, v = self.to_state(t, y)
+        name = self.plant.name
+        try:
+            tau = self.controller(t, q, v) if self.controller is not None else self._zero
+        except SwingLegError as exc:
+            raise SimulationError(
+                f"{name}: controller failed at t = {t:.6g} s (q = "
+                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
+            ) from None
+        if not np.all(np.isfinite(tau)):
+            raise SimulationError(
+                f"{name}: controller torque is not finite at t = {t:.6g} s: {tau}"
+            )
+        self._held[0] = np.array(tau, dtype=float)
+        self.samples.append((t, self._held[0]))
+
+
 def simulate(
     plant: Leg,
     controller: Controller | None,
@@ -287,8 +387,6 @@ def simulate(
         if not np.all(np.isfinite(x)):
             raise InvalidParameterError(f"initial state {what} is not finite: {x}")
 
-    fd = plant.forward_dynamics
-    zero = np.zeros(nv)
     sampled = control_period is not None
     if sampled:
         positive(control_period, "control period (s)")
@@ -301,50 +399,9 @@ def simulate(
             )
     output_samples(duration, opts)  # refuse an oversized run before any work
     rhs_budget = opts.max_rhs_evaluations or int(RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration)
-    held = [zero]  # the torque held by a sampled controller
-    samples: list[tuple[float, np.ndarray]] = []
-
-    last: list[Any] = [0.0, None]  # time and state of the latest evaluation, for error messages
-
-    if not plant.layers:  # no layer: straight to Pinocchio (a NaN makes the step fail)
-        model, data = plant.model, plant.data
-
-        def accel(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-            return pin.aba(model, data, q, v, tau)
-    else:
-        accel = fd
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        last[0], last[1] = t, y
-        if sampled:
-            if not use_err:
-                return np.concatenate((y[nv:], accel(y[:nv], y[nv:], held[0])))
-            q, v = to_state(t, y)
-            a = accel(q, v, held[0])
-            if use_err:
-                return np.concatenate((y[nv:], a - reference.evaluate(t)[2]))  # type: ignore[union-attr]
-            return np.concatenate((v, a))
-        if use_err:
-            desired = reference.evaluate(t)  # type: ignore[union-attr]
-            q = desired[0] + y[:nv]
-            v = desired[1] + y[nv:]
-            tau = controller(t, q, v, desired) if controller is not None else zero
-            return np.concatenate((y[nv:], fd(q, v, tau) - desired[2]))
-        else:
-            q, v = y[:nv], y[nv:]
-            tau = controller(t, q, v) if controller is not None else zero
-            return np.concatenate((v, fd(q, v, tau)))
-
-    def to_state(t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if use_err:
-            qd, vd, _ = reference.evaluate(t)  # type: ignore[union-attr]
-            return qd + y[:nv], vd + y[nv:]
-        return y[:nv], y[nv:]
-
-    y = np.concatenate((q0, v0))
-    if use_err:
-        qd, vd, _ = reference.evaluate(0.0)  # type: ignore[union-attr]
-        y = np.concatenate((q0 - qd, v0 - vd))
+    loop = ClosedLoop(plant, controller, reference if use_err else None, sampled)
+    rhs, to_state = loop.rhs, loop.to_state
+    y = loop.from_state(0.0, q0, v0)
 
     stop = plant.stop
     event = _stop_event(stop, reference if use_err else None, nv) if stop else None
@@ -377,24 +434,8 @@ def simulate(
         else None
     )
 
-    def sample_controller(t: float, y: np.ndarray) -> None:
-        q, v = to_state(t, y)
-        try:
-            tau = controller(t, q, v) if controller is not None else zero
-        except SwingLegError as exc:
-            raise SimulationError(
-                f"{plant.name}: controller failed at t = {t:.6g} s (q = "
-                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
-            ) from None
-        if not np.all(np.isfinite(tau)):
-            raise SimulationError(
-                f"{plant.name}: controller torque is not finite at t = {t:.6g} s: {tau}"
-            )
-        held[0] = np.array(tau, dtype=float)
-        samples.append((t, held[0]))
-
     if sampled:
-        sample_controller(0.0, y)
+        loop.sample_controller(0.0, y)
     while True:
         segments += 1
         t_end = duration
@@ -429,7 +470,7 @@ def simulate(
             if isinstance(exc, IntegrationError):
                 t_fail, y_fail = exc.t, exc.y
             else:
-                t_fail, y_fail = last[0], last[1] if last[1] is not None else y
+                t_fail, y_fail = loop.last_t, loop.last_y if loop.last_y is not None else y
             q, v = to_state(t_fail, y_fail)
             raise SimulationError(
                 f"{plant.name}: simulation diverged near t = {t_fail:.6g} s (state q = "
@@ -443,7 +484,7 @@ def simulate(
                 break
             # a control instant: sample the controller, keep the step size
             n_control += 1
-            sample_controller(t, y)
+            loop.sample_controller(t, y)
             first_step = result.last_step
             continue
         # the stop engaged or released: log it and restart exactly there
@@ -480,7 +521,7 @@ def simulate(
 
     return _assemble(
         plant,
-        controller if not sampled else _Held(samples),
+        controller if not sampled else _Held(loop.samples),
         reference,
         grid,
         ys,
