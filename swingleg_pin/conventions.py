@@ -52,6 +52,7 @@ and carry ``deg`` in their names.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,6 +155,20 @@ class AbsoluteMap:
         """``S^-T X S^-1`` for an inertia-like or Coriolis-like matrix X."""
         s_inv = self.inverse
         return s_inv.T @ m_q @ s_inv
+
+
+def stop_angle_from_flexion_deg(flexion_deg: float) -> float:
+    """The knee stop's angle as ``load_leg(stop_angle=...)`` takes it: the hyperextension
+    ``theta2 - theta1`` (rad) at which it engages, from the knee flexion (deg) of the edges.
+
+    Knee flexion is positive flexed (clinical), hyperextension positive straightened past
+    0, so a stop at 3 deg of flexion engages at a hyperextension of -3 deg.
+
+    Example:
+        >>> round(stop_angle_from_flexion_deg(3.0), 6)
+        -0.05236
+    """
+    return -math.radians(flexion_deg)
 
 
 def clinical_to_absolute(

@@ -40,6 +40,7 @@ from swingleg_pin.control.consensus import (
     linear_response,
 )
 from swingleg_pin.control.graphs import make_graph
+from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, ResourceLimitError, SimulationError
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -159,7 +160,7 @@ def leg_options(setup: ConsensusSetup) -> Summary:
     if setup.leg == "human" and setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":
-        options["stop_angle"] = -math.radians(setup.stop_deg)
+        options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
     return options
 
 

@@ -31,6 +31,7 @@ from swingleg_pin.control.computed_torque import (
     TrackingGains,
     perturbed_leg,
 )
+from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -190,7 +191,7 @@ def leg_options(setup: TrackingSetup) -> Summary:
     """The :func:`load_leg` options of a setup's plant."""
     options: Summary = {"r": setup.sharpness, "switch": setup.switch}
     if setup.stop_deg is not None:
-        options["stop_angle"] = -math.radians(setup.stop_deg)  # hyperextension = -flexion
+        options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
     if setup.leg_name == "human" and setup.case == "B":
         options["movable"] = True
     if setup.ankle:
