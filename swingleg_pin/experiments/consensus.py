@@ -54,7 +54,7 @@ from swingleg_pin.limits import (
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
-from swingleg_pin.results import Summary
+from swingleg_pin.results import ConsensusSummary, Summary
 from swingleg_pin.simulation.simulate import IntegratorOptions, output_samples, simulate
 from swingleg_pin.validation import in_range, positive
 
@@ -138,7 +138,7 @@ class ConsensusRun:
     gamma: np.ndarray  # target rates (m, n)
     tau: np.ndarray  # joint torques (m, n)
     activations: list[tuple[float, float]]
-    summary: Summary
+    summary: ConsensusSummary
 
     def save(self, out_dir: str | Path) -> dict[str, Path]:
         """Write ``result.npz`` and ``summary.json`` (``results.save_consensus_run``)."""
@@ -329,7 +329,7 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
     delta = np.array([d for d, _ in targets])
     gamma = np.array([g for _, g in targets])
     err = x - delta
-    summary: Summary = {
+    summary: ConsensusSummary = {
         "leg": leg.name,
         "agents": list(agents.names),
         "graph": setup.graph,

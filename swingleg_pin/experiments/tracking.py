@@ -58,7 +58,7 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
-from swingleg_pin.results import Summary
+from swingleg_pin.results import CoordinateMetrics, Summary, TrackingSummary
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     SimulationResult,
@@ -184,7 +184,7 @@ class TrackingRun:
     reference: JointReference
     gait: ClinicalGait | MeasuredGait
     result: SimulationResult
-    summary: Summary
+    summary: TrackingSummary
 
 
 def leg_options(setup: TrackingSetup) -> Summary:
@@ -346,13 +346,13 @@ def summarize(
     stride_s: float | None,
     gait_name: str,
     strides: float | None = None,
-) -> Summary:
+) -> TrackingSummary:
     """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
     names = list(result.names)
     units = [
         "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
     ]
-    coords: dict[str, dict[str, float | str | None]] = {}
+    coords: dict[str, CoordinateMetrics] = {}
     for i, name in enumerate(names):
         e = result.q[:, i] - result.q_des[:, i]
         ev = result.v[:, i] - result.v_des[:, i]

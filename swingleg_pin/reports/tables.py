@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from swingleg_pin.results import Summary
+from swingleg_pin.results import ConsensusSummary, Summary, TrackingSummary
 
 
 def format_table(rows: Sequence[Sequence[str]]) -> str:
@@ -15,7 +15,7 @@ def format_table(rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def metrics_table(summaries: list[Summary]) -> str:
+def metrics_table(summaries: Sequence[TrackingSummary]) -> str:
     """A plain-text table of the main metrics of one or more runs."""
     rows = [
         (
@@ -54,7 +54,7 @@ def _percent(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.2e}"
 
 
-def reference_line(summary: Summary) -> str:
+def reference_line(summary: TrackingSummary) -> str:
     """One line on how the reference follows its source (for the command line)."""
     ref = summary.get("reference") or {}
     if not isinstance(ref, dict) or "fit_residual_deg" not in ref:
@@ -77,7 +77,7 @@ def reference_line(summary: Summary) -> str:
     return text
 
 
-def consensus_table(summaries: list[Summary]) -> str:
+def consensus_table(summaries: Sequence[ConsensusSummary | Summary]) -> str:
     """Plain-text metrics of consensus runs, one row per agent."""
     rows = [
         (
