@@ -474,7 +474,29 @@ def leg_spec(
         with contextlib.suppress(ValueError):  # another drive: keep it absolute
             name = os.path.relpath(target, Path(result_dir).resolve())
         name = Path(name).as_posix() if not os.path.isabs(name) else str(target)
-    return {"leg": name, "options": options}
+    return {"leg": name, "options": _scalar_options(options)}
+
+
+def _scalar_options(options: dict[str, object]) -> dict[str, object]:
+    """``options`` with a ``knee_stop=SelfImpactParameters`` written, in its place, as load_leg's
+    scalar keys (``r`` and ``switch`` always, ``k``, ``c``, ``r_force`` where not Table 1's)."""
+    from swingleg_pin.forces import SelfImpactParameters
+
+    out: dict[str, object] = {}
+    for key, value in options.items():
+        if not isinstance(value, SelfImpactParameters):
+            out[key] = value
+            continue
+        table1 = SelfImpactParameters()
+        out["r"], out["switch"] = value.sharpness, value.switch
+        for name, x, default in (
+            ("k", value.stiffness, table1.stiffness),
+            ("c", value.damping, table1.damping),
+            ("r_force", value.force_sharpness, table1.force_sharpness),
+        ):
+            if x != default:
+                out[name] = x
+    return out
 
 
 _SPEC_VALUE = (str, int, float, bool, type(None))

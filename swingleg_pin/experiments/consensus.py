@@ -28,7 +28,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -155,8 +155,8 @@ def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np
     return on
 
 
-def leg_options(setup: ConsensusSetup) -> Summary:
-    options: Summary = {}
+def leg_options(setup: ConsensusSetup) -> dict[str, Any]:
+    options: dict[str, Any] = {}
     if setup.leg == "human" and setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":

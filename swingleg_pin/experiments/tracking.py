@@ -20,7 +20,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from swingleg_pin.control.computed_torque import (
 )
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError
+from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     DAMPING_RATIO_RANGE,
@@ -170,6 +171,11 @@ class TrackingSetup:
             )
 
     @property
+    def stop_parameters(self) -> SelfImpactParameters:
+        """The plant's knee stop: Table 1's k and c with this setup's r and switch."""
+        return SelfImpactParameters(sharpness=self.sharpness, switch=self.switch)
+
+    @property
     def leg_name(self) -> str:
         """The leg actually loaded."""
         return self.leg or ("fixed" if self.case == "A" else "movable")
@@ -187,9 +193,9 @@ class TrackingRun:
     summary: TrackingSummary
 
 
-def leg_options(setup: TrackingSetup) -> Summary:
-    """The :func:`load_leg` options of a setup's plant."""
-    options: Summary = {"r": setup.sharpness, "switch": setup.switch}
+def leg_options(setup: TrackingSetup) -> dict[str, Any]:
+    """The :func:`load_leg` options of a setup's plant (the stop as one SelfImpactParameters)."""
+    options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
     if setup.leg_name == "human" and setup.case == "B":
