@@ -6,11 +6,16 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.models.loader import load_leg
+
+if TYPE_CHECKING:
+    from swingleg_pin.leg import Leg
+    from swingleg_pin.visualization.replay import LoadedRun
 
 
 def check_replay(args: argparse.Namespace) -> None:
@@ -60,7 +65,7 @@ def view(args: argparse.Namespace) -> int:
     return serve(leg, run, args)
 
 
-def serve(leg, run, args: argparse.Namespace) -> int:  # noqa: ANN001
+def serve(leg: Leg, run: LoadedRun | None, args: argparse.Namespace) -> int:
     import signal
 
     from swingleg_pin.visualization import LegScene, LocalViewer

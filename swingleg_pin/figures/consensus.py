@@ -2,21 +2,30 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from swingleg_pin.conventions import joint_torques_to_seed001_inputs
+from swingleg_pin.experiments.consensus import ConsensusRun
 from swingleg_pin.figures.style import STYLE, plt, save_figure, shade_activations
 
 
-def _label(run) -> str:  # noqa: ANN001
+def _label(run: ConsensusRun) -> str:
     s = run.setup
     return f"alpha={s.alpha:g}, beta={s.beta:g}"
 
 
-def _angles_figure(runs, agent: int, path: Path, title: str, formats, label=_label, rates=False):  # noqa: ANN001
+def _angles_figure(
+    runs: Sequence[ConsensusRun],
+    agent: int,
+    path: Path,
+    title: str,
+    formats: Sequence[str],
+    label: Callable[[ConsensusRun], str] = _label,
+    rates: bool = False,
+) -> list[Path]:
     fig, ax = plt.subplots()
     for run in runs:
         y = run.xdot if rates else run.x
@@ -30,13 +39,19 @@ def _angles_figure(runs, agent: int, path: Path, title: str, formats, label=_lab
     return save_figure(fig, path, formats)
 
 
-def seed001_torques(run) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+def seed001_torques(run: ConsensusRun) -> tuple[np.ndarray, np.ndarray]:
     """The paper's ``(T1, T2)`` (ankle, hip; ``Tbar2 = T1 - T2``) of a run's joint torques."""
     u = np.array([joint_torques_to_seed001_inputs(tau, run.leg.absolute_map) for tau in run.tau])
     return u[:, 0], u[:, 0] - u[:, 1]
 
 
-def _torque_figure(runs, path: Path, title: str, formats, label):  # noqa: ANN001
+def _torque_figure(
+    runs: Sequence[ConsensusRun],
+    path: Path,
+    title: str,
+    formats: Sequence[str],
+    label: Callable[[ConsensusRun], str],
+) -> list[Path]:
     fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.4))
     for run in runs:
         t1, t2 = seed001_torques(run)
@@ -49,7 +64,7 @@ def _torque_figure(runs, path: Path, title: str, formats, label):  # noqa: ANN00
 
 
 def seed001_figures(
-    runs: dict[str, list], out: Path, formats: Sequence[str] = ("png",)
+    runs: dict[str, list[ConsensusRun]], out: Path, formats: Sequence[str] = ("png",)
 ) -> list[Path]:
     """Write every figure of seed 001's reproduction (:mod:`swingleg_pin.experiments.seed001`)."""
     files: list[Path] = []
@@ -74,7 +89,7 @@ def seed001_figures(
             lin_sine, 1, out / "fig06_linear_sine_link2", "linear, sine", formats
         )
 
-        def ic(run):  # noqa: ANN001, ANN202
+        def ic(run: ConsensusRun) -> str:
             return "initial condition 1" if run.setup.initial == "offset" else "initial condition 2"
 
         step = runs["nonlinear_step"]
@@ -162,7 +177,9 @@ def seed001_figures(
     return files
 
 
-def consensus_figures(run, out: Path, formats: Sequence[str] = ("png",)) -> list[Path]:  # noqa: ANN001
+def consensus_figures(
+    run: ConsensusRun, out: Path, formats: Sequence[str] = ("png",)
+) -> list[Path]:
     """Angles, rates, errors and torques of one run."""
     files: list[Path] = []
     out.mkdir(parents=True, exist_ok=True)
