@@ -385,12 +385,17 @@ def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         help=f"output sample spacing, s (default {integ.output_dt:g})",
     )
     add_limit_options(p)
+    add_run_output_options(p, out_default)
+    p.add_argument("--svg", action="store_true", help="also write SVG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_run_output_options(p: argparse.ArgumentParser, out_default: str) -> None:
+    """Where a run goes (``--out``, ``--no-figures``) and its replay (``--play``, ``--html``)."""
     p.add_argument(
         "--out", type=out_dir, default=out_default, metavar="DIR", help="output directory"
     )
-    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.add_argument("--svg", action="store_true", help="also write SVG figures")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
     p.add_argument(
         "--html", type=html_path, metavar="FILE", help="also write the replay as offline HTML"
@@ -507,13 +512,7 @@ def add_consensus_options(p: argparse.ArgumentParser) -> None:
         help=f"knee stop flexion, gait (deg; default {d('stop_deg'):g})",
     )
     add_limit_options(p)
-    p.add_argument("--out", type=out_dir, default="runs/consensus", metavar="DIR")
-    p.add_argument("--no-figures", action="store_true")
-    p.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
-    p.add_argument(
-        "--html", type=html_path, metavar="FILE", help="also write the replay as offline HTML"
-    )
-    add_view_options(p, "--replay-speed")
+    add_run_output_options(p, "runs/consensus")
 
 
 # ------------------------------------------------------------------ setups
