@@ -350,7 +350,14 @@ def _interrupt(argv: list[str], cwd: Path, when: Path | float) -> subprocess.Com
     else:
         time.sleep(when)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:  # it ignored Ctrl-C: fail, and leave nothing running
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(
+            f"still running 60 s after Ctrl-C: {out[-300:]} {err[-300:]}"
+        ) from None
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
@@ -372,12 +379,13 @@ def test_ctrl_c_is_one_line_and_leaves_no_half_written_run(tmp_path, argv):
     assert "summary.json" not in summaries  # the top-level summary comes last
 
 
-def test_ctrl_c_during_viewer_start_up_leaves_no_server(tmp_path):
+@pytest.mark.parametrize("after_s", [0.3, 1.0, 2.0])  # imports, server start, first draw
+def test_ctrl_c_during_viewer_start_up_leaves_no_server(tmp_path, after_s):
     from sockets import listening
 
     before = set(_python_children())
-    done = _interrupt(["view", "--leg", "fixed", "--keep-serving"], tmp_path, 1.5)
-    assert done.returncode in (0, 130), done.stderr
+    done = _interrupt(["view", "--leg", "fixed", "--keep-serving"], tmp_path, after_s)
+    assert done.returncode in (0, 130), done.stderr  # 0 once it was serving
     assert "Traceback" not in done.stderr and done.stderr.count("\n") <= 1
     time.sleep(0.5)
     for pid in set(_python_children()) - before:  # a server that outlived the command

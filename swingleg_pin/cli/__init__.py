@@ -10,7 +10,11 @@ exit code 2, never a traceback (see :func:`main` for every exit code).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 
 from swingleg_pin.errors import SimulationError, SwingLegError
 
@@ -38,11 +42,17 @@ def main(argv: list[str] | None = None) -> int:
     # the heavy imports (Pinocchio, scipy, the commands) happen inside this try: a Ctrl-C
     # at any moment after Python started is one line and exit code 130
     try:
-        parser = build_parser()
-        try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help, or a bad option (already reported)
-            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+        with _interrupts_deferred() as pending:
+            parser = build_parser()
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, or a bad option (already reported)
+                return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+            if args.command in _DRAWING_COMMANDS:
+                import swingleg_pin.figures.consensus
+                import swingleg_pin.figures.tracking  # noqa: F401
+        if pending:
+            raise KeyboardInterrupt
         return args.func(args)
     except KeyboardInterrupt:
         print("swingleg: interrupted", file=sys.stderr)
@@ -62,6 +72,30 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_OK
         print(f"swingleg: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+#: Commands that draw figures: matplotlib is imported with the rest, before they run.
+_DRAWING_COMMANDS = ("track", "demo", "study", "consensus", "seed001", "figures")
+
+
+@contextlib.contextmanager
+def _interrupts_deferred() -> Iterator[list[bool]]:
+    """Ctrl-C during the block only sets a flag (the list gets an entry).
+
+    A KeyboardInterrupt raised while an extension module initializes (numpy,
+    Pinocchio, matplotlib) surfaces as ``ImportError: initialization failed``
+    or kills the interpreter at exit; deferring it past the imports keeps
+    Ctrl-C one line and exit code 130 at any moment.
+    """
+    pending: list[bool] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield pending
+        return
+    previous = signal.signal(signal.SIGINT, lambda *_: pending.append(True))
+    try:
+        yield pending
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -68,6 +69,22 @@ def view(args: argparse.Namespace) -> int:
 def serve(leg: Leg, run: LoadedRun | None, args: argparse.Namespace) -> int:
     import signal
 
+    # Ctrl-C only sets a flag while the viewer starts and runs: a KeyboardInterrupt raised
+    # inside Pinocchio's, meshcat's or zmq's extension code can be lost there (seen: a viewer
+    # that kept serving after Ctrl-C), a flag cannot. The loops below poll it.
+    interrupted: list[bool] = []
+    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
+    try:
+        return _serve(leg, run, args, interrupted)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _serve(
+    leg: Leg, run: LoadedRun | None, args: argparse.Namespace, interrupted: list[bool]
+) -> int:
+    import signal
+
     from swingleg_pin.visualization import LegScene, LocalViewer
     from swingleg_pin.visualization.scene import frame_count
 
@@ -76,6 +93,8 @@ def serve(leg: Leg, run: LoadedRun | None, args: argparse.Namespace) -> int:
         frame_count(span, args.fps, args.replay_speed, args.max_frames)
     # a terminated command stops its server too (the with-block below closes it)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    if interrupted:
+        raise KeyboardInterrupt
     with LocalViewer(port=args.port) as live:
         scene = LegScene(leg, live.viewer)
         if run is not None:
@@ -84,20 +103,19 @@ def serve(leg: Leg, run: LoadedRun | None, args: argparse.Namespace) -> int:
         else:
             scene.show(np.zeros(leg.nq))
             replay = 0.0
-        serve = args.serve_s if args.serve_s is not None else max(replay + 2.0, 10.0)
+        if interrupted:  # during start-up: an interrupted command (exit 130)
+            raise KeyboardInterrupt
+        serve_s = args.serve_s if args.serve_s is not None else max(replay + 2.0, 10.0)
         print(f"meshcat viewer: {live.url}  (127.0.0.1 only)", flush=True)
-        try:
-            if args.keep_serving:
-                print("serving until Ctrl-C", flush=True)
-                while live.running:
-                    time.sleep(0.5)
-            else:
-                print(f"serving for {serve:.0f} s (--keep-serving to stay)", flush=True)
-                deadline = time.monotonic() + serve
-                while live.running and time.monotonic() < deadline:
-                    time.sleep(min(0.5, max(0.0, deadline - time.monotonic())))
-        except KeyboardInterrupt:
-            pass  # Ctrl-C ends a viewing session normally
+        if args.keep_serving:
+            print("serving until Ctrl-C", flush=True)
+            deadline = math.inf
+        else:
+            print(f"serving for {serve_s:.0f} s (--keep-serving to stay)", flush=True)
+            deadline = time.monotonic() + serve_s
+        # Ctrl-C while serving ends a viewing session normally
+        while live.running and not interrupted and time.monotonic() < deadline:
+            time.sleep(min(0.2, max(0.0, deadline - time.monotonic())))
     print("viewer stopped")
     return 0
 
