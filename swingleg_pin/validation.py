@@ -154,18 +154,30 @@ def regular_file(path: str | os.PathLike[str], what: str, max_bytes: int) -> Pat
     return p
 
 
-def read_text_file(path: str | os.PathLike[str], what: str, max_bytes: int) -> str:
-    """The text of a regular file (UTF-8, a leading byte-order mark dropped), or raise."""
+def text_file(
+    path: str | os.PathLike[str], what: str, max_bytes: int, head: int | None = None
+) -> tuple[Path, bytes]:
+    """``(path, its first bytes)`` of a regular text file of at most ``max_bytes``, or raise.
+
+    ``head`` bytes (all, for None) are read and refused if they hold a NUL byte
+    (a binary file); a reader that streams the rest reads only the head here.
+    """
     p = regular_file(path, what, max_bytes)
     try:
         with p.open("rb") as f:
-            raw = f.read(max_bytes + 1)
+            raw = f.read(max_bytes + 1 if head is None else head)
     except OSError as exc:
         raise InputFileError(f"{what} {p}: cannot read: {exc.strerror or exc}") from None
     if len(raw) > max_bytes:  # it grew since stat()
         raise ResourceLimitError(f"{what} {p} has more than {max_bytes} bytes")
     if b"\x00" in raw:
         raise InputFileError(f"{what} {p} is a binary file, not text")
+    return p, raw
+
+
+def read_text_file(path: str | os.PathLike[str], what: str, max_bytes: int) -> str:
+    """The text of a regular file (UTF-8, a leading byte-order mark dropped), or raise."""
+    p, raw = text_file(path, what, max_bytes)
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -23,7 +23,7 @@ from swingleg_pin.errors import (
     ResourceLimitError,
 )
 from swingleg_pin.limits import MAX_GAIT_BYTES
-from swingleg_pin.validation import finite, read_text_file, regular_file
+from swingleg_pin.validation import finite, read_text_file, text_file
 
 #: Fewest samples accepted in a file.
 MIN_SAMPLES = 8
@@ -230,19 +230,13 @@ def _read_table(
 
 
 def regular_file_checked(path: Path) -> None:
-    """A gait file is a regular file under the size cap, and not binary."""
+    """A gait file is a regular file under the size cap, and not binary (its head is read)."""
     try:
-        regular_file(path, "gait file", MAX_GAIT_BYTES)
-        with path.open("rb") as f:
-            head = f.read(1 << 16)
+        text_file(path, "gait file", MAX_GAIT_BYTES, head=1 << 16)
     except ResourceLimitError:
         raise
     except InputFileError as exc:
         raise GaitDataError(str(exc)) from None
-    except OSError as exc:
-        raise GaitDataError(f"{path}: cannot read gait file: {exc.strerror or exc}") from None
-    if b"\x00" in head:
-        raise GaitDataError(f"gait file {path} is a binary file, not text")
 
 
 def _raise_bad_row(path: Path, start: int, columns: int, comma: bool) -> NoReturn:

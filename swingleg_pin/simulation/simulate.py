@@ -397,7 +397,7 @@ def simulate(
                 f"{updates:.3g} controller updates, more than the limit of "
                 f"{MAX_CONTROL_UPDATES}: lengthen the control period or shorten the run"
             )
-    output_samples(duration, opts)  # refuse an oversized run before any work
+    n_out = output_samples(duration, opts)  # refuse an oversized run before any work
     rhs_budget = opts.max_rhs_evaluations or int(RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration)
     loop = ClosedLoop(plant, controller, reference if use_err else None, sampled)
     rhs, to_state = loop.rhs, loop.to_state
@@ -408,7 +408,6 @@ def simulate(
     if not opts.stop_events:
         event = None
 
-    n_out = output_samples(duration, opts)
     grid = np.arange(n_out) * opts.output_dt
     grid[-1] = min(grid[-1], duration)  # no sample past the end by round-off
     ys = np.empty((n_out, 2 * nv))
