@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import warnings
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -92,6 +93,34 @@ class ForceLayer(ABC):
     def potential_energy(self, q: np.ndarray) -> float:
         """Energy stored by the layer's conservative part (J); 0 if none."""
         return 0.0
+
+    @classmethod
+    def batch(cls, layers: Sequence[ForceLayer]) -> LayerBatch:
+        """One evaluator for a layer of each of many runs (the batched simulator's).
+
+        ``layers[j]`` belongs to member ``j``. This default calls each layer's
+        :meth:`add_torque` in turn; layers with a vectorized law override it.
+        """
+        return LayerBatch(layers)
+
+
+class LayerBatch:
+    """Many members' layers of one type evaluated together (per-member fallback).
+
+    Rows of the state arrays are members: ``members[r]`` is the index (into
+    ``layers``) of the member whose state is row ``r``.
+    """
+
+    def __init__(self, layers: Sequence[ForceLayer]) -> None:
+        self.layers = list(layers)
+
+    def add_torque(
+        self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Add each member's layer torque to its row of ``out`` (m, nv), in place."""
+        layers = self.layers
+        for r, j in enumerate(members.tolist()):
+            layers[j].add_torque(q[r], v[r], out[r])
 
 
 @dataclass(frozen=True)
@@ -355,6 +384,13 @@ class KneeStop(ForceLayer):
         df_dd = k * u + lin * self._r * 0.5 * (1.0 - t1 * t1) * u2 + g * k
         return ((i, i, -df_dd, -(c * u + g * c)),)
 
+    @classmethod
+    def batch(cls, layers: Sequence[ForceLayer]) -> LayerBatch:
+        """A vectorized evaluator of many members' stops (each with its own parameters)."""
+        if not all(isinstance(layer, KneeStop) for layer in layers):
+            return LayerBatch(layers)
+        return KneeStopBatch(layers)  # type: ignore[arg-type]
+
     def dissipated_power(self, q: np.ndarray, v: np.ndarray) -> float:
         """Power the stop removes from the leg beyond its spring's storage (W), >= 0.
 
@@ -399,6 +435,59 @@ class KneeStop(ForceLayer):
                 corr, lo, hi, points=pts, epsabs=1e-15, epsrel=1e-10, limit=200
             )
         return exact + value
+
+
+class KneeStopBatch(LayerBatch):
+    """Many members' knee stops, vectorized: :meth:`KneeStop.add_torque` row by row.
+
+    Each member keeps its own index, direction, stop position, k, c, r, r_force
+    and switch; every operation is elementwise, so a member's torque does not
+    depend on which other members share the call.
+    """
+
+    def __init__(self, layers: Sequence[KneeStop]) -> None:
+        super().__init__(layers)
+        self.index = np.array([la.index for la in layers], dtype=np.intp)
+        self.direction = np.array([la.direction for la in layers], dtype=float)
+        self.position = np.array([la.stop_position for la in layers], dtype=float)
+        self.k = np.array([la._k for la in layers], dtype=float)
+        self.c = np.array([la._c for la in layers], dtype=float)
+        self.r = np.array([la._r for la in layers], dtype=float)
+        self.rf = np.array([la._rf for la in layers], dtype=float)
+        self.exact = np.array([la._exact for la in layers], dtype=bool)
+        self.cutoff = np.array([la._cutoff for la in layers], dtype=float)
+        self.any_exact = bool(self.exact.any())
+
+    def penetration(
+        self, members: np.ndarray, q: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(delta, delta_dot)`` of each row (rad, rad/s), (m,)."""
+        rows = np.arange(members.size)
+        i, s = self.index[members], self.direction[members]
+        return s * (q[rows, i] - self.position[members]), s * v[rows, i]
+
+    def force(self, members: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``F >= 0`` of each row (N m), as :meth:`KneeStop.stop_torque` computes it."""
+        delta, delta_dot = self.penetration(members, q, v)
+        lin = self.k[members] * delta + self.c[members] * delta_dot
+        with np.errstate(over="ignore", invalid="ignore"):
+            smooth = (
+                lin
+                * (0.5 + 0.5 * np.tanh(self.r[members] * delta))
+                * (0.5 + 0.5 * np.tanh(self.rf[members] * lin))
+            )
+        f = np.where(delta < self.cutoff[members], 0.0, smooth)
+        if self.any_exact:
+            exact = self.exact[members]
+            f = np.where(exact, np.where((delta > 0.0) & (lin > 0.0), lin, 0.0), f)
+        return f
+
+    def add_torque(
+        self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> None:
+        rows = np.arange(members.size)
+        i = self.index[members]
+        out[rows, i] -= self.direction[members] * self.force(members, q, v)
 
 
 @dataclass(frozen=True)
@@ -452,3 +541,75 @@ class ViscousDamping(ForceLayer):
     ) -> JacobianEntries:
         self.add_torque(q, v, out)
         return self._entries
+
+    @classmethod
+    def batch(cls, layers: Sequence[ForceLayer]) -> LayerBatch:
+        """A vectorized evaluator of many members' damping (each its own coefficients)."""
+        if not all(isinstance(layer, ViscousDamping) for layer in layers) or not layers:
+            return LayerBatch(layers)
+        return ViscousDampingBatch(layers)  # type: ignore[arg-type]
+
+
+class ViscousDampingBatch(LayerBatch):
+    """Many members' viscous damping as one dense (members, nv) coefficient table."""
+
+    def __init__(self, layers: Sequence[ViscousDamping]) -> None:
+        super().__init__(layers)
+        nv = 1 + max((max(la.indices, default=0) for la in layers), default=0)
+        self.b = np.zeros((len(layers), nv))
+        for j, la in enumerate(layers):
+            self.b[j, la._idx] = la._b
+
+    def add_torque(
+        self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> None:
+        b = self.b[members]
+        nv = b.shape[1]
+        out[:, :nv] -= b * v[:, :nv]
+
+
+class LayerStack:
+    """Every member's list of layers, evaluated for many members at once.
+
+    Layers are grouped by their place in a member's list and their type; each
+    group is one :meth:`ForceLayer.batch` evaluator. A member's layers are added
+    in its own list's order, so its sum does not depend on the other members.
+
+    Args:
+        member_layers: ``member_layers[j]`` is member ``j``'s list of layers.
+    """
+
+    def __init__(self, member_layers: Sequence[Sequence[ForceLayer]]) -> None:
+        n = len(member_layers)
+        groups: dict[tuple[int, str], tuple[type[ForceLayer], list[int], list[ForceLayer]]] = {}
+        for j, layers in enumerate(member_layers):
+            for position, layer in enumerate(layers):
+                kind = type(layer)
+                key = (position, f"{kind.__module__}.{kind.__qualname__}")
+                groups.setdefault(key, (kind, [], []))
+                groups[key][1].append(j)
+                groups[key][2].append(layer)
+        self._groups: list[tuple[LayerBatch, np.ndarray, bool]] = []
+        for key in sorted(groups):
+            kind, members, layers = groups[key]
+            local = np.full(n, -1, dtype=np.intp)
+            local[members] = np.arange(len(members))
+            self._groups.append((kind.batch(layers), local, len(members) == n))
+
+    def __bool__(self) -> bool:
+        return bool(self._groups)
+
+    def add_torque(
+        self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Add the layers' torques of ``members`` (rows of ``q``, ``v``, ``out``) to ``out``."""
+        for batch, local, everyone in self._groups:
+            ids = local[members]
+            if everyone:
+                batch.add_torque(ids, q, v, out)
+                continue
+            rows = np.flatnonzero(ids >= 0)
+            if rows.size:
+                part = out[rows]
+                batch.add_torque(ids[rows], q[rows], v[rows], part)
+                out[rows] = part

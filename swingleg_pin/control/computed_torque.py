@@ -13,14 +13,16 @@ stop is compensated, the tracking error obeys ``e'' + Kd e' + Kp e = 0``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 
 from swingleg_pin.errors import InvalidParameterError
-from swingleg_pin.forces import KneeStop
+from swingleg_pin.forces import KneeStop, LayerStack
 from swingleg_pin.leg import Leg
+from swingleg_pin.pools import ModelPools
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.validation import positive
 
@@ -183,4 +185,60 @@ class ComputedTorque:
         if lim is not None and np.any(np.abs(tau) > lim):
             self.saturations += 1
             np.clip(tau, -lim, lim, out=tau)
+        return tau
+
+
+class ComputedTorqueBatch:
+    """Many members' computed-torque controllers evaluated together.
+
+    Each member keeps its own model (one ``ModelPool`` per distinct model: one
+    ``rneaInParallel`` call per group), gains, compensation and torque limit;
+    the law is :meth:`ComputedTorque.__call__`'s, row by row.
+
+    Args:
+        controllers: ``controllers[j]`` is member ``j``'s controller.
+        threads: OpenMP threads of the batched RNEA.
+    """
+
+    def __init__(self, controllers: Sequence[ComputedTorque], threads: int = 1) -> None:
+        self.controllers = list(controllers)
+        self.pools = ModelPools([c._m for c in controllers], threads)
+        self.kp = np.array([c._kp for c in controllers])
+        self.kd = np.array([c._kd for c in controllers])
+        nv = self.kp.shape[1]
+        self.limit = np.array(
+            [np.full(nv, np.inf) if c.torque_limit is None else c.torque_limit for c in controllers]
+        )
+        self.limited = bool(np.isfinite(self.limit).any())
+        self.layers = LayerStack([c._layers for c in controllers])
+        #: evaluations in which some torque was clipped, per member
+        self.saturations = np.zeros(len(self.controllers), dtype=np.int64)
+
+    def torque(
+        self,
+        members: np.ndarray,
+        q: np.ndarray,
+        v: np.ndarray,
+        desired: tuple[np.ndarray, np.ndarray, np.ndarray],
+        count: bool = True,
+    ) -> np.ndarray:
+        """Motor torques of the rows (members ``members``), limits applied, (m, nv).
+
+        ``desired`` is ``(q_d, v_d, a_d)`` of the rows; ``count`` adds clipped
+        evaluations to :attr:`saturations`.
+        """
+        qd, vd, ad = desired
+        a = ad - self.kd[members] * (v - vd) - self.kp[members] * (q - qd)
+        tau = self.pools.rnea(members, q, v, a)
+        if self.layers:
+            layer_tau = np.zeros_like(tau)
+            self.layers.add_torque(members, q, v, layer_tau)
+            tau = tau - layer_tau
+        if self.limited:
+            lim = self.limit[members]
+            over = np.any(np.abs(tau) > lim, axis=1)
+            if over.any():
+                if count:
+                    np.add.at(self.saturations, members[over], 1)
+                tau = np.clip(tau, -lim, lim)
         return tau

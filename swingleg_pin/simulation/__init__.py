@@ -1,5 +1,6 @@
-"""Closed-loop simulation with knee-stop events."""
+"""Closed-loop simulation with knee-stop events, one run or many at once."""
 
+from swingleg_pin.simulation.batch import BatchMember, BatchResult, simulate_batch
 from swingleg_pin.simulation.simulate import (
     Controller,
     IntegratorOptions,
@@ -7,4 +8,12 @@ from swingleg_pin.simulation.simulate import (
     simulate,
 )
 
-__all__ = ["Controller", "IntegratorOptions", "SimulationResult", "simulate"]
+__all__ = [
+    "BatchMember",
+    "BatchResult",
+    "Controller",
+    "IntegratorOptions",
+    "SimulationResult",
+    "simulate",
+    "simulate_batch",
+]

@@ -330,6 +330,83 @@ class ClosedLoop:
         self.samples.append((t, self._held[0]))
 
 
+@dataclass(frozen=True)
+class RunPlan:
+    """A run's setup, checked (:func:`plan_run`): what :func:`simulate` and the batch share.
+
+    Attributes:
+        q0, v0: initial state (copies), (nv,).
+        error_coordinates: the integrated state is the tracking error.
+        sampled: the controller is sampled (zero-order hold).
+        samples: size of the output grid; grid: its times (s), (samples,).
+        rhs_budget: right-hand sides allowed.
+        events: the stop's switching surface is an event.
+        passive_events: its crossings are only located (the controller cancels the
+            stop exactly, so the closed loop does not switch there).
+    """
+
+    q0: np.ndarray
+    v0: np.ndarray
+    error_coordinates: bool
+    sampled: bool
+    samples: int
+    grid: np.ndarray
+    rhs_budget: int
+    events: bool
+    passive_events: bool
+
+
+def plan_run(
+    plant: Leg,
+    controller: Controller | None,
+    duration: float,
+    reference: JointReference | None,
+    q0: np.ndarray | None,
+    v0: np.ndarray | None,
+    opts: IntegratorOptions,
+    control_period: float | None,
+) -> RunPlan:
+    """Check a run's arguments (as :func:`simulate` takes them) and refuse oversized runs."""
+    positive(duration, "simulation duration (s)")
+    nv = plant.nv
+    use_err = opts.error_coordinates and reference is not None
+    if reference is not None and reference.nv != nv:
+        raise InvalidParameterError(
+            f"reference has {reference.nv} coordinates, leg {plant.name!r} has {nv}"
+        )
+    if q0 is None or v0 is None:
+        qr, vr, _ = reference.evaluate(0.0) if reference is not None else (np.zeros(nv),) * 3
+        q0 = qr if q0 is None else q0
+        v0 = vr if v0 is None else v0
+    q0 = plant.check_configuration(q0).copy()
+    v0 = plant.check_velocity(v0, "initial velocity v0").copy()
+    for what, x in (("q0", q0), ("v0", v0)):
+        if not np.all(np.isfinite(x)):
+            raise InvalidParameterError(f"initial state {what} is not finite: {x}")
+    sampled = control_period is not None
+    if sampled:
+        positive(control_period, "control period (s)")
+        updates = duration / control_period  # type: ignore[operator]
+        if updates > MAX_CONTROL_UPDATES:
+            raise ResourceLimitError(
+                f"duration {duration:g} s / control period {control_period:g} s = "
+                f"{updates:.3g} controller updates, more than the limit of "
+                f"{MAX_CONTROL_UPDATES}: lengthen the control period or shorten the run"
+            )
+    n_out = output_samples(duration, opts)  # refuse an oversized run before any work
+    rhs_budget = opts.max_rhs_evaluations or int(RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration)
+    grid = np.arange(n_out) * opts.output_dt
+    grid[-1] = min(grid[-1], duration)  # no sample past the end by round-off
+    stop = plant.stop
+    events = stop is not None and opts.stop_events
+    # A controller that cancels the stop exactly (computed torque with impact
+    # compensation) leaves no switch in the closed loop: the stop's crossings
+    # are then only located, without stopping and restarting the integration.
+    cancels = getattr(controller, "cancels", None)
+    passive = events and not sampled and cancels is not None and bool(cancels(stop))
+    return RunPlan(q0, v0, use_err, sampled, n_out, grid, rhs_budget, events, passive)
+
+
 def simulate(
     plant: Leg,
     controller: Controller | None,
@@ -370,46 +447,17 @@ def simulate(
         ((501, 2), 1)
     """
     opts = options or IntegratorOptions()
-    positive(duration, "simulation duration (s)")
-    nv = plant.nv
-    use_err = opts.error_coordinates and reference is not None
-    if reference is not None and reference.nv != nv:
-        raise InvalidParameterError(
-            f"reference has {reference.nv} coordinates, leg {plant.name!r} has {nv}"
-        )
-    if q0 is None or v0 is None:
-        qr, vr, _ = reference.evaluate(0.0) if reference is not None else (np.zeros(nv),) * 3
-        q0 = qr if q0 is None else q0
-        v0 = vr if v0 is None else v0
-    q0 = plant.check_configuration(q0).copy()
-    v0 = plant.check_velocity(v0, "initial velocity v0").copy()
-    for what, x in (("q0", q0), ("v0", v0)):
-        if not np.all(np.isfinite(x)):
-            raise InvalidParameterError(f"initial state {what} is not finite: {x}")
-
-    sampled = control_period is not None
-    if sampled:
-        positive(control_period, "control period (s)")
-        updates = duration / control_period  # type: ignore[operator]
-        if updates > MAX_CONTROL_UPDATES:
-            raise ResourceLimitError(
-                f"duration {duration:g} s / control period {control_period:g} s = "
-                f"{updates:.3g} controller updates, more than the limit of "
-                f"{MAX_CONTROL_UPDATES}: lengthen the control period or shorten the run"
-            )
-    n_out = output_samples(duration, opts)  # refuse an oversized run before any work
-    rhs_budget = opts.max_rhs_evaluations or int(RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration)
+    plan = plan_run(plant, controller, duration, reference, q0, v0, opts, control_period)
+    nv, use_err, sampled = plant.nv, plan.error_coordinates, plan.sampled
+    q0, v0, n_out, rhs_budget = plan.q0, plan.v0, plan.samples, plan.rhs_budget
     loop = ClosedLoop(plant, controller, reference if use_err else None, sampled)
     rhs, to_state = loop.rhs, loop.to_state
     y = loop.from_state(0.0, q0, v0)
 
     stop = plant.stop
-    event = _stop_event(stop, reference if use_err else None, nv) if stop else None
-    if not opts.stop_events:
-        event = None
+    event = _stop_event(stop, reference if use_err else None, nv) if plan.events else None
 
-    grid = np.arange(n_out) * opts.output_dt
-    grid[-1] = min(grid[-1], duration)  # no sample past the end by round-off
+    grid = plan.grid
     ys = np.empty((n_out, 2 * nv))
     filled = 0
     t = 0.0
@@ -423,15 +471,7 @@ def simulate(
     stats = IntegrationStats()
     start_wall = time.perf_counter()
     n_control = 0
-    # A controller that cancels the stop exactly (computed torque with impact
-    # compensation) leaves no switch in the closed loop: the stop's crossings
-    # are then only located, without stopping and restarting the integration.
-    cancels = getattr(controller, "cancels", None)
-    passive: list[tuple[float, float]] | None = (
-        []
-        if (event is not None and not sampled and cancels is not None and cancels(stop))
-        else None
-    )
+    passive: list[tuple[float, float]] | None = [] if plan.passive_events else None
 
     if sampled:
         loop.sample_controller(0.0, y)
