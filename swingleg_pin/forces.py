@@ -457,18 +457,33 @@ class KneeStopBatch(LayerBatch):
         self.exact = np.array([la._exact for la in layers], dtype=bool)
         self.cutoff = np.array([la._cutoff for la in layers], dtype=float)
         self.any_exact = bool(self.exact.any())
+        # one knee coordinate for every member (the usual case): a column, not a gather
+        self.column = int(self.index[0]) if np.all(self.index == self.index[0]) else None
 
     def penetration(
         self, members: np.ndarray, q: np.ndarray, v: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(delta, delta_dot)`` of each row (rad, rad/s), (m,)."""
+        s = self.direction[members]
+        if self.column is not None:
+            i = self.column
+            return s * (q[:, i] - self.position[members]), s * v[:, i]
         rows = np.arange(members.size)
-        i, s = self.index[members], self.direction[members]
+        i = self.index[members]
         return s * (q[rows, i] - self.position[members]), s * v[rows, i]
 
-    def force(self, members: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """``F >= 0`` of each row (N m), as :meth:`KneeStop.stop_torque` computes it."""
-        delta, delta_dot = self.penetration(members, q, v)
+    def force(
+        self,
+        members: np.ndarray,
+        q: np.ndarray,
+        v: np.ndarray,
+        penetration: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """``F >= 0`` of each row (N m), as :meth:`KneeStop.stop_torque` computes it.
+
+        ``penetration`` is :meth:`penetration` of the same rows, if already known.
+        """
+        delta, delta_dot = penetration or self.penetration(members, q, v)
         lin = self.k[members] * delta + self.c[members] * delta_dot
         with np.errstate(over="ignore", invalid="ignore"):
             smooth = (
@@ -485,9 +500,11 @@ class KneeStopBatch(LayerBatch):
     def add_torque(
         self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
     ) -> None:
-        rows = np.arange(members.size)
-        i = self.index[members]
-        out[rows, i] -= self.direction[members] * self.force(members, q, v)
+        torque = self.direction[members] * self.force(members, q, v)
+        if self.column is not None:
+            out[:, self.column] -= torque
+        else:
+            out[np.arange(members.size), self.index[members]] -= torque
 
 
 @dataclass(frozen=True)

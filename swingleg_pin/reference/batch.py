@@ -25,19 +25,28 @@ class ReferenceBatch:
         references: ``references[j]`` is member ``j``'s reference, or ``None``
             (zero desired motion).
         nv: number of coordinates of every member.
+        coordinate: if given, only coordinate ``coordinate[j]`` of member ``j``
+            (values are then (m, 1)): what the knee stop's switching function needs.
     """
 
-    def __init__(self, references: Sequence[JointReference | None], nv: int) -> None:
+    def __init__(
+        self,
+        references: Sequence[JointReference | None],
+        nv: int,
+        coordinate: np.ndarray | None = None,
+    ) -> None:
         n = len(references)
-        self.nv = nv
         self.references = list(references)
+        self.coordinate = None if coordinate is None else np.asarray(coordinate, dtype=np.intp)
+        self.nv = nv if coordinate is None else 1
         fourier = [
             j
             for j, ref in enumerate(references)
             if ref is not None and isinstance(ref.series, FourierSeries)
         ]
+        is_fourier = set(fourier)
         self.other = np.array(
-            [j for j, ref in enumerate(references) if ref is not None and j not in set(fourier)],
+            [j for j, ref in enumerate(references) if ref is not None and j not in is_fourier],
             dtype=np.intp,
         )
         self.kind = np.zeros(n, dtype=np.int8)  # 0 none, 1 Fourier, 2 other
@@ -49,55 +58,78 @@ class ReferenceBatch:
             (references[j].series.harmonics for j in fourier),  # type: ignore[union-attr]
             default=0,
         )
+        width = self.nv
         # coefficients of [cos 1..H, sin 1..H] for position, velocity, acceleration rows
-        self.coef = np.zeros((n, 3 * nv, 2 * harmonics))
-        self.mean = np.zeros((n, 3 * nv))
+        self.coef = np.zeros((n, 3 * width, 2 * harmonics))
+        self.mean = np.zeros((n, 3 * width))
         self.kw = np.zeros((n, harmonics))
-        self.drift = np.zeros((n, nv))
-        for j in fourier:
-            ref = references[j]
-            assert ref is not None
+        self.drift = np.zeros((n, width))
+        for j, ref in enumerate(references):
+            if ref is None:
+                continue
+            pick = slice(None) if self.coordinate is None else [int(self.coordinate[j])]
+            self.drift[j] = ref._drift[pick]
             series = ref.series
-            assert isinstance(series, FourierSeries)
+            if not isinstance(series, FourierSeries):
+                continue
             h = series.harmonics
-            for block, (c, s) in enumerate(
-                ((series.cos, series.sin), (series._vel_cos, series._vel_sin))
-                + ((series._acc_cos, series._acc_sin),)
-            ):
-                rows = slice(block * nv, (block + 1) * nv)
-                self.coef[j, rows, :h] = c
-                self.coef[j, rows, harmonics : harmonics + h] = s
-            self.mean[j, :nv] = series.mean
+            blocks = (
+                (series.cos, series.sin),
+                (series._vel_cos, series._vel_sin),
+                (series._acc_cos, series._acc_sin),
+            )
+            for b, (c, s) in enumerate(blocks):
+                rows = slice(b * width, (b + 1) * width)
+                self.coef[j, rows, :h] = c[pick]
+                self.coef[j, rows, harmonics : harmonics + h] = s[pick]
+            self.mean[j, :width] = series.mean[pick]
             self.kw[j, :h] = series._kw
-        for j in range(n):
-            if references[j] is not None:
-                self.drift[j] = references[j]._drift  # type: ignore[union-attr]
+        self._gathered: tuple[np.ndarray, ...] | None = None
 
     def evaluate(
         self, members: np.ndarray, t: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(q_d, v_d, a_d)`` of members ``members`` at times ``t`` (s), each (m, nv)."""
-        nv = self.nv
+        """``(q_d, v_d, a_d)`` of members ``members`` at times ``t`` (s), each (m, nv).
+
+        The coefficients of the latest ``members`` array (the same object) are
+        kept: the stages of one step gather them once.
+        """
+        width = self.nv
         if self.all_fourier:
             out = self._fourier(members, t)
         else:
-            out = np.zeros((members.size, 3 * nv))
+            out = np.zeros((members.size, 3 * width))
             kind = self.kind[members]
             rows = np.flatnonzero(kind == 1)
             if rows.size:
                 out[rows] = self._fourier(members[rows], t[rows])
             for r in np.flatnonzero(kind == 2).tolist():
-                ref = self.references[int(members[r])]
+                j = int(members[r])
+                ref = self.references[j]
                 assert ref is not None
-                q, v, a = ref.evaluate(float(t[r]))
-                out[r, :nv], out[r, nv : 2 * nv], out[r, 2 * nv :] = q, v, a
-                out[r, :nv] -= ref._drift * t[r]  # added back below with the others
-                out[r, nv : 2 * nv] -= ref._drift
+                values = ref.evaluate(float(t[r]))
+                if self.coordinate is not None:
+                    i = int(self.coordinate[j])
+                    values = tuple(x[i : i + 1] for x in values)  # type: ignore[assignment]
+                for b, x in enumerate(values):
+                    out[r, b * width : (b + 1) * width] = x
+                # the drift is added back below, with the others'
+                out[r, :width] -= self.drift[j] * t[r]
+                out[r, width : 2 * width] -= self.drift[j]
         drift = self.drift[members]
-        return out[:, :nv] + drift * t[:, None], out[:, nv : 2 * nv] + drift, out[:, 2 * nv :]
+        return (
+            out[:, :width] + drift * t[:, None],
+            out[:, width : 2 * width] + drift,
+            out[:, 2 * width :],
+        )
 
     def _fourier(self, members: np.ndarray, t: np.ndarray) -> np.ndarray:
-        phase = self.kw[members] * t[:, None]
+        cached = self._gathered
+        if cached is None or cached[0] is not members:
+            cached = (members, self.coef[members], self.kw[members], self.mean[members])
+            self._gathered = cached
+        _, coef, kw, mean = cached
+        phase = kw * t[:, None]
         basis = np.concatenate((np.cos(phase), np.sin(phase)), axis=1)
         # one small matrix-vector product per member (independent of the others)
-        return np.matmul(self.coef[members], basis[:, :, None])[:, :, 0] + self.mean[members]
+        return np.matmul(coef, basis[:, :, None])[:, :, 0] + mean

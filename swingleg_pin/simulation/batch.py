@@ -48,6 +48,7 @@ from swingleg_pin.forces import KneeStopBatch, LayerStack
 from swingleg_pin.leg import Leg
 from swingleg_pin.pools import ModelPools
 from swingleg_pin.reference.batch import ReferenceBatch
+from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.simulation.integrator import (
     _A,
@@ -60,15 +61,12 @@ from swingleg_pin.simulation.integrator import (
     _ORDER_EXP,
     _P,
     _SAFETY,
-    _find_event,
-    _record_crossings,
 )
 from swingleg_pin.simulation.simulate import (
     Controller,
     IntegratorOptions,
     RunPlan,
     SimulationResult,
-    _stop_event,
     plan_run,
 )
 
@@ -176,6 +174,15 @@ def simulate_batch(
     if not members:
         raise InvalidParameterError("simulate_batch needs at least one member")
     return _Lockstep(list(members), options or IntegratorOptions(), threads, progress).run()
+
+
+def _reference_key(ref: JointReference) -> tuple:
+    """A key equal for references that sample alike (Fourier: by coefficients)."""
+    series = ref.series
+    if not isinstance(series, FourierSeries):
+        return ("id", id(ref))
+    parts = (series.mean, series.cos, series.sin, ref._drift)
+    return ("fourier", series.period, *(np.ascontiguousarray(x).tobytes() for x in parts))
 
 
 def _cancels_stop(member: BatchMember) -> bool:
@@ -306,9 +313,10 @@ class _Lockstep:
         self.stop_local = np.full(n_members, -1, dtype=np.intp)
         self.stop_local[has_stop] = np.arange(int(has_stop.sum()))
         self.stops = KneeStopBatch([s for s in stops if s is not None]) if has_stop.any() else None
+        knee = np.array([0 if st is None else st.index for st in stops], dtype=np.intp)
+        self.knee_refs = ReferenceBatch(self.err_refs.references, nv, coordinate=knee)
         self.has_event = np.array([p.events for p in plans])
         self.passive = np.array([p.passive_events for p in plans])
-        self._scalar_events: dict[int, Callable] = {}
         # options, per member
         self.rtol = np.array([o.rtol for o in self.opts])
         self.atol = np.array([o.atol for o in self.opts])
@@ -446,25 +454,24 @@ class _Lockstep:
         return np.concatenate((Y[:, nv:], a), axis=1)
 
     def _switching(self, rows: np.ndarray, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        """The stop's switching function ``g`` of the rows (all with a stop), (m,)."""
+        """The stop's switching function ``g`` of the rows (all with a stop), (m,).
+
+        As :meth:`~swingleg_pin.forces.KneeStop.switching_function`, on the knee
+        coordinate alone (its desired motion added back in error coordinates).
+        """
         assert self.stops is not None
-        nv = self.nv
-        q, v = Y[:, :nv], Y[:, nv:]
-        if self.err_refs.any:
-            qd, vd, _ = self.err_refs.evaluate(rows, t)
-            q, v = qd + q, vd + v
-        local = self.stop_local[rows]
-        delta, delta_dot = self.stops.penetration(local, q, v)
-        k, c = self.stops.k[local], self.stops.c[local]
+        stops, local = self.stops, self.stop_local[rows]
+        i = stops.index[local]
+        r = np.arange(rows.size)
+        qi, vi = Y[r, i], Y[r, self.nv + i]
+        if self.knee_refs.any:
+            qk, vk, _ = self.knee_refs.evaluate(rows, t)
+            qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
+        s = stops.direction[local]
+        delta, delta_dot = s * (qi - stops.position[local]), s * vi
+        k, c = stops.k[local], stops.c[local]
         g = np.minimum(k * delta, k * delta + c * delta_dot)
         return np.where(k == 0.0, delta, g)
-
-    def _scalar_event(self, j: int) -> Callable:
-        if j not in self._scalar_events:
-            m = self.members[j]
-            ref = m.reference if self.plans[j].error_coordinates else None
-            self._scalar_events[j] = _stop_event(m.plant.stop, ref, self.nv)  # type: ignore[arg-type]
-        return self._scalar_events[j]
 
     # ----------------------------------------------------------- failures
     def _fail(self, j: int, exc: Exception) -> None:
@@ -731,15 +738,20 @@ class _Lockstep:
         special = np.zeros(rows.size, dtype=bool)  # handled member by member below
         ev = np.flatnonzero(self.has_event[rows])
         if ev.size:
-            g_end[ev], crossed = self._scan_events(rows[ev], t[ev], y[ev], h[ev], Q[ev])
-            special[ev[crossed]] = True
-        for r in np.flatnonzero(special).tolist():
-            j = int(rows[r])
-            plain = self._step_with_crossing(j, t[r], y[r], h[r], Q[r], t_new[r], y_new[r], K[6][r])
-            if plain is None:
-                continue
-            g_end[r] = plain
-            special[r] = False
+            g_end[ev], owner, x_root, rising = self._locate_events(
+                rows[ev], t[ev], y[ev], h[ev], Q[ev]
+            )
+            owner = ev[owner]  # crossings' rows in this pass's arrays
+            for r in np.unique(owner).tolist():
+                j = int(rows[r])
+                mine = owner == r
+                if self.passive[j]:  # located only: the closed loop does not switch there
+                    for x, up in zip(x_root[mine].tolist(), rising[mine].tolist(), strict=True):
+                        self.crossings[j].append((float(t[r] + x * h[r]), 1.0 if up else -1.0))
+                    continue
+                special[r] = True
+                hit = float(t[r] + x_root[mine][0] * h[r])
+                self._step_to_event(j, t[r], y[r], h[r], Q[r], t_new[r], y_new[r], hit)
         normal = np.flatnonzero(~special)
         if not normal.size:
             return
@@ -764,13 +776,20 @@ class _Lockstep:
         for r in np.flatnonzero(~big & (t_new >= self.t_end[rows])).tolist():
             self._segment_end(int(rows[r]))
 
-    def _scan_events(
+    def _locate_events(
         self, rows: np.ndarray, t: np.ndarray, y: np.ndarray, h: np.ndarray, Q: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``(g at the step's end, crossed)`` per row: ``g`` sampled on each interpolant.
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The stop's switching function on the rows' steps: its crossings, located.
 
-        ``crossed`` marks rows whose samples show a crossing that matters (out of
-        the current side; any, for located-only crossings).
+        ``g`` is sampled on each row's interpolant at least ``event_spacing``
+        apart (as :func:`~swingleg_pin.simulation.integrator.integrate` does); a
+        sign change that matters (out of the current side; either way for
+        crossings only located) is then bracketed and solved on the interpolant.
+
+        Returns:
+            ``(g_end, owner, x, rising)``: ``g`` at each row's step end, and per
+            crossing its row, step fraction and direction (only the first
+            crossing of a row whose events restart the integration).
         """
         m = np.maximum(1, np.ceil(h / self.spacing[rows] - 1e-9)).astype(np.intp)
         rep = np.repeat(np.arange(rows.size), m)
@@ -778,19 +797,89 @@ class _Lockstep:
         k = np.arange(rep.size) - first[rep] + 1
         x = k / m[rep]
         g = self._switching(rows[rep], t[rep] + x * h[rep], _interpolate(y[rep], h[rep], Q[rep], x))
-        prev = np.empty_like(g)
-        prev[1:] = g[:-1]
-        prev[first] = self.g_old[rows]
-        down = self.engaged[rows][rep]
+        g_prev = np.empty_like(g)
+        g_prev[1:] = g[:-1]
+        g_prev[first] = self.g_old[rows]
+        x_prev = np.where(k == 1, 0.0, (k - 1) / m[rep])
         passive = self.passive[rows][rep]
-        up_cross = (prev <= 0.0) & (g > 0.0)
-        down_cross = np.where(passive, (prev > 0.0) & (g <= 0.0), (prev >= 0.0) & (g < 0.0))
-        hit = np.where(passive, up_cross | down_cross, np.where(down, down_cross, up_cross))
-        crossed = np.zeros(rows.size, dtype=bool)
-        crossed[rep[hit]] = True
-        return g[first + m - 1], crossed
+        rising = (g_prev <= 0.0) & (g > 0.0)
+        falling = np.where(passive, (g_prev > 0.0) & (g <= 0.0), (g_prev >= 0.0) & (g < 0.0))
+        wanted = np.where(self.engaged[rows][rep], falling, rising)
+        hit = np.where(passive, rising | falling, wanted)
+        g_end = g[first + m - 1]
+        idx = np.flatnonzero(hit)
+        if not idx.size:
+            return g_end, idx, np.zeros(0), np.zeros(0, dtype=bool)
+        # a row whose events restart the integration stops at its first crossing
+        keep = passive[idx] | np.concatenate(([True], rep[idx][1:] != rep[idx][:-1]))
+        idx = idx[keep]
+        owner = rep[idx]
+        roots = self._roots(
+            rows[owner], t[owner], y[owner], h[owner], Q[owner], x_prev[idx], x[idx]
+        )
+        return g_end, owner, roots, rising[idx]
 
-    def _step_with_crossing(
+    def _roots(
+        self,
+        members: np.ndarray,
+        t: np.ndarray,
+        y: np.ndarray,
+        h: np.ndarray,
+        Q: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+    ) -> np.ndarray:
+        """Step fractions of ``g = 0`` in brackets ``[lo, hi]`` of interpolants, vectorized.
+
+        Illinois-modified false position with a bisection whenever a bracket did
+        not halve in two iterations, to ``min(1e-13 s / h, 1e-3)`` (as the
+        scalar ``brentq``); each bracket iterates on its own. A bracket whose
+        start, re-evaluated on this step, is already past the surface gives
+        ``lo`` (the crossing is at the start).
+        """
+
+        def g_at(x: np.ndarray, sel: np.ndarray) -> np.ndarray:
+            yx = _interpolate(y[sel], h[sel], Q[sel], x)
+            return self._switching(members[sel], t[sel] + x * h[sel], yx)
+
+        every = np.arange(lo.size)
+        a, b = lo.copy(), hi.copy()
+        fa, fb = g_at(a, every), g_at(b, every)
+        root = a.copy()
+        open_ = ~((fa == 0.0) | ((fa > 0.0) == (fb > 0.0)))
+        xtol = np.minimum(1e-13 / h, 1e-3)
+        width = b - a
+        stale = np.zeros(lo.size, dtype=np.int8)  # iterations since the bracket last halved
+        side = np.zeros(lo.size, dtype=np.int8)  # which end moved last (+1 b, -1 a)
+        for _ in range(200):
+            sel = np.flatnonzero(open_ & (b - a > xtol))
+            if not sel.size:
+                break
+            sa, sb, sfa, sfb = a[sel], b[sel], fa[sel], fb[sel]
+            x = sb - sfb * (sb - sa) / (sfb - sfa)
+            bisect = (stale[sel] >= 2) | ~((x > sa) & (x < sb))
+            x = np.where(bisect, 0.5 * (sa + sb), x)
+            fx = g_at(x, sel)
+            done = fx == 0.0
+            same_as_a = (fx > 0.0) == (sfa > 0.0)
+            # x replaces the end whose sign it shares; Illinois: halve the other
+            # end's value when the same end moves twice in a row
+            new_a = np.where(same_as_a, x, sa)
+            new_b = np.where(same_as_a, sb, x)
+            new_fa = np.where(same_as_a, fx, np.where(side[sel] == 1, 0.5 * sfa, sfa))
+            new_fb = np.where(same_as_a, np.where(side[sel] == -1, 0.5 * sfb, sfb), fx)
+            a[sel], b[sel], fa[sel], fb[sel] = new_a, new_b, new_fa, new_fb
+            side[sel] = np.where(same_as_a, -1, 1)
+            halved = (new_b - new_a) <= 0.5 * width[sel]
+            width[sel] = np.where(halved, new_b - new_a, width[sel])
+            stale[sel] = np.where(halved | bisect, 0, stale[sel] + 1)
+            root[sel[done]] = x[done]
+            open_[sel[done]] = False
+        rest = np.flatnonzero(open_)
+        root[rest] = b[rest]  # the side past the surface
+        return root
+
+    def _step_to_event(
         self,
         j: int,
         t: float,
@@ -799,46 +888,34 @@ class _Lockstep:
         Q: np.ndarray,
         t_new: float,
         y_new: np.ndarray,
-        k_end: np.ndarray,
-    ) -> float | None:
-        """An accepted step of member ``j`` whose samples show a crossing (as ``integrate``).
+        hit: float,
+    ) -> None:
+        """Member ``j``'s accepted step crosses the switching surface at ``hit`` (s).
 
-        Returns ``g`` at the step's end if the step is to be taken as a plain
-        one (no event in it after all, or crossings only located); ``None`` when
-        handled here (landing retry or event).
+        As ``integrate``: the event is at the step's start; or the step is redone,
+        error-controlled, to end on it (up to 12 times); or the step is taken
+        and the run restarts at the event.
         """
-        event = self._scalar_event(j)
-        spacing = float(self.spacing[j])
-        g_old = float(self.g_old[j])
-        if self.passive[j]:
-            return _record_crossings(event, spacing, t, y, h, Q, g_old, self.crossings[j])
-        direction = -1.0 if self.engaged[j] else 1.0
-        hit, g_end = _find_event(event, direction, spacing, t, y, h, Q, g_old)
-        if hit is None:
-            return g_end
         if hit - t <= 1e-12 * max(1.0, abs(t)):  # the surface is crossed where the step starts
             self._event(j, t, y.copy(), float(self.last[j]))
-            return None
+            return
         tolerance = 1e-12 + 1e-9 * h
         if t_new - hit > tolerance and self.landings[j] < _MAX_LANDINGS:
             if self.landings[j] == 0:
                 self.h_free[j] = h
             self.landings[j] += 1
-            self.h[j] = hit - t  # redo the step, error-controlled, to end on the event
-            return None
+            self.h[j] = hit - t  # redo the step to end on the event
+            return
         self.accepted[j] += 1
-        one = np.array([j])
+        one, t1, h1 = np.array([j]), np.array([t]), np.array([h])
         if t_new - hit > tolerance:  # landing did not converge: interpolate
-            y_hit = _interpolate(y[None], np.array([h]), Q[None], np.array([(hit - t) / h]))
-            self._fill(one, np.array([t]), y[None], np.array([h]), Q[None], np.array([hit]), y_hit)
+            y_hit = _interpolate(y[None], h1, Q[None], np.array([(hit - t) / h]))
+            self._fill(one, t1, y[None], h1, Q[None], np.array([hit]), y_hit)
             self._event(j, hit, y_hit[0], float(self.h_free[j]))
-            return None
-        self._fill(
-            one, np.array([t]), y[None], np.array([h]), Q[None], np.array([hit]), y_new[None]
-        )
+            return
+        self._fill(one, t1, y[None], h1, Q[None], np.array([hit]), y_new[None])
         last = float(self.h_free[j]) if self.landings[j] else h
         self._event(j, float(t_new), y_new.copy(), last)
-        return None
 
     # ------------------------------------------------------------ results
     def _assemble(self, wall: float) -> BatchResult:
@@ -868,41 +945,54 @@ class _Lockstep:
         return BatchResult(outcomes, stats)  # type: ignore[arg-type]
 
     def _outputs(self, done: np.ndarray, outcomes: list, wall: float) -> None:
+        """Finished members' results: the outputs on their grids, computed together."""
         nv = self.nv
         counts = self.n_out[done]
+        total = int(counts.sum())
+        bounds = np.concatenate(([0], np.cumsum(counts)))
         rows = np.repeat(done, counts)
-        where = np.concatenate(
-            [np.arange(self.offset[j], self.offset[j] + self.n_out[j]) for j in done.tolist()]
-        )
+        where = np.repeat(self.offset[done] - bounds[:-1], counts) + np.arange(total)
         t = self.grid[where]
         ys = self.ys[where]
         # the references sampled member by member (one small matrix product each)
-        qd, vd, ad = (np.full((rows.size, nv), np.nan) for _ in range(3))
-        ct_desired = [np.empty((rows.size, nv)) for _ in range(3)]
-        bounds = np.concatenate(([0], np.cumsum(counts)))
+        qd, vd, ad = (np.full((total, nv), np.nan) for _ in range(3))
+        own: list[tuple[int, int, JointReference]] = []  # controllers' own references
+        sampled: dict[tuple, tuple[int, int]] = {}  # equal references on equal grids: once
         for i, j in enumerate(done.tolist()):
             a, b = bounds[i], bounds[i + 1]
             ref = self.members[j].reference
             if ref is not None:
-                qd[a:b], vd[a:b], ad[a:b] = ref.sample(t[a:b])
-            if self.mode[j] == _COMPUTED_TORQUE:  # what simulate's outputs give it
-                if ref is not None:
-                    sampled = (qd[a:b], vd[a:b], ad[a:b])
+                key = (_reference_key(ref), b - a, float(self.dt[j]), float(t[b - 1]))
+                if key in sampled:
+                    c, d = sampled[key]
+                    qd[a:b], vd[a:b], ad[a:b] = qd[c:d], vd[c:d], ad[c:d]
                 else:
-                    ctl = self.members[j].controller
-                    sampled = ctl.reference.sample(t[a:b])  # type: ignore[union-attr]
-                for x, y in zip(ct_desired, sampled, strict=True):
-                    x[a:b] = y
-        use_err = np.array([p.error_coordinates for p in self.plans])[rows]
-        q = ys[:, :nv] + np.where(use_err[:, None], qd, 0.0)
-        v = ys[:, nv:] + np.where(use_err[:, None], vd, 0.0)
-        tau = np.zeros((rows.size, nv))
-        mode = self.mode[rows]
-        sel = np.flatnonzero(mode == _COMPUTED_TORQUE)
-        if sel.size:
-            assert self.ct is not None
-            desired = tuple(x[sel] for x in ct_desired)
-            tau[sel] = self.ct.torque(self.ct_local[rows[sel]], q[sel], v[sel], desired, False)  # type: ignore[arg-type]
+                    qd[a:b], vd[a:b], ad[a:b] = ref.sample(t[a:b])
+                    sampled[key] = (a, b)
+            elif self.mode[j] == _COMPUTED_TORQUE:
+                own.append((a, b, self.members[j].controller.reference))  # type: ignore[union-attr]
+        use_err = np.array([p.error_coordinates for p in self.plans])[done]
+        if use_err.all():
+            q, v = ys[:, :nv] + qd, ys[:, nv:] + vd
+        else:
+            err = np.repeat(use_err, counts)[:, None]
+            q = ys[:, :nv] + np.where(err, qd, 0.0)
+            v = ys[:, nv:] + np.where(err, vd, 0.0)
+        tau = np.zeros((total, nv))
+        mode = np.repeat(self.mode[done], counts)
+        if self.ct is not None:
+            desired = (qd, vd, ad)
+            if own:  # what simulate's outputs give a controller without a run reference
+                desired = tuple(x.copy() for x in desired)  # type: ignore[assignment]
+                for a, b, ref in own:
+                    for x, y in zip(desired, ref.sample(t[a:b]), strict=True):
+                        x[a:b] = y
+            if self.uniform == _COMPUTED_TORQUE:
+                tau = self.ct.torque(self.ct_local[rows], q, v, desired, False)
+            else:
+                sel = np.flatnonzero(mode == _COMPUTED_TORQUE)
+                part = tuple(x[sel] for x in desired)
+                tau[sel] = self.ct.torque(self.ct_local[rows[sel]], q[sel], v[sel], part, False)  # type: ignore[arg-type]
         for i, j in enumerate(done.tolist()):
             a, b = bounds[i], bounds[i + 1]
             if self.mode[j] == _HELD and self.samples[j]:
@@ -914,22 +1004,24 @@ class _Lockstep:
                 ctl = self.members[j].controller
                 ref = self.members[j].reference
                 for n in range(a, b):
-                    desired = (qd[n], vd[n], ad[n]) if ref is not None else None
-                    tau[n] = ctl(float(t[n]), q[n], v[n], desired)  # type: ignore[misc]
-        tau_layers = np.zeros((rows.size, nv))
+                    d = (qd[n], vd[n], ad[n]) if ref is not None else None
+                    tau[n] = ctl(float(t[n]), q[n], v[n], d)  # type: ignore[misc]
+        tau_layers = np.zeros((total, nv))
         self.plant_layers.add_torque(rows, q, v, tau_layers)
-        pen = np.full(rows.size, np.nan)
-        engaged = np.zeros(rows.size, dtype=bool)
-        stop_torque = np.zeros(rows.size)
+        pen = np.full(total, np.nan)
+        engaged = np.zeros(total, dtype=bool)
+        stop_torque = np.zeros(total)
         if self.stops is not None:
             sel = np.flatnonzero(self.stop_local[rows] >= 0)
-            local = self.stop_local[rows[sel]]
-            delta, delta_dot = self.stops.penetration(local, q[sel], v[sel])
+            everyone = sel.size == total
+            local = self.stop_local[rows if everyone else rows[sel]]
+            qs, vs = (q, v) if everyone else (q[sel], v[sel])
+            delta, delta_dot = self.stops.penetration(local, qs, vs)
             pen[sel] = delta
             engaged[sel] = (delta > 0.0) & (
                 self.stops.k[local] * delta + self.stops.c[local] * delta_dot > 0.0
             )
-            stop_torque[sel] = self.stops.force(local, q[sel], v[sel])
+            stop_torque[sel] = self.stops.force(local, qs, vs, (delta, delta_dot))
         share = wall / self.N
         for i, j in enumerate(done.tolist()):
             a, b = bounds[i], bounds[i + 1]
