@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -41,7 +42,12 @@ from swingleg_pin.control.consensus import (
 )
 from swingleg_pin.control.graphs import make_graph
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
-from swingleg_pin.errors import InvalidParameterError, ResourceLimitError, SimulationError
+from swingleg_pin.errors import (
+    InvalidParameterError,
+    ResourceLimitError,
+    SimulationError,
+    SwingLegError,
+)
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -55,7 +61,13 @@ from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
 from swingleg_pin.results import ConsensusSummary, Summary
-from swingleg_pin.simulation.simulate import IntegratorOptions, output_samples, simulate
+from swingleg_pin.simulation.batch import BatchMember, simulate_batch
+from swingleg_pin.simulation.simulate import (
+    IntegratorOptions,
+    SimulationResult,
+    output_samples,
+    simulate,
+)
 from swingleg_pin.validation import in_range, positive
 
 Scenario = Literal["step", "sine", "gait"]
@@ -252,15 +264,56 @@ def _step_metrics(t, x, delta, x0) -> Summary:
     return out
 
 
-def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> ConsensusRun:
-    """Run one consensus experiment (keywords are :class:`ConsensusSetup` fields)."""
-    setup = setup or ConsensusSetup(**kwargs)  # type: ignore[arg-type]
+@dataclass
+class ConsensusPlan:
+    """A consensus run set up and ready to simulate (:func:`plan_consensus`).
+
+    Attributes:
+        setup, leg, agents: the run's setup, leg and agent coordinates.
+        F: the grounded graph matrix; q_ref: the linearization's default point.
+        target: the target ``(delta, gamma)`` of the agents at a time.
+        duration (s), q0, v0: the run's length and initial state.
+        options: integrator settings; controller: the nonlinear modes' controller
+            (None in linear mode, which is solved, not simulated).
+        started: ``time.perf_counter()`` when planning began.
+    """
+
+    setup: ConsensusSetup
+    leg: Leg
+    agents: AgentMap
+    F: np.ndarray
+    q_ref: np.ndarray
+    target: Any
+    duration: float
+    q0: np.ndarray
+    v0: np.ndarray
+    options: IntegratorOptions
+    controller: ConsensusController | None
+    started: float
+
+    def member(self) -> BatchMember:
+        """The run as a member of :func:`~swingleg_pin.simulation.simulate_batch` (nonlinear
+        modes only): the controller sampled every control period."""
+        if self.controller is None:
+            raise InvalidParameterError("a linear-mode consensus run is solved, not simulated")
+        return BatchMember(
+            self.leg,
+            self.controller,
+            self.duration,
+            q0=self.q0,
+            v0=self.v0,
+            control_period=self.setup.control_period,
+            options=self.options,
+        )
+
+
+def plan_consensus(setup: ConsensusSetup) -> ConsensusPlan:
+    """Load, check and build everything a consensus run needs, short of simulating it."""
     start = time.perf_counter()
     leg = _load(setup)
     agents = AgentMap.absolute(leg) if setup.agents == "absolute" else AgentMap.joint(leg)
     graph = make_graph(setup.graph, agents.names)
     F = graph.grounded(setup.beta)
-    n = leg.nv
     q_ref = _default_point(setup, leg)
     x_ref = agents.positions(q_ref)
     target, duration = _targets(setup, leg, agents, x_ref)
@@ -280,9 +333,94 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
             f"updates, more than the limit of {MAX_CONTROL_UPDATES} (--duration, --control-period)"
         )
     output_samples(duration, options)
+    controller = None
+    if setup.mode != "linear":
+        controller = ConsensusController(
+            leg,
+            F,
+            setup.alpha,
+            target,
+            setup.mode,
+            agents,
+            q_ref=q_ref,
+            torque_limit=setup.torque_limit,
+        )
+    return ConsensusPlan(
+        setup, leg, agents, F, q_ref, target, duration, q0, v0, options, controller, start
+    )
+
+
+def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> ConsensusRun:
+    """Run one consensus experiment (keywords are :class:`ConsensusSetup` fields)."""
+    setup = setup or ConsensusSetup(**kwargs)  # type: ignore[arg-type]
+    plan = plan_consensus(setup)
+    if plan.controller is None:
+        return finish_consensus(plan, None)
+    sim = simulate(
+        plan.leg,
+        plan.controller,
+        plan.duration,
+        q0=plan.q0,
+        v0=plan.v0,
+        options=plan.options,
+        control_period=setup.control_period,
+    )
+    return finish_consensus(plan, sim)
+
+
+def run_consensus_batch(
+    setups: Sequence[ConsensusSetup], threads: int = 1
+) -> list[ConsensusRun | SwingLegError]:
+    """Many consensus runs; the nonlinear ones simulated together (:func:`simulate_batch`).
+
+    Each entry is what :func:`run_consensus` returns for that setup, or the
+    error it raises. The per-step gains of the consensus controllers are
+    computed member by member at their control instants (Pinocchio's
+    ``computeABADerivatives`` has no batched version); the plant between them
+    is one batched ABA per stage. Linear-mode runs are solved one by one.
+    """
+    plans: list[ConsensusPlan | SwingLegError] = []
+    for setup in setups:
+        try:
+            plans.append(plan_consensus(setup))
+        except SwingLegError as exc:
+            plans.append(exc)
+    simulated = [p for p in plans if isinstance(p, ConsensusPlan) and p.controller is not None]
+    outcomes: dict[int, SimulationResult | SwingLegError] = {}
+    by_nv: dict[int, list[ConsensusPlan]] = {}
+    for p in simulated:
+        by_nv.setdefault(p.leg.nv, []).append(p)
+    for group in by_nv.values():  # one batch per leg structure
+        batch = simulate_batch([p.member() for p in group], threads=threads)
+        for p, outcome in zip(group, batch.outcomes, strict=True):
+            outcomes[id(p)] = outcome
+    out: list[ConsensusRun | SwingLegError] = []
+    for p in plans:
+        if isinstance(p, SwingLegError):
+            out.append(p)
+            continue
+        try:
+            if p.controller is None:
+                out.append(finish_consensus(p, None))
+                continue
+            sim = outcomes[id(p)]
+            out.append(sim if isinstance(sim, SwingLegError) else finish_consensus(p, sim))
+        except SwingLegError as exc:
+            out.append(exc)
+    return out
+
+
+def finish_consensus(plan: ConsensusPlan, sim: SimulationResult | None) -> ConsensusRun:
+    """The :class:`ConsensusRun` of a planned run: its simulation (None: linear mode, solved
+    here) in agent coordinates, with the summary."""
+    setup, leg, agents, F = plan.setup, plan.leg, plan.agents, plan.F
+    target, duration = plan.target, plan.duration
+    q0, v0, dt, q_ref = plan.q0, plan.v0, setup.control_period, plan.q_ref
+    n = leg.nv
+    start = plan.started
     activations: list[tuple[float, float]] = []
     stats: Summary = {}
-    if setup.mode == "linear":
+    if sim is None:
         y0 = np.concatenate((agents.positions(q0), agents.T @ v0))
         try:
             res = linear_response(leg, F, setup.alpha, target, y0, duration, dt, agents, q_ref)
@@ -298,25 +436,8 @@ def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> Cons
             [float(z.real), float(z.imag)] for z in np.linalg.eigvals(res.H)
         ]
     else:
-        ctl = ConsensusController(
-            leg,
-            F,
-            setup.alpha,
-            target,
-            setup.mode,
-            agents,
-            q_ref=q_ref,
-            torque_limit=setup.torque_limit,
-        )
-        sim = simulate(
-            leg,
-            ctl,
-            duration,
-            q0=q0,
-            v0=v0,
-            options=options,
-            control_period=dt,
-        )
+        ctl = plan.controller
+        assert ctl is not None
         t = sim.t
         x = sim.q @ agents.T.T + agents.c
         xdot = sim.v @ agents.T.T

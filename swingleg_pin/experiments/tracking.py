@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -32,7 +32,7 @@ from swingleg_pin.control.computed_torque import (
     perturbed_leg,
 )
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
-from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError
+from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -60,6 +60,7 @@ from swingleg_pin.reference.gait import (
 )
 from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
 from swingleg_pin.results import CoordinateMetrics, Summary, TrackingSummary
+from swingleg_pin.simulation.batch import BatchMember, simulate_batch
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     SimulationResult,
@@ -236,24 +237,43 @@ def _joint_ids(leg: Leg) -> list[int]:
     return [leg.model.getJointId(n) for n in leg.joints.names]
 
 
-def run_tracking(
-    setup: TrackingSetup | None = None,
-    progress: Callable[[float, float], None] | None = None,
-    **kwargs: object,
-) -> TrackingRun:
-    """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
+@dataclass
+class TrackingPlan:
+    """A tracking run set up and ready to simulate (:func:`plan_tracking`).
 
-    ``progress(t, duration)`` is called as the simulation advances.
-
-    Example:
-        >>> from swingleg_pin import run_tracking
-        >>> run = run_tracking(case="A", strides=0.5)
-        >>> run.summary["duration_s"], run.summary["reference"]["follow"]
-        (0.55, 'cycle')
-        >>> bool(run.summary["coordinates"]["knee"]["max_error"] < 1e-9)
-        True
+    Attributes:
+        setup: the setup it came from.
+        plant, reference, gait, controller: the run's pieces.
+        duration: simulated time (s); stride_s, strides: the cycle's (None for a trial).
+        speed, speed_source: the hip origin's forward speed (m/s) and its origin.
+        started: ``time.perf_counter()`` when planning began (for the total wall time).
     """
-    setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
+
+    setup: TrackingSetup
+    plant: Leg
+    reference: JointReference
+    gait: ClinicalGait | MeasuredGait
+    controller: ComputedTorque
+    duration: float
+    stride_s: float | None
+    strides: float | None
+    speed: float
+    speed_source: str
+    started: float
+
+    def member(self) -> BatchMember:
+        """The run as a member of :func:`~swingleg_pin.simulation.simulate_batch`."""
+        return BatchMember(
+            self.plant,
+            self.controller,
+            self.duration,
+            self.reference,
+            options=self.setup.integrator,
+        )
+
+
+def plan_tracking(setup: TrackingSetup) -> TrackingPlan:
+    """Load, check and build everything a tracking run needs, short of simulating it."""
     start = time.perf_counter()
     plant = load_plant(setup)
     from_file = setup.gait != "normal" and not str(setup.gait).lower().endswith(".json")
@@ -286,18 +306,93 @@ def run_tracking(
         compensate_impact=setup.impact_compensation,
         torque_limit=_torque_limit(setup, plant),
     )
-    duration = reference.duration
+    return TrackingPlan(
+        setup,
+        plant,
+        reference,
+        gait,
+        controller,
+        reference.duration,
+        stride_s,
+        strides,
+        speed,
+        speed_source,
+        start,
+    )
+
+
+def finish_tracking(plan: TrackingPlan, result: SimulationResult) -> TrackingRun:
+    """The :class:`TrackingRun` of a planned run and its simulation result (with its summary)."""
+    setup, plant = plan.setup, plan.plant
+    result.stats["saturated_evaluations"] = plan.controller.saturations
+    result.stats["total_wall_time_s"] = time.perf_counter() - plan.started
+    summary = summarize(setup, plant, result, plan.stride_s, plan.gait.name, plan.strides)
+    summary["speed_m_s"] = plan.speed if plant.joints.hip_x is not None else None
+    summary["speed_source"] = plan.speed_source if plant.joints.hip_x is not None else None
+    summary["reference"] = reference_section(plan.gait)
+    return TrackingRun(setup, plant, plan.reference, plan.gait, result, summary)
+
+
+def run_tracking(
+    setup: TrackingSetup | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    **kwargs: object,
+) -> TrackingRun:
+    """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
+
+    ``progress(t, duration)`` is called as the simulation advances.
+
+    Example:
+        >>> from swingleg_pin import run_tracking
+        >>> run = run_tracking(case="A", strides=0.5)
+        >>> run.summary["duration_s"], run.summary["reference"]["follow"]
+        (0.55, 'cycle')
+        >>> bool(run.summary["coordinates"]["knee"]["max_error"] < 1e-9)
+        True
+    """
+    setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
+    plan = plan_tracking(setup)
+    duration = plan.duration
     report = None if progress is None else (lambda t: progress(t, duration))
     result = simulate(
-        plant, controller, duration, reference, options=setup.integrator, progress=report
+        plan.plant,
+        plan.controller,
+        duration,
+        plan.reference,
+        options=setup.integrator,
+        progress=report,
     )
-    result.stats["saturated_evaluations"] = controller.saturations
-    result.stats["total_wall_time_s"] = time.perf_counter() - start
-    summary = summarize(setup, plant, result, stride_s, gait.name, strides)
-    summary["speed_m_s"] = speed if plant.joints.hip_x is not None else None
-    summary["speed_source"] = speed_source if plant.joints.hip_x is not None else None
-    summary["reference"] = reference_section(gait)
-    return TrackingRun(setup, plant, reference, gait, result, summary)
+    return finish_tracking(plan, result)
+
+
+def run_tracking_batch(
+    setups: Sequence[TrackingSetup], threads: int = 1
+) -> list[TrackingRun | SwingLegError]:
+    """Many tracking runs simulated together (:func:`~swingleg_pin.simulation.simulate_batch`).
+
+    Each entry is what :func:`run_tracking` returns for that setup, or the error
+    it raises (a setup that cannot be planned, or a run that fails); the
+    others are not affected. All setups' legs must have the same number of
+    coordinates.
+    """
+    plans: list[TrackingPlan | SwingLegError] = []
+    for setup in setups:
+        try:
+            plans.append(plan_tracking(setup))
+        except SwingLegError as exc:
+            plans.append(exc)
+    ready = [p for p in plans if isinstance(p, TrackingPlan)]
+    out: list[TrackingRun | SwingLegError] = []
+    if ready:
+        batch = simulate_batch([p.member() for p in ready], threads=threads)
+        runs = iter(batch.outcomes)
+    for p in plans:
+        if isinstance(p, SwingLegError):
+            out.append(p)
+            continue
+        outcome = next(runs)
+        out.append(outcome if isinstance(outcome, SwingLegError) else finish_tracking(p, outcome))
+    return out
 
 
 def _speed(setup: TrackingSetup, gait: ClinicalGait | MeasuredGait) -> tuple[float, str]:
