@@ -259,10 +259,7 @@ class _Lockstep:
             except SwingLegError as exc:
                 raise _prefixed(exc, j) from None
         self.plans = plans
-        try:
-            self.plant_pools = ModelPools([m.plant.model for m in members], threads)
-        except InvalidParameterError as exc:
-            raise _prefixed(exc, 0) from None
+        self.plant_pools = ModelPools([m.plant.model for m in members], threads)
         nv = self.nv = self.plant_pools.nv
         self.n = 2 * nv
         self.threads = threads
