@@ -35,6 +35,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from swingleg_pin.control.computed_torque import ComputedTorque, ComputedTorqueBatch
 from swingleg_pin.errors import (
     IntegrationError,
     InvalidParameterError,
@@ -43,7 +44,7 @@ from swingleg_pin.errors import (
     SwingLegError,
     WorkBudgetError,
 )
-from swingleg_pin.forces import KneeStop
+from swingleg_pin.forces import KneeStop, KneeStopBatch, LayerStack
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     ATOL_RANGE,
@@ -588,6 +589,36 @@ class _Held:
         return self.torques[max(k, 0)]
 
 
+def _output_torques(
+    controller: Controller | None,
+    reference: JointReference | None,
+    grid: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    desired: Desired,
+) -> np.ndarray:
+    """The motor torque at every output sample, (m, nv).
+
+    A computed-torque controller is evaluated on all samples at once (its
+    batched law, without counting saturations); others sample by sample.
+    """
+    tau = np.zeros_like(q)
+    if controller is None:
+        return tau
+    if isinstance(controller, ComputedTorque):
+        if reference is None:
+            desired = controller.reference.sample(grid)
+        batch = ComputedTorqueBatch([controller])
+        return batch.torque(np.zeros(grid.size, dtype=np.intp), q, v, desired, count=False)
+    saturations_before = getattr(controller, "saturations", None)
+    for n in range(grid.size):
+        d = (desired[0][n], desired[1][n], desired[2][n]) if reference is not None else None
+        tau[n] = controller(grid[n], q[n], v[n], d)
+    if saturations_before is not None:
+        controller.saturations = saturations_before  # type: ignore[union-attr]
+    return tau
+
+
 def _assemble(
     plant: Leg,
     controller: Controller | None,
@@ -609,21 +640,17 @@ def _assemble(
         q_des = v_des = a_des = np.full((grid.size, nv), np.nan)
     q = ys[:, :nv] + (q_des if use_err else 0.0)
     v = ys[:, nv:] + (v_des if use_err else 0.0)
-    tau = np.zeros((grid.size, nv))
+    tau = _output_torques(controller, reference, grid, q, v, (q_des, v_des, a_des))
+    # the layers and the stop on every sample at once (their batched laws, one member)
+    member = np.zeros(grid.size, dtype=np.intp)
     tau_layers = np.zeros((grid.size, nv))
-    saturations_before = getattr(controller, "saturations", None)
-    for n in range(grid.size):
-        if controller is not None:
-            desired = (q_des[n], v_des[n], a_des[n]) if reference is not None else None
-            tau[n] = controller(grid[n], q[n], v[n], desired)
-        tau_layers[n] = plant.layer_torque(q[n], v[n])
-    if saturations_before is not None:
-        controller.saturations = saturations_before  # type: ignore[union-attr]
+    LayerStack([plant.layers]).add_torque(member, q, v, tau_layers)
     stop = plant.stop
     if stop is not None:
-        pen = np.asarray(stop.penetration(q, v)[0])
+        stops = KneeStopBatch([stop])
+        pen, delta_dot = stops.penetration(member, q, v)
         engaged = stop.engaged_mask(q, v)
-        stop_torque = np.array([stop.stop_torque(q[n], v[n]) for n in range(grid.size)])
+        stop_torque = stops.force(member, q, v, (pen, delta_dot))
     else:
         pen = np.full(grid.size, np.nan)
         engaged = np.zeros(grid.size, dtype=bool)
