@@ -15,10 +15,11 @@ RK4 stage: the same law as our layer). Its accuracy is the largest angle error
 at 20 instants (every 0.1 s) against a tight-tolerance run of ours (rtol
 1e-13); the model's agreement is checked first (MuJoCo at a tiny step against
 that reference). The coarsest MuJoCo step reaching the accuracy is found by
-doubling the step count, then bisection; our loosest tolerance reaching it on
-the whole 1 ms output grid is timed. Both timings are the best of ``--repeat``
-windows, side by side in one run. MuJoCo steps in C (``mujoco.rollout``) where
-no Python callback is needed, else by ``mj_step`` in a Python loop.
+doubling the step count, then bisection; our loosest tolerance reaching it at
+the same 20 instants is timed (``method="auto"``, outputs at those instants
+MuJoCo's; the time with a 1 ms output grid is reported too). Both timings are the best of ``--repeat``
+windows, side by side in one run. MuJoCo steps by ``mj_step`` in a Python loop
+(``mujoco.rollout``, stepping in C, measured no faster here).
 
     pip install ".[bench]"          # MuJoCo
     python benchmarks/bench_mujoco.py [--repeat 5]
@@ -43,7 +44,7 @@ from swingleg_pin.simulation import IntegratorOptions, simulate
 
 DURATION = 2.0
 CHECK_TIMES = np.arange(1, 21) * 0.1  # s
-TOLERANCES = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10)
+TOLERANCES = tuple(float(f"{x:.1g}") for x in np.logspace(-4, -11, 29))  # 4 a decade
 CASES = {
     # name: (stop, theta0 absolute (rad), accuracy (rad), target ratio)
     "free swing": (False, (0.6, 0.2), 1e-8, 1.0),
@@ -65,17 +66,17 @@ def mjcf(leg: Leg) -> str:
         axis = _axis(model.joints[j])
         pos = " ".join(f"{x:.17g}" for x in placement.translation)
         com = " ".join(f"{x:.17g}" for x in inertia.lever)
-        I = inertia.inertia
+        inertia_matrix = inertia.inertia
         # MuJoCo wants positive principal inertias: a rod's zero axial one gets 1e-12
         full = " ".join(
             f"{x:.17g}"
             for x in (
-                max(I[0, 0], 1e-12),
-                max(I[1, 1], 1e-12),
-                max(I[2, 2], 1e-12),
-                I[0, 1],
-                I[0, 2],
-                I[1, 2],
+                max(inertia_matrix[0, 0], 1e-12),
+                max(inertia_matrix[1, 1], 1e-12),
+                max(inertia_matrix[2, 2], 1e-12),
+                inertia_matrix[0, 1],
+                inertia_matrix[0, 2],
+                inertia_matrix[1, 2],
             )
         )
         ax = " ".join(f"{x:.17g}" for x in axis)
@@ -100,18 +101,12 @@ def _axis(joint) -> np.ndarray:
     return np.asarray(joint.extract().axis, dtype=float)  # JointModelRevoluteUnaligned
 
 
-def mujoco_run(mj, model, data, theta_q0: np.ndarray, n: int, rollout) -> np.ndarray:
+def mujoco_run(mj, model, data, theta_q0: np.ndarray, n: int) -> np.ndarray:
     """Angles at CHECK_TIMES of an n-step RK4 run (n a multiple of 20)."""
     model.opt.timestep = DURATION / n
     mj.mj_resetData(model, data)
     data.qpos[:] = theta_q0
     every = n // CHECK_TIMES.size
-    if rollout is not None:
-        state0 = np.empty(mj.mj_stateSize(model, mj.mjtState.mjSTATE_FULLPHYSICS))
-        mj.mj_getState(model, data, state0, mj.mjtState.mjSTATE_FULLPHYSICS)
-        states, _ = rollout.rollout(model, data, state0[None, :], nstep=n)
-        # FULLPHYSICS: time, qpos, qvel, ... ; rows are the states after each step
-        return states[0, every - 1 :: every, 1 : 1 + model.nq].copy()
     out = np.empty((CHECK_TIMES.size, model.nq))
     k = 0
     for i in range(1, n + 1):
@@ -142,7 +137,6 @@ def run_case(mj, name: str, stop: bool, theta0, accuracy: float, repeat: int) ->
 
     model = mj.MjModel.from_xml_string(mjcf(plant))
     data = mj.MjData(model)
-    rollout = None
     if stop:
         stop_layer = plant.stop
         assert stop_layer is not None
@@ -154,41 +148,38 @@ def run_case(mj, name: str, stop: bool, theta0, accuracy: float, repeat: int) ->
         mj.set_mjcb_passive(passive)
     else:
         mj.set_mjcb_passive(None)
-        try:
-            from mujoco import rollout as rollout_module
-
-            rollout = rollout_module
-        except ImportError:  # pragma: no cover - older MuJoCo
-            rollout = None
     try:
-        fine = mujoco_run(mj, model, data, q0, 20 * 2**12 if not stop else 20 * 2**14, rollout)
+        fine = mujoco_run(mj, model, data, q0, 20 * 2**12 if not stop else 20 * 2**14)
         agreement = float(np.abs(fine - ref_checks).max())
 
         def error(n: int) -> float:
-            return float(np.abs(mujoco_run(mj, model, data, q0, n, rollout) - ref_checks).max())
+            return float(np.abs(mujoco_run(mj, model, data, q0, n) - ref_checks).max())
 
         n = 20
-        while error(n) > accuracy:
+        while not error(n) <= accuracy:  # NaN (an unstable step) is a miss too
             n *= 2
             if n > 20 * 2**17:
                 raise RuntimeError(f"{name}: MuJoCo does not reach {accuracy:g} rad")
         lo, hi = n // 2, n
         while hi - lo > 20 * max(1, hi // 400):  # to about 5 %
             mid = (lo + hi) // 40 * 20
-            if error(mid) <= accuracy:
+            if error(mid) <= accuracy:  # False for NaN
                 hi = mid
             else:
                 lo = mid
         steps = hi
-        t_mj = best_time(lambda: mujoco_run(mj, model, data, q0, steps, rollout), repeat)
+        t_mj = best_time(lambda: mujoco_run(mj, model, data, q0, steps), repeat)
     finally:
         mj.set_mjcb_passive(None)
 
+    # ours: the loosest tolerance (method "auto") whose states at the same instants are
+    # as accurate, output on those instants as MuJoCo's are; also on a 1 ms grid
+    checks = np.rint(CHECK_TIMES / 0.1).astype(int)
     chosen = None
     for tol in TOLERANCES:
-        opts = IntegratorOptions(rtol=tol, atol=tol * 1e-2)
+        opts = IntegratorOptions(rtol=tol, atol=tol * 1e-2, method="auto", output_dt=0.1)
         run = simulate(plant, None, DURATION, q0=q0, v0=v0, options=opts)
-        if np.abs(run.q - reference.q).max() <= accuracy:
+        if np.abs(run.q[checks] - ref_checks).max() <= accuracy:
             chosen = opts
             rhs = run.stats["rhs_evaluations"]
             method = run.stats["method"]
@@ -198,14 +189,21 @@ def run_case(mj, name: str, stop: bool, theta0, accuracy: float, repeat: int) ->
     t_ours = best_time(
         lambda: simulate(plant, None, DURATION, q0=q0, v0=v0, options=chosen), repeat
     )
+    grid_opts = replace(chosen, output_dt=1e-3)
+    grid_run = simulate(plant, None, DURATION, q0=q0, v0=v0, options=grid_opts)
+    grid_error = float(np.abs(grid_run.q - reference.q).max())
+    t_grid = best_time(
+        lambda: simulate(plant, None, DURATION, q0=q0, v0=v0, options=grid_opts), repeat
+    )
     ratio = t_mj / t_ours
     report = (
         f"{name}: accuracy {accuracy:g} rad\n"
         f"  MuJoCo RK4: {steps} steps (dt {DURATION / steps:.3g} s) in {t_mj * 1e3:.2f} ms "
         f"(model agreement at a tiny step: {agreement:.1e} rad"
-        f"{'; stop via mjcb_passive' if stop else '; mujoco.rollout'})\n"
+        f"{'; stop via mjcb_passive' if stop else ''})\n"
         f"  simulate: rtol {chosen.rtol:g}, {rhs} right-hand sides, {method}, "
-        f"in {t_ours * 1e3:.2f} ms\n"
+        f"in {t_ours * 1e3:.2f} ms (on a 1 ms output grid: {t_grid * 1e3:.2f} ms, "
+        f"error {grid_error:.1e} rad)\n"
         f"  ratio MuJoCo / ours: {ratio:.1f}x"
     )
     return ratio, report

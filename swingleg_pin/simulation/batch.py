@@ -68,6 +68,7 @@ from swingleg_pin.simulation.simulate import (
     RunPlan,
     SimulationResult,
     plan_run,
+    resolve_method,
 )
 
 # how each member's motor torque is computed
@@ -259,6 +260,12 @@ class _Lockstep:
             except SwingLegError as exc:
                 raise _prefixed(exc, j) from None
         self.plans = plans
+        for j, opts in enumerate(self.opts):
+            if resolve_method(opts, plans[j]) != "dopri5":
+                raise InvalidParameterError(
+                    f"batch member {j}: the batched simulator integrates with dopri5; the "
+                    f"member's options ask for {opts.method!r} (rtol {opts.rtol:g})"
+                )
         self.plant_pools = ModelPools([m.plant.model for m in members], threads)
         nv = self.nv = self.plant_pools.nv
         self.n = 2 * nv
@@ -357,6 +364,7 @@ class _Lockstep:
         self.rhs_count = np.zeros(n_members, dtype=np.int64)
         self.accepted = np.zeros(n_members, dtype=np.int64)
         self.rejected = np.zeros(n_members, dtype=np.int64)
+        self.just_rejected = np.zeros(n_members, dtype=bool)
         self.segments = np.zeros(n_members, dtype=np.int64)
         self.engaged = np.zeros(n_members, dtype=bool)
         self.engaged_since = np.zeros(n_members)
@@ -574,6 +582,7 @@ class _Lockstep:
         if ev.any():
             self.g_old[rows[ev]] = self._switching(rows[ev], t[ev], y[ev])
         self.landings[rows] = 0
+        self.just_rejected[rows] = False
         self.h_free[rows] = self.h[rows]
         self.last[rows] = self.h[rows]
         self.segments[rows] += 1
@@ -717,6 +726,7 @@ class _Lockstep:
             rr = rows[reject]
             e = en[reject]
             self.rejected[rr] += 1
+            self.just_rejected[rr] = True
             self.h[rr] = h[reject] * np.where(
                 np.isfinite(e), np.maximum(_MIN_FACTOR, _SAFETY * e**_ORDER_EXP), _MIN_FACTOR
             )
@@ -762,6 +772,9 @@ class _Lockstep:
         self.g_old[rows] = g_end[normal]
         self.landings[rows] = 0
         factor = np.where(en == 0.0, _MAX_FACTOR, np.minimum(_MAX_FACTOR, _SAFETY * en**_ORDER_EXP))
+        # no growth right after a rejection (as integrate)
+        factor = np.where(self.just_rejected[rows], np.minimum(1.0, factor), factor)
+        self.just_rejected[rows] = False
         grow = (h < h_wanted) & (factor >= 1.0)
         h_next = np.where(grow, np.maximum(h * factor, h_wanted), h * factor)
         self.h[rows] = h_next

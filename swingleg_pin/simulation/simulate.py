@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Literal, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -56,7 +56,7 @@ from swingleg_pin.limits import (
 )
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.results import save_npz
-from swingleg_pin.simulation.integrator import IntegrationStats, integrate
+from swingleg_pin.simulation.integrator import METHODS, IntegrationStats, integrate
 from swingleg_pin.validation import in_range, positive
 
 Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -89,6 +89,9 @@ class IntegratorOptions:
             m, m/s) has diverged and stops with :class:`SimulationError`.
         max_samples: largest output grid (``duration / output_dt + 1`` samples);
             a longer run is refused before it starts (:class:`ResourceLimitError`).
+        method: ``"dopri5"`` (Dormand-Prince 5(4)), ``"dop853"`` (Dormand-Prince
+            8(5,3): fewer steps where the tolerance is tight) or ``"auto"``
+            (see :func:`resolve_method`).
         max_rhs_evaluations: work budget, right-hand sides; ``None`` =
             ``RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration`` (see
             :mod:`swingleg_pin.limits`). A run that uses it up ends with
@@ -106,8 +109,13 @@ class IntegratorOptions:
     state_bound: float = 1e4
     max_samples: int = MAX_SAMPLES
     max_rhs_evaluations: int | None = None
+    method: Literal["dopri5", "dop853", "auto"] = "dopri5"
 
     def __post_init__(self) -> None:
+        if self.method not in ("dopri5", "dop853", "auto"):
+            raise InvalidParameterError(
+                f"integration method must be 'dopri5', 'dop853' or 'auto', got {self.method!r}"
+            )
         positive(self.max_samples, "max_samples")
         if self.max_rhs_evaluations is not None:
             positive(self.max_rhs_evaluations, "max_rhs_evaluations")
@@ -277,6 +285,58 @@ class ClosedLoop:
             accel = fd
         loop = self
 
+        if controller is None and reference is None and not sampled:
+            # a passive swing: straight to Pinocchio, the layers added inline (a NaN
+            # state makes the step fail and the run end with a SimulationError)
+            model, data, aba = plant.model, plant.data, pin.aba
+            layers = tuple(plant.layers)
+            if not layers:
+
+                def free(t: float, y: np.ndarray) -> np.ndarray:
+                    loop.last_t, loop.last_y = t, y
+                    return np.concatenate((y[nv:], aba(model, data, y[:nv], y[nv:], zero)))
+
+                def free_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
+                    loop.last_t, loop.last_y = t, y
+                    out[:nv] = y[nv:]
+                    out[nv:] = aba(model, data, y[:nv], y[nv:], zero)
+
+                free.into = free_into  # type: ignore[attr-defined]
+                return free
+
+            if len(layers) == 1 and isinstance(layers[0], KneeStop):
+                # the knee stop alone, its scalar law inlined (KneeStop.add_torque)
+                stop_layer = layers[0]
+                i, sign, q_stop = stop_layer.index, stop_layer.direction, stop_layer.stop_position
+                force = stop_layer._force
+
+                def stopped_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
+                    loop.last_t, loop.last_y = t, y
+                    tau = np.zeros(nv)
+                    f = force(sign * (y.item(i) - q_stop), sign * y.item(nv + i))
+                    if f != 0.0:
+                        tau[i] = -sign * f
+                    out[:nv] = y[nv:]
+                    out[nv:] = aba(model, data, y[:nv], y[nv:], tau)
+
+                def stopped(t: float, y: np.ndarray) -> np.ndarray:
+                    out = np.empty(2 * nv)
+                    stopped_into(t, y, out)
+                    return out
+
+                stopped.into = stopped_into  # type: ignore[attr-defined]
+                return stopped
+
+            def passive(t: float, y: np.ndarray) -> np.ndarray:
+                loop.last_t, loop.last_y = t, y
+                q, v = y[:nv], y[nv:]
+                tau = np.zeros(nv)
+                for layer in layers:
+                    layer.add_torque(q, v, tau)
+                return np.concatenate((v, aba(model, data, q, v, tau)))
+
+            return passive
+
         def rhs(t: float, y: np.ndarray) -> np.ndarray:
             loop.last_t, loop.last_y = t, y
             if sampled:
@@ -355,6 +415,14 @@ class RunPlan:
     rhs_budget: int
     events: bool
     passive_events: bool
+
+
+def resolve_method(options: IntegratorOptions, plan: RunPlan | None) -> str:
+    """The Runge-Kutta pair a run uses: ``options.method``, or for ``"auto"``
+    ``dop853`` when ``rtol <= 1e-7`` and ``dopri5`` otherwise."""
+    if options.method != "auto":
+        return options.method
+    return "dop853" if options.rtol <= 1e-7 else "dopri5"
 
 
 def plan_run(
@@ -473,6 +541,7 @@ def simulate(
     start_wall = time.perf_counter()
     n_control = 0
     passive: list[tuple[float, float]] | None = [] if plan.passive_events else None
+    method = METHODS[resolve_method(opts, plan)]
 
     if sampled:
         loop.sample_controller(0.0, y)
@@ -503,6 +572,7 @@ def simulate(
                     bound=opts.state_bound,
                     passive_events=passive,
                     max_rhs=rhs_budget,
+                    method=method,
                 )
         except WorkBudgetError as exc:
             raise exc.named(plant.name) from None
@@ -656,7 +726,7 @@ def _assemble(
         engaged = np.zeros(grid.size, dtype=bool)
         stop_torque = np.zeros(grid.size)
     stats = {
-        "method": "dopri5 (adaptive Dormand-Prince 5(4), stop events)",
+        "method": METHODS[resolve_method(opts, None)].description,
         "rtol": opts.rtol,
         "atol": opts.atol,
         "rhs_evaluations": counters.rhs_evaluations,
