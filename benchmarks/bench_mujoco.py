@@ -16,8 +16,9 @@ at 20 instants (every 0.1 s) against a tight-tolerance run of ours (rtol
 1e-13); the model's agreement is checked first (MuJoCo at a tiny step against
 that reference). The coarsest MuJoCo step reaching the accuracy is found by
 doubling the step count, then bisection; our loosest tolerance reaching it at
-the same 20 instants is timed (``method="auto"``, outputs at those instants
-MuJoCo's; the time with a 1 ms output grid is reported too). Both timings are the best of ``--repeat``
+the same 20 instants is timed (``method="auto"``, outputs at those
+instants as MuJoCo's; the time with a 1 ms output grid is reported too). Both
+timings are the best of ``--repeat``
 windows, side by side in one run. MuJoCo steps by ``mj_step`` in a Python loop
 (``mujoco.rollout``, stepping in C, measured no faster here).
 

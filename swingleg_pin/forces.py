@@ -459,18 +459,42 @@ class KneeStopBatch(LayerBatch):
         self.any_exact = bool(self.exact.any())
         # one knee coordinate for every member (the usual case): a column, not a gather
         self.column = int(self.index[0]) if np.all(self.index == self.index[0]) else None
+        self._gathered: tuple[np.ndarray, ...] | None = None
+
+    def parameters(self, members: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(direction, position, k, c, r, rf, cutoff, index)`` of the rows.
+
+        Those of the latest ``members`` array (the same object) are kept: the
+        stages of one step gather them once.
+        """
+        cached = self._gathered
+        if cached is None or cached[0] is not members:
+            cached = (members,) + tuple(
+                a[members]
+                for a in (
+                    self.direction,
+                    self.position,
+                    self.k,
+                    self.c,
+                    self.r,
+                    self.rf,
+                    self.cutoff,
+                    self.index,
+                )
+            )
+            self._gathered = cached
+        return cached[1:]
 
     def penetration(
         self, members: np.ndarray, q: np.ndarray, v: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(delta, delta_dot)`` of each row (rad, rad/s), (m,)."""
-        s = self.direction[members]
+        s, position, *_, index = self.parameters(members)
         if self.column is not None:
             i = self.column
-            return s * (q[:, i] - self.position[members]), s * v[:, i]
+            return s * (q[:, i] - position), s * v[:, i]
         rows = np.arange(members.size)
-        i = self.index[members]
-        return s * (q[rows, i] - self.position[members]), s * v[rows, i]
+        return s * (q[rows, index] - position), s * v[rows, index]
 
     def force(
         self,
@@ -484,14 +508,11 @@ class KneeStopBatch(LayerBatch):
         ``penetration`` is :meth:`penetration` of the same rows, if already known.
         """
         delta, delta_dot = penetration or self.penetration(members, q, v)
-        lin = self.k[members] * delta + self.c[members] * delta_dot
+        _, _, k, c, r, rf, cutoff, _ = self.parameters(members)
+        lin = k * delta + c * delta_dot
         with np.errstate(over="ignore", invalid="ignore"):
-            smooth = (
-                lin
-                * (0.5 + 0.5 * np.tanh(self.r[members] * delta))
-                * (0.5 + 0.5 * np.tanh(self.rf[members] * lin))
-            )
-        f = np.where(delta < self.cutoff[members], 0.0, smooth)
+            smooth = lin * (0.5 + 0.5 * np.tanh(r * delta)) * (0.5 + 0.5 * np.tanh(rf * lin))
+        f = np.where(delta < cutoff, 0.0, smooth)
         if self.any_exact:
             exact = self.exact[members]
             f = np.where(exact, np.where((delta > 0.0) & (lin > 0.0), lin, 0.0), f)
@@ -500,7 +521,7 @@ class KneeStopBatch(LayerBatch):
     def add_torque(
         self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
     ) -> None:
-        torque = self.direction[members] * self.force(members, q, v)
+        torque = self.parameters(members)[0] * self.force(members, q, v)
         if self.column is not None:
             out[:, self.column] -= torque
         else:
@@ -612,6 +633,7 @@ class LayerStack:
             local = np.full(n, -1, dtype=np.intp)
             local[members] = np.arange(len(members))
             self._groups.append((kind.batch(layers), local, len(members) == n))
+        self._ids: tuple[np.ndarray, list] | None = None
 
     def __bool__(self) -> bool:
         return bool(self._groups)
@@ -619,14 +641,25 @@ class LayerStack:
     def add_torque(
         self, members: np.ndarray, q: np.ndarray, v: np.ndarray, out: np.ndarray
     ) -> None:
-        """Add the layers' torques of ``members`` (rows of ``q``, ``v``, ``out``) to ``out``."""
-        for batch, local, everyone in self._groups:
-            ids = local[members]
-            if everyone:
-                batch.add_torque(ids, q, v, out)
-                continue
-            rows = np.flatnonzero(ids >= 0)
-            if rows.size:
+        """Add the layers' torques of ``members`` (rows of ``q``, ``v``, ``out``) to ``out``.
+
+        The groups' member indices of the latest ``members`` array (the same
+        object) are kept, so that their batches' own caches hold over a step.
+        """
+        cached = self._ids
+        if cached is None or cached[0] is not members:
+            ids = []
+            for _, local, everyone in self._groups:
+                group_ids = local[members]
+                rows = None if everyone else np.flatnonzero(group_ids >= 0)
+                if rows is not None:
+                    group_ids = group_ids[rows]
+                ids.append((group_ids, rows))
+            cached = self._ids = (members, ids)
+        for (batch, _, _), (group_ids, rows) in zip(self._groups, cached[1], strict=True):
+            if rows is None:
+                batch.add_torque(group_ids, q, v, out)
+            elif rows.size:
                 part = out[rows]
-                batch.add_torque(ids[rows], q[rows], v[rows], part)
+                batch.add_torque(group_ids, q[rows], v[rows], part)
                 out[rows] = part

@@ -8,7 +8,7 @@ algorithm on its own state alone, whatever else shares the call.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -49,7 +49,14 @@ class ModelPools:
         self.group = group
         self.pools = [pin.ModelPool(m, self.threads) for m in distinct]
 
-    def _apply(self, algorithm, members: np.ndarray, q, v, x) -> np.ndarray:  # type: ignore[no-untyped-def]
+    def _apply(
+        self,
+        algorithm: Callable[..., np.ndarray],
+        members: np.ndarray,
+        q: np.ndarray,
+        v: np.ndarray,
+        x: np.ndarray,
+    ) -> np.ndarray:
         nv = self.nv
         if len(self.pools) == 1:
             out = algorithm(self.threads, self.pools[0], q.T, v.T, x.T)

@@ -388,12 +388,12 @@ def run_consensus_batch(
     simulated = [p for p in plans if isinstance(p, ConsensusPlan) and p.controller is not None]
     outcomes: dict[int, SimulationResult | SwingLegError] = {}
     by_nv: dict[int, list[ConsensusPlan]] = {}
-    for p in simulated:
-        by_nv.setdefault(p.leg.nv, []).append(p)
+    for s in simulated:
+        by_nv.setdefault(s.leg.nv, []).append(s)
     for group in by_nv.values():  # one batch per leg structure
-        batch = simulate_batch([p.member() for p in group], threads=threads)
-        for p, outcome in zip(group, batch.outcomes, strict=True):
-            outcomes[id(p)] = outcome
+        batch = simulate_batch([g.member() for g in group], threads=threads)
+        for g, outcome in zip(group, batch.outcomes, strict=True):
+            outcomes[id(g)] = outcome
     out: list[ConsensusRun | SwingLegError] = []
     for p in plans:
         if isinstance(p, SwingLegError):

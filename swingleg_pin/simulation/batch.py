@@ -297,8 +297,9 @@ class _Lockstep:
         self.ct_refs: ReferenceBatch | None = None
         if ct_members.size:
             ctls = [members[j].controller for j in ct_members.tolist()]
-            self.ct = ComputedTorqueBatch(ctls, threads)  # type: ignore[arg-type]
-            own = [c.reference for c in ctls]  # type: ignore[union-attr]
+            assert all(isinstance(c, ComputedTorque) for c in ctls)
+            self.ct = ComputedTorqueBatch(ctls, threads)
+            own = [c.reference for c in ctls]
             # the desired motion a continuous controller sees: the run's reference in
             # error coordinates (as simulate passes it), else the controller's own
             rhs_refs = [
@@ -955,7 +956,10 @@ class _Lockstep:
         return BatchResult(outcomes, stats)  # type: ignore[arg-type]
 
     def _outputs(self, done: np.ndarray, outcomes: list, wall: float) -> None:
-        """Finished members' results: the outputs on their grids, computed together."""
+        """Finished members' results: the outputs on their grids, computed together.
+
+        Each result's arrays are views of the batch's shared output arrays (no copies).
+        """
         nv = self.nv
         counts = self.n_out[done]
         total = int(counts.sum())
@@ -980,7 +984,9 @@ class _Lockstep:
                     qd[a:b], vd[a:b], ad[a:b] = ref.sample(t[a:b])
                     sampled[key] = (a, b)
             elif self.mode[j] == _COMPUTED_TORQUE:
-                own.append((a, b, self.members[j].controller.reference))  # type: ignore[union-attr]
+                ctl = self.members[j].controller
+                assert isinstance(ctl, ComputedTorque)
+                own.append((a, b, ctl.reference))
         use_err = np.array([p.error_coordinates for p in self.plans])[done]
         if use_err.all():
             q, v = ys[:, :nv] + qd, ys[:, nv:] + vd
@@ -993,7 +999,7 @@ class _Lockstep:
         if self.ct is not None:
             desired = (qd, vd, ad)
             if own:  # what simulate's outputs give a controller without a run reference
-                desired = tuple(x.copy() for x in desired)  # type: ignore[assignment]
+                desired = (qd.copy(), vd.copy(), ad.copy())
                 for a, b, ref in own:
                     for x, y in zip(desired, ref.sample(t[a:b]), strict=True):
                         x[a:b] = y
@@ -1011,11 +1017,12 @@ class _Lockstep:
                 k = np.searchsorted(times, t[a:b] + 1e-12, side="right") - 1
                 tau[a:b] = torques[np.maximum(k, 0)]
             elif self.mode[j] == _OTHER:
-                ctl = self.members[j].controller
+                other = self.members[j].controller
+                assert other is not None
                 ref = self.members[j].reference
-                for n in range(a, b):
-                    d = (qd[n], vd[n], ad[n]) if ref is not None else None
-                    tau[n] = ctl(float(t[n]), q[n], v[n], d)  # type: ignore[misc]
+                for row in range(a, b):
+                    wanted = (qd[row], vd[row], ad[row]) if ref is not None else None
+                    tau[row] = other(float(t[row]), q[row], v[row], wanted)
         tau_layers = np.zeros((total, nv))
         self.plant_layers.add_torque(rows, q, v, tau_layers)
         pen = np.full(total, np.nan)
@@ -1069,17 +1076,17 @@ class _Lockstep:
             outcomes[j] = SimulationResult(
                 m.plant.name,
                 m.plant.joints.names,
-                t[a:b].copy(),
-                q[a:b].copy(),
-                v[a:b].copy(),
-                qd[a:b].copy(),
-                vd[a:b].copy(),
-                ad[a:b].copy(),
-                tau[a:b].copy(),
-                tau_layers[a:b].copy(),
-                engaged[a:b].copy(),
-                stop_torque[a:b].copy(),
-                pen[a:b].copy(),
+                t[a:b],
+                q[a:b],
+                v[a:b],
+                qd[a:b],
+                vd[a:b],
+                ad[a:b],
+                tau[a:b],
+                tau_layers[a:b],
+                engaged[a:b],
+                stop_torque[a:b],
+                pen[a:b],
                 activations,
                 event_log,
                 stats,

@@ -347,10 +347,12 @@ def integrate(
         if event is not None:
             Q = method.dense(rhs, t, y, y_new, h, work, st)
         if event is not None and passive_events is not None:
+            assert Q is not None
             g_end = _record_crossings(
                 event, event_spacing, t, y, h, Q, g_old, passive_events, powers
             )
         elif event is not None:
+            assert Q is not None
             hit, g_end = _find_event(
                 event, event_direction, event_spacing, t, y, h, Q, g_old, powers
             )

@@ -524,7 +524,11 @@ def simulate(
     y = loop.from_state(0.0, q0, v0)
 
     stop = plant.stop
-    event = _stop_event(stop, reference if use_err else None, nv) if plan.events else None
+    event = (
+        _stop_event(stop, reference if use_err else None, nv)
+        if plan.events and stop is not None
+        else None
+    )
 
     grid = plan.grid
     ys = np.empty((n_out, 2 * nv))
@@ -685,7 +689,7 @@ def _output_torques(
         d = (desired[0][n], desired[1][n], desired[2][n]) if reference is not None else None
         tau[n] = controller(grid[n], q[n], v[n], d)
     if saturations_before is not None:
-        controller.saturations = saturations_before  # type: ignore[union-attr]
+        controller.saturations = saturations_before  # type: ignore[attr-defined]
     return tau
 
 
