@@ -46,6 +46,8 @@ NATURAL_FREQUENCY_RANGE = (1e-3, 1e4)  # rad/s
 DAMPING_RATIO_RANGE = (1e-3, 1e2)
 SHARPNESS_RANGE = (1e-3, 1e12)  # r, 1/rad
 STOP_FLEXION_RANGE_DEG = (-30.0, 90.0)  # knee flexion at the stop (deg; < 0 = hyperextension)
+STOP_STIFFNESS_RANGE = (0.0, 1.0e6)  # knee stop k (N m/rad)
+STOP_DAMPING_RANGE = (0.0, 1.0e4)  # knee stop c (N m s/rad)
 SPEED_RANGE = (-15.0, 15.0)  # m/s
 RTOL_RANGE = (1e-14, 1e-1)
 ATOL_RANGE = (1e-16, 1.0)

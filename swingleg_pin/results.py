@@ -44,6 +44,7 @@ from swingleg_pin.limits import MAX_RESULT_BYTES
 
 if TYPE_CHECKING:
     from swingleg_pin.experiments.consensus import ConsensusRun
+    from swingleg_pin.experiments.passive import PassiveRun
     from swingleg_pin.experiments.tracking import TrackingRun
 
 #: A JSON-ready document (str keys; numbers, strings, lists, dicts, None): the parts of a
@@ -216,6 +217,25 @@ def save_tracking_run(run: TrackingRun, out_dir: str | os.PathLike[str]) -> dict
     setup = asdict(run.setup)
     setup["integrator"] = asdict(run.setup.integrator)
     setup["gait_columns"] = asdict(run.setup.gait_columns) if run.setup.gait_columns else None
+    doc["setup"] = setup
+    write_json(paths["summary"], doc)
+    return paths
+
+
+def save_passive_run(run: PassiveRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a passive swing's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+    from dataclasses import asdict
+
+    from swingleg_pin.experiments.passive import leg_options
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"result": out / "result.npz", "summary": out / "summary.json"}
+    spec = leg_spec(run.setup.leg, leg_options(run.setup), out)
+    run.result.save(paths["result"], leg_spec=spec)
+    doc = dict(run.summary)
+    setup = asdict(run.setup)
+    setup["integrator"] = asdict(run.setup.integrator)
     doc["setup"] = setup
     write_json(paths["summary"], doc)
     return paths

@@ -23,6 +23,7 @@ from typing import Any, NoReturn
 
 from swingleg_pin import limits
 from swingleg_pin.experiments.consensus import ConsensusSetup
+from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.reference.files import GaitColumns
 from swingleg_pin.simulation.simulate import IntegratorOptions
@@ -42,6 +43,8 @@ TRACKING_FIELDS = {
     "zeta": "damping_ratio",
     "torque_limit": "torque_limit",
     "r": "sharpness",
+    "stop_k": "stop_stiffness",
+    "stop_c": "stop_damping",
     "switch": "switch",
     "ankle": "ankle",
     "follow": "follow",
@@ -50,6 +53,11 @@ TRACKING_FIELDS = {
     "smoothing_hz": "smoothing_hz",
     "gait_format": "gait_format",
 }
+#: Options that set a PassiveSetup field.
+PASSIVE_FIELDS = {
+    name: name
+    for name in ("leg", "theta0", "thetadot0", "duration", "stop_deg", "switch")
+} | {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}  # fmt: skip
 #: Options that set an IntegratorOptions field.
 INTEGRATOR_FIELDS = {
     "rtol": "rtol",
@@ -365,6 +373,18 @@ def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         default=SUPPRESS,
         help=f"stop sharpness r, 1/rad (default {d('sharpness'):g})",
     )
+    p.add_argument(
+        "--stop-k",
+        type=number(limits.STOP_STIFFNESS_RANGE),
+        default=SUPPRESS,
+        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g}, Table 1)",
+    )
+    p.add_argument(
+        "--stop-c",
+        type=number(limits.STOP_DAMPING_RANGE),
+        default=SUPPRESS,
+        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g}, Table 1)",
+    )
     p.add_argument("--switch", choices=("smooth", "exact"), default=SUPPRESS)
     p.add_argument(
         "--rtol",
@@ -541,3 +561,100 @@ def tracking_setup(args: argparse.Namespace, case: str) -> TrackingSetup:
 def consensus_setup(args: argparse.Namespace) -> ConsensusSetup:
     """The :class:`ConsensusSetup` of the options given (every other field its default)."""
     return ConsensusSetup(**_given(args, CONSENSUS_FIELDS))
+
+
+def angles(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated finite numbers (angles in rad, or rates in rad/s)."""
+    parse = number()
+    try:
+        return tuple(parse(part) for part in text.split(","))
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"numbers separated by commas: {exc}") from None
+
+
+def add_passive_options(p: argparse.ArgumentParser) -> None:
+    """Every option of a passive swing (``swing``)."""
+
+    def d(name: str) -> Any:
+        return default(PassiveSetup, name)
+
+    integ = default(PassiveSetup, "integrator")
+    p.add_argument(
+        "--leg", metavar="NAME|URDF", default=SUPPRESS, help=f"a fixed-hip leg (default {d('leg')})"
+    )
+    p.add_argument(
+        "--theta0",
+        type=angles,
+        metavar="A,B",
+        default=SUPPRESS,
+        help="initial absolute angles, rad, from the downward vertical (seed 000's theta; "
+        f"default {','.join(f'{x:g}' for x in d('theta0'))})",
+    )
+    p.add_argument(
+        "--thetadot0",
+        type=angles,
+        metavar="A,B",
+        default=SUPPRESS,
+        help="initial absolute angular rates, rad/s (default 0)",
+    )
+    p.add_argument(
+        "--duration",
+        type=number(positive=True),
+        default=SUPPRESS,
+        help=f"simulated time, s (default {d('duration'):g})",
+    )
+    p.add_argument(
+        "--stop-deg",
+        type=number(limits.STOP_FLEXION_RANGE_DEG),
+        default=SUPPRESS,
+        help="knee flexion (deg) at which the stop engages (default: the leg's, a straight knee)",
+    )
+    p.add_argument(
+        "--r",
+        type=number(limits.SHARPNESS_RANGE),
+        default=SUPPRESS,
+        help=f"stop sharpness r, 1/rad (default {d('sharpness'):g})",
+    )
+    p.add_argument(
+        "--stop-k",
+        type=number(limits.STOP_STIFFNESS_RANGE),
+        default=SUPPRESS,
+        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g})",
+    )
+    p.add_argument(
+        "--stop-c",
+        type=number(limits.STOP_DAMPING_RANGE),
+        default=SUPPRESS,
+        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g})",
+    )
+    p.add_argument("--switch", choices=("smooth", "exact"), default=SUPPRESS)
+    p.add_argument(
+        "--rtol",
+        type=number(limits.RTOL_RANGE),
+        default=SUPPRESS,
+        help=f"integrator rtol (default {integ.rtol:g})",
+    )
+    p.add_argument(
+        "--atol",
+        type=number(limits.ATOL_RANGE),
+        default=SUPPRESS,
+        help=f"integrator atol (default {integ.atol:g})",
+    )
+    p.add_argument(
+        "--dt",
+        type=number(positive=True),
+        default=SUPPRESS,
+        help=f"output sample spacing, s (default {integ.output_dt:g})",
+    )
+    add_limit_options(p)
+    add_run_output_options(p, "runs/swing")
+    p.add_argument("--svg", action="store_true", help="also write SVG figures")
+
+
+def passive_setup(args: argparse.Namespace) -> PassiveSetup:
+    """The :class:`PassiveSetup` of the options given (every other field its default)."""
+    fields = _given(args, PASSIVE_FIELDS)
+    integrator = _given(args, INTEGRATOR_FIELDS)
+    if integrator:
+        fields["integrator"] = IntegratorOptions(**integrator)
+    return PassiveSetup(**fields)

@@ -10,6 +10,7 @@ from swingleg_pin.cli import viewing as viewing_commands
 from swingleg_pin.cli.options import (
     Parser,
     add_consensus_options,
+    add_passive_options,
     add_tracking_options,
     add_view_options,
     html_path,
@@ -41,6 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="the main job: cases A and B on the default leg and gait")
     add_tracking_options(demo, "runs/demo")
     demo.set_defaults(func=tracking_commands.demo)
+
+    swing = sub.add_parser("swing", help="a passive swing from an initial state onto the stop")
+    add_passive_options(swing)
+    swing.set_defaults(func=tracking_commands.swing)
 
     study = sub.add_parser(
         "study",

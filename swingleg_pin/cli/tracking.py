@@ -1,4 +1,4 @@
-"""Commands of the tracking experiments: ``info``, ``track``, ``demo``, ``study``."""
+"""Commands of the tracking experiments: ``info``, ``track``, ``demo``, ``study``, ``swing``."""
 
 from __future__ import annotations
 
@@ -132,4 +132,38 @@ def study(args: argparse.Namespace) -> int:
         doc = run_all(args.out)
     print("\n\n".join(doc["_tables"]))
     print(f"\nstudies.json, studies.txt and comparison figures in {args.out}")
+    return 0
+
+
+def swing(args: argparse.Namespace) -> int:
+    """A passive swing: zero motor torque from an initial state, onto the knee stop."""
+    from swingleg_pin.cli.options import passive_setup
+    from swingleg_pin.experiments.passive import run_passive
+    from swingleg_pin.figures.tracking import tracking_figures
+    from swingleg_pin.results import RunDirectory, save_passive_run
+
+    setup = passive_setup(args)  # every option checked first
+    check_replay(args)
+    out = Path(args.out)
+    with RunDirectory(out, "swing"):
+        run = run_passive(setup)
+        figures = []
+        if not args.no_figures:
+            formats = ("png", "svg") if args.svg else ("png",)
+            figures = tracking_figures(run.plant, run.result, out / "figures", "A", formats)
+        paths = save_passive_run(run, out)  # the summary last: a run with one is complete
+    stop, solver = run.summary["stop"], run.summary["solver"]
+    print(
+        f"passive swing of {run.plant.name} for {setup.duration:g} s from theta0 = "
+        f"{list(setup.theta0)} rad: the stop engaged {stop['engagements']} time(s) for "
+        f"{stop['engaged_time_s']:.4f} s, peak stop torque {stop['peak_stop_torque']:.3g} N m, "
+        f"energy lost {run.summary['energy_j']['lost']:.4g} J"
+    )
+    print(
+        f"{solver['rhs_evaluations']} right-hand sides, {1e3 * solver['wall_time_s']:.1f} ms "
+        f"integrating; results in {paths['result']}, summary in {paths['summary']}"
+        + (f", {len(figures)} figures in {out / 'figures'}" if figures else "")
+    )
+    if args.play or args.html:
+        play(paths["result"], args)
     return 0

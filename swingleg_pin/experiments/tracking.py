@@ -42,7 +42,9 @@ from swingleg_pin.limits import (
     RESIDUAL_WARN_DEG,
     SHARPNESS_RANGE,
     SPEED_RANGE,
+    STOP_DAMPING_RANGE,
     STOP_FLEXION_RANGE_DEG,
+    STOP_STIFFNESS_RANGE,
     STRIDE_RANGE_S,
 )
 from swingleg_pin.models.loader import load_leg
@@ -97,6 +99,8 @@ class TrackingSetup:
         natural_frequency, damping_ratio: error dynamics of every coordinate (rad/s, 1).
         torque_limit: ``None``, ``"urdf"`` (the URDF effort limits) or N m / N.
         sharpness: the stop's r (1/rad); ``switch``: ``"smooth"`` or ``"exact"``.
+        stop_stiffness, stop_damping: the stop's k (N m/rad) and c (N m s/rad);
+            default Table 1's 42 and 2.4.
         integrator: integration settings.
         gait_columns: column names, units and signs of a gait data file.
         ankle: keep the ``human`` leg's ankle joint (it follows the gait file's
@@ -123,6 +127,8 @@ class TrackingSetup:
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     torque_limit: float | str | None = None
     sharpness: float = 1.0e6
+    stop_stiffness: float = 42.0
+    stop_damping: float = 2.4
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
     gait_columns: GaitColumns | None = field(default_factory=GaitColumns)
@@ -154,6 +160,8 @@ class TrackingSetup:
         in_range(self.natural_frequency, NATURAL_FREQUENCY_RANGE, "natural frequency (rad/s)")
         in_range(self.damping_ratio, DAMPING_RATIO_RANGE, "damping ratio")
         in_range(self.sharpness, SHARPNESS_RANGE, "stop sharpness r (1/rad)")
+        in_range(self.stop_stiffness, STOP_STIFFNESS_RANGE, "stop stiffness k (N m/rad)")
+        in_range(self.stop_damping, STOP_DAMPING_RANGE, "stop damping c (N m s/rad)")
         if self.switch not in ("smooth", "exact"):
             raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
         if self.torque_limit is not None and not isinstance(self.torque_limit, str):
@@ -173,8 +181,13 @@ class TrackingSetup:
 
     @property
     def stop_parameters(self) -> SelfImpactParameters:
-        """The plant's knee stop: Table 1's k and c with this setup's r and switch."""
-        return SelfImpactParameters(sharpness=self.sharpness, switch=self.switch)
+        """The plant's knee stop: this setup's k, c, r and switch."""
+        return SelfImpactParameters(
+            stiffness=self.stop_stiffness,
+            damping=self.stop_damping,
+            sharpness=self.sharpness,
+            switch=self.switch,
+        )
 
     @property
     def leg_name(self) -> str:

@@ -1,0 +1,243 @@
+"""Passive swings: a leg released from an initial state with zero motor torque.
+
+The swing falls under gravity onto its knee stop (seed 000's self-impact
+layer, with its own k, c, r and angle): the run the stop's parameters are
+studied on without a controller in the way. The initial state is given in
+absolute angles (seed 000's theta, from the downward vertical, rad) and their
+rates (rad/s). Only legs with a fixed hip swing passively (a hip origin on
+prismatic joints would fall).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from swingleg_pin.conventions import stop_angle_from_flexion_deg
+from swingleg_pin.errors import InvalidParameterError, SwingLegError
+from swingleg_pin.forces import SelfImpactParameters
+from swingleg_pin.leg import Leg
+from swingleg_pin.limits import (
+    SHARPNESS_RANGE,
+    STOP_DAMPING_RANGE,
+    STOP_FLEXION_RANGE_DEG,
+    STOP_STIFFNESS_RANGE,
+)
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.results import Summary
+from swingleg_pin.simulation.batch import BatchMember, simulate_batch
+from swingleg_pin.simulation.simulate import (
+    IntegratorOptions,
+    SimulationResult,
+    output_samples,
+    simulate,
+)
+from swingleg_pin.validation import finite, in_range, positive
+
+
+@dataclass(frozen=True)
+class PassiveSetup:
+    """Everything that defines a passive swing.
+
+    Attributes:
+        leg: built-in name or URDF path (a fixed hip).
+        theta0: initial absolute angles (rad), one per coordinate of the leg.
+        thetadot0: their initial rates (rad/s); default zero.
+        duration: simulated time (s).
+        stop_deg: knee flexion at which the stop engages (deg); ``None`` = the
+            leg's own stop (a straight knee).
+        sharpness, stop_stiffness, stop_damping, switch: the stop's r (1/rad),
+            k (N m/rad), c (N m s/rad) and switch.
+        integrator: integration settings.
+    """
+
+    leg: str = "fixed"
+    theta0: tuple[float, ...] = (0.3, -0.6)
+    thetadot0: tuple[float, ...] | None = None
+    duration: float = 2.0
+    stop_deg: float | None = None
+    sharpness: float = 1.0e6
+    stop_stiffness: float = 42.0
+    stop_damping: float = 2.4
+    switch: Literal["smooth", "exact"] = "smooth"
+    integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+
+    def __post_init__(self) -> None:
+        theta0 = tuple(finite(x, "initial angle theta0 (rad)") for x in self.theta0)
+        object.__setattr__(self, "theta0", theta0)
+        if self.thetadot0 is not None:
+            rates = tuple(finite(x, "initial rate thetadot0 (rad/s)") for x in self.thetadot0)
+            if len(rates) != len(theta0):
+                raise InvalidParameterError(
+                    f"thetadot0 has {len(rates)} entries, theta0 has {len(theta0)}"
+                )
+            object.__setattr__(self, "thetadot0", rates)
+        positive(self.duration, "duration (s)")
+        if self.stop_deg is not None:
+            in_range(self.stop_deg, STOP_FLEXION_RANGE_DEG, "stop angle (deg of knee flexion)")
+        in_range(self.sharpness, SHARPNESS_RANGE, "stop sharpness r (1/rad)")
+        in_range(self.stop_stiffness, STOP_STIFFNESS_RANGE, "stop stiffness k (N m/rad)")
+        in_range(self.stop_damping, STOP_DAMPING_RANGE, "stop damping c (N m s/rad)")
+        if self.switch not in ("smooth", "exact"):
+            raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
+
+    @property
+    def stop_parameters(self) -> SelfImpactParameters:
+        """The knee stop: this setup's k, c, r and switch."""
+        return SelfImpactParameters(
+            stiffness=self.stop_stiffness,
+            damping=self.stop_damping,
+            sharpness=self.sharpness,
+            switch=self.switch,
+        )
+
+
+@dataclass
+class PassiveRun:
+    """A finished passive swing."""
+
+    setup: PassiveSetup
+    plant: Leg
+    result: SimulationResult
+    summary: Summary
+
+
+def leg_options(setup: PassiveSetup) -> dict[str, Any]:
+    """The :func:`load_leg` options of a setup's leg."""
+    options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
+    if setup.stop_deg is not None:
+        options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
+    return options
+
+
+@dataclass
+class PassivePlan:
+    """A passive swing set up: the leg and its initial joint state."""
+
+    setup: PassiveSetup
+    plant: Leg
+    q0: np.ndarray
+    v0: np.ndarray
+    started: float
+
+    def member(self) -> BatchMember:
+        """The run as a member of :func:`~swingleg_pin.simulation.simulate_batch`."""
+        return BatchMember(
+            self.plant, None, self.setup.duration, q0=self.q0, v0=self.v0,
+            options=self.setup.integrator,
+        )  # fmt: skip
+
+
+def plan_passive(setup: PassiveSetup) -> PassivePlan:
+    """Load the leg and map the initial absolute state to joint coordinates."""
+    start = time.perf_counter()
+    plant = load_leg(setup.leg, **leg_options(setup))
+    if plant.joints.hip_x is not None or plant.joints.hip_z is not None:
+        raise InvalidParameterError(
+            f"leg {setup.leg!r} has hip-origin joints: a passive swing needs a fixed hip"
+        )
+    if len(setup.theta0) != plant.nv:
+        raise InvalidParameterError(
+            f"theta0 has {len(setup.theta0)} angles, leg {plant.name!r} has {plant.nv} "
+            f"coordinates {list(plant.joints.names)}"
+        )
+    amap = plant.absolute_map
+    q0 = amap.from_absolute(np.array(setup.theta0))
+    rates = np.zeros(plant.nv) if setup.thetadot0 is None else np.array(setup.thetadot0)
+    v0 = amap.velocity_from_absolute(rates)
+    output_samples(setup.duration, setup.integrator)  # refuse before any work
+    return PassivePlan(setup, plant, q0, v0, start)
+
+
+def finish_passive(plan: PassivePlan, result: SimulationResult) -> PassiveRun:
+    """The :class:`PassiveRun` of a planned swing and its result, with its summary."""
+    plant, setup = plan.plant, plan.setup
+    result.stats["total_wall_time_s"] = time.perf_counter() - plan.started
+    theta = plant.absolute_map.to_absolute(result.q)
+    coords: dict[str, Any] = {}
+    for i, name in enumerate(result.names):
+        coords[name] = {
+            "unit": "rad",
+            "range": float(np.ptp(result.q[:, i])),
+            "min": float(result.q[:, i].min()),
+            "max": float(result.q[:, i].max()),
+            "peak_velocity": float(np.abs(result.v[:, i]).max()),
+            "final_absolute_angle": float(theta[-1, i]),
+        }
+    energy0 = plant.energy(result.q[0], result.v[0])
+    energy1 = plant.energy(result.q[-1], result.v[-1])
+    stop = plant.stop
+    assert stop is not None
+    summary: Summary = {
+        "kind": "passive",
+        "leg": plant.name,
+        "duration_s": float(result.t[-1]),
+        "theta0_rad": list(setup.theta0),
+        "thetadot0_rad_s": list(setup.thetadot0 or (0.0,) * plant.nv),
+        "stop": {
+            "knee_flexion_deg": setup.stop_deg,
+            "stiffness": stop.params.stiffness,
+            "damping": stop.params.damping,
+            "sharpness": stop.params.sharpness,
+            "switch": stop.params.switch,
+            "activations_s": [list(a) for a in result.activations],
+            "engagements": len(result.activations),
+            "engaged_time_s": float(sum(b - a for a, b in result.activations)),
+            "peak_stop_torque": float(np.max(result.stop_torque)),
+            "max_penetration_rad": float(np.nanmax(result.penetration)),
+        },
+        "coordinates": coords,
+        "energy_j": {"initial": energy0, "final": energy1, "lost": energy0 - energy1},
+        "solver": dict(result.stats),
+    }
+    return PassiveRun(setup, plant, result, summary)
+
+
+def run_passive(setup: PassiveSetup | None = None, **kwargs: object) -> PassiveRun:
+    """One passive swing (keywords are :class:`PassiveSetup` fields).
+
+    Example:
+        >>> from swingleg_pin.experiments.passive import run_passive
+        >>> run = run_passive(theta0=(0.3, -0.6), duration=0.5)
+        >>> run.summary["stop"]["engagements"]
+        1
+    """
+    setup = setup or PassiveSetup(**kwargs)  # type: ignore[arg-type]
+    plan = plan_passive(setup)
+    result = simulate(
+        plan.plant, None, setup.duration, q0=plan.q0, v0=plan.v0, options=setup.integrator
+    )
+    return finish_passive(plan, result)
+
+
+def run_passive_batch(
+    setups: Sequence[PassiveSetup], threads: int = 1
+) -> list[PassiveRun | SwingLegError]:
+    """Many passive swings simulated together; each entry as :func:`run_passive`'s, or its error."""
+    plans: list[PassivePlan | SwingLegError] = []
+    for setup in setups:
+        try:
+            plans.append(plan_passive(setup))
+        except SwingLegError as exc:
+            plans.append(exc)
+    groups: dict[int, list[PassivePlan]] = {}
+    for p in plans:
+        if isinstance(p, PassivePlan):
+            groups.setdefault(p.plant.nv, []).append(p)
+    outcomes: dict[int, SimulationResult | SwingLegError] = {}
+    for group in groups.values():
+        batch = simulate_batch([g.member() for g in group], threads=threads)
+        for g, outcome in zip(group, batch.outcomes, strict=True):
+            outcomes[id(g)] = outcome
+    out: list[PassiveRun | SwingLegError] = []
+    for p in plans:
+        if isinstance(p, SwingLegError):
+            out.append(p)
+            continue
+        sim = outcomes[id(p)]
+        out.append(sim if isinstance(sim, SwingLegError) else finish_passive(p, sim))
+    return out
