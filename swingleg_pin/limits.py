@@ -37,6 +37,7 @@ MAX_CONTROL_UPDATES = 200_000
 MAX_URDF_BYTES = 16 * MiB
 MAX_GAIT_BYTES = 512 * MiB
 MAX_GRAPH_BYTES = 1 * MiB
+MAX_SPEC_BYTES = 1 * MiB  # a sweep spec (TOML)
 #: Largest result file, compressed or not, and the largest array in it once unpacked.
 MAX_RESULT_BYTES = 2048 * MiB
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from swingleg_pin.cli import consensus as consensus_commands
+from swingleg_pin.cli import sweep as sweep_commands
 from swingleg_pin.cli import tracking as tracking_commands
 from swingleg_pin.cli import viewing as viewing_commands
 from swingleg_pin.cli.options import (
@@ -59,6 +60,14 @@ def build_parser() -> argparse.ArgumentParser:
     cons = sub.add_parser("consensus", help="leader-follower consensus control (seed 001)")
     add_consensus_options(cons)
     cons.set_defaults(func=consensus_commands.consensus)
+
+    sweep = sub.add_parser("sweep", help="a parameter study from a TOML spec, on Dask")
+    sweep_commands.add_sweep_options(sweep)
+    sweep.set_defaults(func=sweep_commands.sweep)
+
+    sweep_plot = sub.add_parser("sweep-plot", help="a figure of a sweep's table")
+    sweep_commands.add_sweep_plot_options(sweep_plot)
+    sweep_plot.set_defaults(func=sweep_commands.sweep_plot)
 
     view = sub.add_parser("view", help="meshcat viewer of a leg or a run (127.0.0.1 only)")
     view.add_argument("--leg", metavar="NAME|URDF", help="the leg to show (or the run's leg)")

@@ -1,0 +1,222 @@
+"""Running a sweep on Dask: chunks as tasks, results written as they arrive, resumable.
+
+Without a scheduler address, :func:`run_sweep` starts a
+``distributed.LocalCluster`` of worker processes on 127.0.0.1 (scheduler,
+workers and nannies; the dashboard off) and stops it at the end; with one, it
+uses that cluster (``dask scheduler`` / ``dask worker`` processes, see
+docs/sweeps.md). The cells still to run (those whose key is in no chunk file)
+go in chunks of ``chunk`` cells, one task each (through the batched
+simulator); each finished chunk is written at once, atomically, so a killed
+command loses at most the chunks in flight, and Dask reruns a task whose
+worker died (``retries``). A chunk is never written twice: a rerun of the
+command skips every key already written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.results import write_json, write_text
+from swingleg_pin.sweep.cells import run_chunk
+from swingleg_pin.sweep.spec import Cell, SweepSpec
+from swingleg_pin.sweep.table import done_keys, write_chunk, write_results
+
+#: Default cells per task.
+DEFAULT_CHUNK = 50
+#: Times Dask reruns a task whose worker died.
+RETRIES = 3
+
+
+@dataclass
+class SweepReport:
+    """How a :func:`run_sweep` call went.
+
+    Attributes:
+        cells: cells in the spec; skipped: already done before this call;
+        ran: run by this call; failed: rows with status "error" written by it;
+        wall_time_s: this call's time; results: the table written (or None).
+    """
+
+    cells: int
+    skipped: int
+    ran: int
+    failed: int
+    wall_time_s: float
+    results: Path | None
+
+
+def chunk_id(cells: list[Cell]) -> str:
+    """A chunk's file name: a hash of its cells' keys."""
+    return hashlib.sha256("".join(c.key for c in cells).encode()).hexdigest()[:16]
+
+
+def prepare_directory(spec: SweepSpec, out: Path, extend: bool) -> None:
+    """Claim ``out`` for this spec: new, or a sweep of the same spec (or ``extend``)."""
+    meta = out / "sweep.json"
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError(f"--out {out} is a file, not a directory")
+    if meta.is_file():
+        old = json.loads(meta.read_text())
+        if old.get("digest") != spec.digest and not extend:
+            raise InvalidParameterError(
+                f"{out} holds a sweep of another spec ({old.get('spec', '?')}): choose another "
+                "--out, or give --extend to add this spec's cells to it"
+            )
+    elif out.is_dir() and any(out.iterdir()):
+        raise InvalidParameterError(
+            f"--out {out} is not empty and holds no sweep (no sweep.json): choose another"
+        )
+    write_text(out / "sweep.toml", spec.text)
+    write_json(
+        meta,
+        {
+            "spec": str(spec.path),
+            "digest": spec.digest,
+            "kind": spec.kind,
+            "axes": spec.axis_names,
+            "cells": len(spec.cells()),
+            "base": {k: v for k, v in spec.base.items()},
+        },
+    )
+
+
+def _chunks(cells: list[Cell], size: int) -> list[list[Cell]]:
+    return [cells[i : i + size] for i in range(0, len(cells), size)]
+
+
+def _task(kind: str, cells: list[Cell], keep: str | None) -> list[dict[str, Any]]:
+    return run_chunk(kind, [(c.key, c.params, c.setup) for c in cells], keep)
+
+
+def local_cluster(workers: int):  # type: ignore[no-untyped-def]
+    """A LocalCluster of ``workers`` single-threaded processes, everything on 127.0.0.1."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        worker_dashboard_address=None,
+        silence_logs=50,
+    )
+
+
+class Progress:
+    """Cells done, failed and the rate, on one line of stderr (a terminal only)."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.done, self.failed = total, 0, 0
+        self.enabled = enabled and sys.stderr.isatty()
+        self.start = time.perf_counter()
+
+    def update(self, done: int, failed: int) -> None:
+        self.done += done
+        self.failed += failed
+        if self.enabled:
+            rate = self.done / max(time.perf_counter() - self.start, 1e-9)
+            frac = self.done / max(self.total, 1)
+            bar = "#" * int(30 * frac)
+            sys.stderr.write(
+                f"\rsweep [{bar:<30}] {self.done}/{self.total} cells, {self.failed} failed, "
+                f"{rate:.1f} cells/s"
+            )
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_dir: str | os.PathLike[str],
+    workers: int | None = None,
+    scheduler: str | None = None,
+    chunk: int = DEFAULT_CHUNK,
+    extend: bool = False,
+    csv: bool = False,
+    keep_runs: bool = False,
+    progress: bool = True,
+    on_chunk: Callable[[Path], None] | None = None,
+) -> SweepReport:
+    """Run the spec's cells not yet in ``out_dir`` on Dask; write the table.
+
+    Args:
+        workers: local worker processes (default: the machine's cores).
+        scheduler: address of a running Dask scheduler (then ``workers`` is unused).
+        chunk: cells per task.
+        extend: allow a spec other than the one ``out_dir`` was started with (its
+            new cells are added).
+        csv: also write ``results.csv``; keep_runs: save each cell's run under ``runs/``.
+        on_chunk: called with each chunk file written (tests, progress hooks).
+
+    On Ctrl-C the cluster is stopped and what is written stays; the
+    ``KeyboardInterrupt`` propagates.
+    """
+    from distributed import Client, as_completed
+
+    if int(chunk) != chunk or chunk < 1:
+        raise InvalidParameterError(f"--chunk must be a whole number >= 1, got {chunk!r}")
+    n_workers = workers or os.cpu_count() or 1
+    if int(n_workers) != n_workers or n_workers < 1:
+        raise InvalidParameterError(f"--workers must be a whole number >= 1, got {workers!r}")
+    out = Path(out_dir)
+    prepare_directory(spec, out, extend)
+    cells = spec.cells()
+    done = done_keys(out)
+    todo = [c for c in cells if c.key not in done]
+    start = time.perf_counter()
+    bar = Progress(len(cells), progress)
+    bar.update(len(cells) - len(todo), 0)
+    ran = failed = 0
+    keep = str(out / "runs") if keep_runs else None
+    if todo:
+        cluster = None if scheduler else local_cluster(int(n_workers))
+        client = Client(scheduler) if scheduler else Client(cluster)
+        try:
+            futures = [
+                client.submit(_task, spec.kind, part, keep, pure=False, retries=RETRIES)
+                for part in _chunks(todo, int(chunk))
+            ]
+            parts = {
+                f.key: part for f, part in zip(futures, _chunks(todo, int(chunk)), strict=True)
+            }
+            for future in as_completed(futures):
+                rows = future.result()
+                path = write_chunk(out, chunk_id(parts[future.key]), rows)
+                bad = sum(r["status"] == "error" for r in rows)
+                ran += len(rows)
+                failed += bad
+                bar.update(len(rows), bad)
+                if on_chunk is not None:
+                    on_chunk(path)
+        finally:
+            bar.close()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        bar.close()
+    results = write_results(out, spec.axis_names, csv, spec.axis_units)
+    return SweepReport(
+        len(cells), len(cells) - len(todo), ran, failed, time.perf_counter() - start, results
+    )
+
+
+def run_in_process(spec: SweepSpec, chunk: int = DEFAULT_CHUNK) -> list[dict[str, Any]]:
+    """Every cell's row, run here in chunks (no Dask): the reference for Dask's overhead."""
+    rows: list[dict[str, Any]] = []
+    for part in _chunks(spec.cells(), chunk):
+        rows += _task(spec.kind, part, None)
+    return rows
