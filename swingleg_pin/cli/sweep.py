@@ -26,8 +26,7 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--chunk",
         type=number(positive=True, integer=True),
-        default=50,
-        help="cells per task (default 50)",
+        help="cells per task (default: the cells / (4 x workers), at most 500)",
     )
     p.add_argument("--dry-run", action="store_true", help="print the cells and an estimate only")
     p.add_argument("--extend", action="store_true", help="add a changed spec's cells to --out")
@@ -80,7 +79,7 @@ def sweep(args: argparse.Namespace) -> int:
             out,
             workers=workers,
             scheduler=args.scheduler,
-            chunk=int(args.chunk),
+            chunk=int(args.chunk) if args.chunk else None,
             extend=args.extend,
             csv=args.csv,
             keep_runs=args.keep_runs,

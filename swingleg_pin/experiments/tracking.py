@@ -47,7 +47,7 @@ from swingleg_pin.limits import (
     STOP_STIFFNESS_RANGE,
     STRIDE_RANGE_S,
 )
-from swingleg_pin.models.loader import load_leg
+from swingleg_pin.models.loader import load_leg, with_knee_stop
 from swingleg_pin.reference.files import GaitColumns
 from swingleg_pin.reference.gait import (
     DEFAULT_SPEED,
@@ -219,10 +219,22 @@ def leg_options(setup: TrackingSetup) -> dict[str, Any]:
     return options
 
 
-def load_plant(setup: TrackingSetup) -> Leg:
-    """The simulated leg of a setup, with its knee stop."""
+def load_plant(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> Leg:
+    """The simulated leg of a setup, with its knee stop.
+
+    With ``memo`` (a dict kept over many setups), each leg's URDF is loaded once
+    and the cells' stops are set on a copy (:func:`~swingleg_pin.models.loader.with_knee_stop`).
+    """
     name = setup.leg_name
-    leg = load_leg(name, **leg_options(setup))
+    options = leg_options(setup)
+    if memo is None:
+        leg = load_leg(name, **options)
+    else:
+        shape = {k: v for k, v in options.items() if k not in ("knee_stop", "stop_angle")}
+        key = ("leg", name, tuple(sorted(shape.items())))
+        if key not in memo:
+            memo[key] = load_leg(name, **shape)
+        leg = with_knee_stop(memo[key], options["knee_stop"], options.get("stop_angle"))
     has_origin = leg.joints.hip_x is not None and leg.joints.hip_z is not None
     if setup.case == "A" and has_origin:
         raise InvalidParameterError(
@@ -285,20 +297,40 @@ class TrackingPlan:
         )
 
 
-def plan_tracking(setup: TrackingSetup) -> TrackingPlan:
-    """Load, check and build everything a tracking run needs, short of simulating it."""
+def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> TrackingPlan:
+    """Load, check and build everything a tracking run needs, short of simulating it.
+
+    ``memo``: a dict kept over many setups (a batch, a sweep's chunk), in which
+    legs, gaits and references shared by setups are kept (they are immutable, or
+    copied per run); the plans are the same as without it.
+    """
     start = time.perf_counter()
-    plant = load_plant(setup)
+    plant = load_plant(setup, memo)
     from_file = setup.gait != "normal" and not str(setup.gait).lower().endswith(".json")
-    gait = load_gait(
+    gait_args = (
         setup.gait,
         setup.gait_columns,
-        follow=setup.follow,
-        stride_s=setup.stride_s if from_file else None,
-        stride_starts=setup.stride_starts,
-        smoothing_hz=setup.smoothing_hz,
-        file_format=setup.gait_format,
+        setup.follow,
+        setup.stride_s if from_file else None,
+        setup.stride_starts,
+        setup.smoothing_hz,
+        setup.gait_format,
     )
+    gait_key = ("gait", gait_args)
+    if memo is not None and gait_key in memo:
+        gait = memo[gait_key]
+    else:
+        gait = load_gait(
+            setup.gait,
+            setup.gait_columns,
+            follow=setup.follow,
+            stride_s=gait_args[3],
+            stride_starts=setup.stride_starts,
+            smoothing_hz=setup.smoothing_hz,
+            file_format=setup.gait_format,
+        )
+        if memo is not None:
+            memo[gait_key] = gait
     if gait.fit is not None:
         check_fit(gait.fit, setup.accept_poor_fit, gait.name)
     speed, speed_source = _speed(setup, gait)
@@ -309,7 +341,14 @@ def plan_tracking(setup: TrackingSetup) -> TrackingPlan:
         strides = setup.strides if setup.strides is not None else 1.0
         duration = stride_s * strides
     output_samples(duration, setup.integrator)  # refuse before any work
-    reference = gait_reference(plant, gait, stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
+    ref_args = (stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
+    ref_key = ("reference", setup.leg_name, setup.case, setup.ankle, gait_key, ref_args)
+    if memo is not None and ref_key in memo:
+        reference = memo[ref_key]
+    else:
+        reference = gait_reference(plant, gait, *ref_args)
+        if memo is not None:
+            memo[ref_key] = reference
     model = perturbed_leg(plant, setup.mismatch) if setup.mismatch else plant
     gains = TrackingGains.from_frequency(plant.nv, setup.natural_frequency, setup.damping_ratio)
     controller = ComputedTorque(
@@ -389,9 +428,10 @@ def run_tracking_batch(
     coordinates.
     """
     plans: list[TrackingPlan | SwingLegError] = []
+    memo: dict[Any, Any] = {}
     for setup in setups:
         try:
-            plans.append(plan_tracking(setup))
+            plans.append(plan_tracking(setup, memo))
         except SwingLegError as exc:
             plans.append(exc)
     ready = [p for p in plans if isinstance(p, TrackingPlan)]

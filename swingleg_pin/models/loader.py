@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -298,6 +299,38 @@ def _make_leg(
     return leg, signs
 
 
+def _knee_offset(leg: Leg) -> float:
+    """``o`` of the hyperextension angle ``h = theta2 - theta1 = direction q_knee + o``."""
+    knee, hip = leg.joints.knee, leg.joints.hip
+    assert knee is not None
+    return float(leg.absolute_map.offset[knee] - leg.absolute_map.offset[hip])
+
+
+def _stop_coordinate(leg: Leg, direction: float, stop_angle: float) -> float:
+    """The knee joint coordinate at hyperextension angle ``stop_angle`` (rad)."""
+    return direction * (stop_angle - _knee_offset(leg))
+
+
+def with_knee_stop(leg: Leg, params: SelfImpactParameters, stop_angle: float | None = None) -> Leg:
+    """A copy of ``leg`` whose knee stop has ``params`` (and engages at ``stop_angle``, rad of
+    hyperextension, if given), as ``load_leg(..., knee_stop=params, stop_angle=...)`` builds it.
+
+    The Pinocchio model is shared (it is not changed); the other layers are kept.
+    Cheaper than loading the URDF again: what a parameter study does per cell.
+    """
+    stop = leg.stop
+    if stop is None:
+        raise InvalidParameterError(f"leg {leg.name!r} has no knee stop to set")
+    position = (
+        stop.stop_position
+        if stop_angle is None
+        else _stop_coordinate(leg, stop.direction, finite(stop_angle, "stop angle (rad)"))
+    )
+    new = KneeStop(stop.index, stop.direction, position, params, stop.name)
+    layers = [new if layer is stop else layer for layer in leg.layers]
+    return dataclasses.replace(leg, layers=layers)
+
+
 def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object]) -> None:
     layers: list[ForceLayer] = []
     knee = leg.joints.knee
@@ -318,12 +351,11 @@ def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object
                     kw[field] = options[key]
             params = SelfImpactParameters(**kw)  # type: ignore[arg-type]
         direction = signs[knee]
-        # Hyperextension angle h = theta2 - theta1 = direction q_knee + o_knee.
-        o_knee = float(leg.absolute_map.offset[knee] - leg.absolute_map.offset[leg.joints.hip])
         if "stop_angle" in options and options["stop_angle"] is not None:
             h_stop = finite(options["stop_angle"], "load_leg option stop_angle (rad)")
-            stop_q = direction * (h_stop - o_knee)
+            stop_q = _stop_coordinate(leg, direction, h_stop)
         else:
+            o_knee = _knee_offset(leg)
             jid = leg.model.getJointId(leg.joints.names[knee])
             iq = leg.model.joints[jid].idx_q
             limit = (

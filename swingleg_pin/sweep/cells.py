@@ -58,7 +58,7 @@ def _solver(out: dict[str, Any], solver: dict[str, Any]) -> None:
     for k in ("rhs_evaluations", "accepted_steps", "rejected_steps", "segments", "events"):
         if k in solver:
             out[k] = int(solver[k])
-    out["wall_time_s"] = float(solver.get("total_wall_time_s", solver.get("wall_time_s", 0.0)))
+    out["wall_time_s"] = float(solver.get("wall_time_s", 0.0))
 
 
 def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
@@ -98,7 +98,6 @@ def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
             agent = s["agents"][int(i)]
             out[f"{agent}_settling_time_2pct_s"] = float(step["settling_time_2pct_s"])
             out[f"{agent}_steady_state_error"] = float(step["steady_state_error"])
-        s["solver"] = dict(s["solver"], total_wall_time_s=s["wall_time_s"])
     _solver(out, s["solver"])
     return out
 
@@ -118,7 +117,7 @@ def _structures(kind: str, setups: list[Setup]) -> list[list[int]]:
         if kind == "track":
             key: tuple = (s.leg_name, s.case, s.ankle)  # type: ignore[union-attr]
         else:
-            key = (s.leg, getattr(s, "ankle", False))  # type: ignore[union-attr]
+            key = (s.leg, getattr(s, "ankle", False))
         groups.setdefault(key, []).append(i)
     return list(groups.values())
 
@@ -153,7 +152,7 @@ def run_chunk(
             else:
                 try:
                     row.update(status="ok", error=None, **metrics(outcome))
-                    row["batch_wall_time_per_cell_s"] = share
+                    row["wall_time_s"] = share  # the cell's share of its batch's time
                     if keep_runs is not None:
                         save = {
                             "track": save_tracking_run,

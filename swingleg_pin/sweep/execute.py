@@ -30,8 +30,10 @@ from swingleg_pin.sweep.cells import run_chunk
 from swingleg_pin.sweep.spec import Cell, SweepSpec
 from swingleg_pin.sweep.table import done_keys, write_chunk, write_results
 
-#: Default cells per task.
-DEFAULT_CHUNK = 50
+#: Cells per task when not given: about 4 tasks per worker, at most this many cells
+#: (a batch gains little beyond a few hundred members and a chunk in flight is lost
+#: with the command).
+MAX_AUTO_CHUNK = 500
 #: Times Dask reruns a task whose worker died.
 RETRIES = 3
 
@@ -97,7 +99,7 @@ def _task(kind: str, cells: list[Cell], keep: str | None) -> list[dict[str, Any]
     return run_chunk(kind, [(c.key, c.params, c.setup) for c in cells], keep)
 
 
-def local_cluster(workers: int):  # type: ignore[no-untyped-def]
+def local_cluster(workers: int):
     """A LocalCluster of ``workers`` single-threaded processes, everything on 127.0.0.1."""
     from distributed import LocalCluster
 
@@ -143,7 +145,7 @@ def run_sweep(
     out_dir: str | os.PathLike[str],
     workers: int | None = None,
     scheduler: str | None = None,
-    chunk: int = DEFAULT_CHUNK,
+    chunk: int | None = None,
     extend: bool = False,
     csv: bool = False,
     keep_runs: bool = False,
@@ -155,7 +157,7 @@ def run_sweep(
     Args:
         workers: local worker processes (default: the machine's cores).
         scheduler: address of a running Dask scheduler (then ``workers`` is unused).
-        chunk: cells per task.
+        chunk: cells per task (default: the cells to run / (4 workers), at most 500).
         extend: allow a spec other than the one ``out_dir`` was started with (its
             new cells are added).
         csv: also write ``results.csv``; keep_runs: save each cell's run under ``runs/``.
@@ -166,7 +168,7 @@ def run_sweep(
     """
     from distributed import Client, as_completed
 
-    if int(chunk) != chunk or chunk < 1:
+    if chunk is not None and (int(chunk) != chunk or chunk < 1):
         raise InvalidParameterError(f"--chunk must be a whole number >= 1, got {chunk!r}")
     n_workers = workers or os.cpu_count() or 1
     if int(n_workers) != n_workers or n_workers < 1:
@@ -181,6 +183,8 @@ def run_sweep(
     bar.update(len(cells) - len(todo), 0)
     ran = failed = 0
     keep = str(out / "runs") if keep_runs else None
+    if chunk is None:
+        chunk = max(1, min(MAX_AUTO_CHUNK, -(-len(todo) // (4 * int(n_workers)))))
     if todo:
         cluster = None if scheduler else local_cluster(int(n_workers))
         client = Client(scheduler) if scheduler else Client(cluster)
@@ -214,7 +218,7 @@ def run_sweep(
     )
 
 
-def run_in_process(spec: SweepSpec, chunk: int = DEFAULT_CHUNK) -> list[dict[str, Any]]:
+def run_in_process(spec: SweepSpec, chunk: int = MAX_AUTO_CHUNK) -> list[dict[str, Any]]:
     """Every cell's row, run here in chunks (no Dask): the reference for Dask's overhead."""
     rows: list[dict[str, Any]] = []
     for part in _chunks(spec.cells(), chunk):

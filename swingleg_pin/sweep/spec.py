@@ -288,7 +288,7 @@ def _build(kind: str, base: dict[str, Any], params: dict[str, Any]) -> Setup:
         fields["integrator"] = IntegratorOptions(**integrator)
     cls = KINDS[kind]
     try:
-        return cls(**fields)  # type: ignore[no-any-return]
+        return cls(**fields)
     except TypeError as exc:
         raise InvalidParameterError(str(exc)) from None
 

@@ -91,7 +91,7 @@ def write_results(
     return path
 
 
-def load(out_dir: str | os.PathLike[str]):  # type: ignore[no-untyped-def]
+def load(out_dir: str | os.PathLike[str]):
     """A sweep's results as a pandas DataFrame (``results.parquet``, else the chunks so far).
 
     The metrics' units are in ``df.attrs["units"]``, the axes in ``df.attrs["axes"]``.
