@@ -292,3 +292,26 @@ def test_a_worker_killed_mid_sweep_does_not_stop_it(tmp_path):
     df = load(tmp_path / "out")
     assert len(df) == 8 and set(df["status"]) == {"ok"}
     assert sorted(df["key"]) == sorted(c.key for c in spec.cells())
+
+
+def test_ctrl_c_stops_cleanly_with_one_line_and_keeps_what_is_done(tmp_path):
+    path = _spec(tmp_path, SLOW)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "swingleg_pin", "sweep", str(path), "--out", str(out),
+           "--workers", "1", "--chunk", "1", "--no-figures", "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(_chunk_files(out) if out.exists() else {}) < 1:
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("swingleg: interrupted:"), stderr
+    kept = len(load(out))
+    assert 1 <= kept < 8 and f"{kept} of 8 cells done and kept" in lines[0]
