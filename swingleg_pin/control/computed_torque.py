@@ -213,6 +213,7 @@ class ComputedTorqueBatch:
         self.layers = LayerStack([c._layers for c in controllers])
         #: evaluations in which some torque was clipped, per member
         self.saturations = np.zeros(len(self.controllers), dtype=np.int64)
+        self._gathered: tuple[np.ndarray, ...] | None = None
 
     def torque(
         self,
@@ -228,7 +229,11 @@ class ComputedTorqueBatch:
         evaluations to :attr:`saturations`.
         """
         qd, vd, ad = desired
-        a = ad - self.kd[members] * (v - vd) - self.kp[members] * (q - qd)
+        cached = self._gathered
+        if cached is None or cached[0] is not members:  # kept over a step's stages
+            cached = self._gathered = (members, self.kp[members], self.kd[members])
+        _, kp, kd = cached
+        a = ad - kd * (v - vd) - kp * (q - qd)
         tau = self.pools.rnea(members, q, v, a)
         if self.layers:
             layer_tau = np.zeros_like(tau)

@@ -403,8 +403,8 @@ class _Lockstep:
             return np.zeros_like(q)
         if uniform == _HELD:
             return self.held[rows]
-        if uniform == _COMPUTED_TORQUE:
-            return self._ct_torque(self.ct_local[rows], t, q, v, desired, self.ct_refs)
+        if uniform == _COMPUTED_TORQUE:  # every member: its own index
+            return self._ct_torque(rows, t, q, v, desired, self.ct_refs)
         tau = np.zeros_like(q)
         mode = self.mode[rows]
         sel = np.flatnonzero(mode == _COMPUTED_TORQUE)
@@ -507,13 +507,12 @@ class _Lockstep:
         """Per row: how many of its member's output times are ``<= t_stop``."""
         n_out, off = self.n_out[rows], self.offset[rows]
         k = np.clip(np.floor(t_stop / self.dt[rows]).astype(np.intp), 0, n_out - 1)
-        for _ in range(2):  # the estimate is off by at most one sample
-            down = self.grid[off + k] > t_stop
-            k = np.where(down & (k > 0), k - 1, k)
-        for _ in range(2):
-            nxt = np.minimum(k + 1, n_out - 1)
-            up = (k + 1 < n_out) & (self.grid[off + nxt] <= t_stop)
-            k = np.where(up, k + 1, k)
+        # the estimate is off by at most one sample (grid[k] = k dt, rounded)
+        down = self.grid[off + k] > t_stop
+        k = np.where(down & (k > 0), k - 1, k)
+        nxt = np.minimum(k + 1, n_out - 1)
+        up = (k + 1 < n_out) & (self.grid[off + nxt] <= t_stop)
+        k = np.where(up, k + 1, k)
         return np.where(self.grid[off + k] <= t_stop, k + 1, k)
 
     def _fill(
