@@ -91,6 +91,17 @@ def prepare_directory(spec: SweepSpec, out: Path, extend: bool) -> None:
     )
 
 
+def _cost_class(cell: Cell) -> tuple:
+    """Cells of like cost together: a batch runs as many passes as its longest member, so a
+    chunk of cheap cells (the stop cancelled by impact compensation) should not wait for
+    costly ones. The results do not depend on it (a member's run is independent of its batch)."""
+    setup = cell.setup
+    cancels = bool(getattr(setup, "impact_compensation", False)) and (
+        getattr(setup, "torque_limit", None) is None
+    )
+    return (not cancels, getattr(setup, "stop_damping", 0.0) == 0.0)
+
+
 def _chunks(cells: list[Cell], size: int) -> list[list[Cell]]:
     return [cells[i : i + size] for i in range(0, len(cells), size)]
 
@@ -177,7 +188,7 @@ def run_sweep(
     prepare_directory(spec, out, extend)
     cells = spec.cells()
     done = done_keys(out)
-    todo = [c for c in cells if c.key not in done]
+    todo = sorted((c for c in cells if c.key not in done), key=_cost_class)
     start = time.perf_counter()
     bar = Progress(len(cells), progress)
     bar.update(len(cells) - len(todo), 0)
@@ -219,8 +230,9 @@ def run_sweep(
 
 
 def run_in_process(spec: SweepSpec, chunk: int = MAX_AUTO_CHUNK) -> list[dict[str, Any]]:
-    """Every cell's row, run here in chunks (no Dask): the reference for Dask's overhead."""
+    """Every cell's row, run here in chunks as :func:`run_sweep` forms them (no Dask): the
+    reference for Dask's overhead."""
     rows: list[dict[str, Any]] = []
-    for part in _chunks(spec.cells(), chunk):
+    for part in _chunks(sorted(spec.cells(), key=_cost_class), chunk):
         rows += _task(spec.kind, part, None)
     return rows
