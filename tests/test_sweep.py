@@ -315,3 +315,18 @@ def test_ctrl_c_stops_cleanly_with_one_line_and_keeps_what_is_done(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("swingleg: interrupted:"), stderr
     kept = len(load(out))
     assert 1 <= kept < 8 and f"{kept} of 8 cells done and kept" in lines[0]
+
+
+def test_an_existing_cluster_by_its_address(tmp_path):
+    from distributed import LocalCluster
+
+    spec = read_spec(_spec(tmp_path, TRACK.replace("[20, 60]", "[20]")))
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        report = run_sweep(
+            spec, tmp_path / "out", scheduler=cluster.scheduler_address, progress=False
+        )
+    assert report.ran == 2 and set(load(tmp_path / "out")["status"]) == {"ok"}
+    with pytest.raises(InvalidParameterError, match="--scheduler bogus"):
+        run_sweep(spec, tmp_path / "other", scheduler="bogus", progress=False)

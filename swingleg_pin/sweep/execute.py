@@ -125,6 +125,18 @@ def local_cluster(workers: int):
     )
 
 
+def connect(address: str):
+    """A client of a running Dask scheduler, or :class:`InvalidParameterError` naming it."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout="20s")
+    except (ValueError, OSError, TimeoutError) as exc:
+        raise InvalidParameterError(
+            f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})"
+        ) from None
+
+
 class Progress:
     """Cells done, failed and the rate, on one line of stderr (a terminal only)."""
 
@@ -198,7 +210,7 @@ def run_sweep(
         chunk = max(1, min(MAX_AUTO_CHUNK, -(-len(todo) // (4 * int(n_workers)))))
     if todo:
         cluster = None if scheduler else local_cluster(int(n_workers))
-        client = Client(scheduler) if scheduler else Client(cluster)
+        client = connect(scheduler) if scheduler else Client(cluster)
         try:
             futures = [
                 client.submit(_task, spec.kind, part, keep, pure=False, retries=RETRIES)
