@@ -319,6 +319,7 @@ class _Lockstep:
         self.stop_local[has_stop] = np.arange(int(has_stop.sum()))
         self.stops = KneeStopBatch([s for s in stops if s is not None]) if has_stop.any() else None
         knee = np.array([0 if st is None else st.index for st in stops], dtype=np.intp)
+        self._switching_rows: tuple[np.ndarray, ...] | None = None
         self.knee_refs = ReferenceBatch(self.err_refs.references, nv, coordinate=knee)
         self.has_event = np.array([p.events for p in plans])
         self.passive = np.array([p.passive_events for p in plans])
@@ -466,16 +467,25 @@ class _Lockstep:
         coordinate alone (its desired motion added back in error coordinates).
         """
         assert self.stops is not None
-        stops, local = self.stops, self.stop_local[rows]
-        i = stops.index[local]
-        r = np.arange(rows.size)
+        cached = self._switching_rows
+        if cached is None or cached[0] is not rows:  # the same rows over a root search
+            stops, local = self.stops, self.stop_local[rows]
+            cached = (
+                rows,
+                np.arange(rows.size),
+                stops.index[local],
+                stops.direction[local],
+                stops.position[local],
+                stops.k[local],
+                stops.c[local],
+            )
+            self._switching_rows = cached
+        _, r, i, s, position, k, c = cached
         qi, vi = Y[r, i], Y[r, self.nv + i]
         if self.knee_refs.any:
             qk, vk, _ = self.knee_refs.evaluate(rows, t)
             qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
-        s = stops.direction[local]
-        delta, delta_dot = s * (qi - stops.position[local]), s * vi
-        k, c = stops.k[local], stops.c[local]
+        delta, delta_dot = s * (qi - position), s * vi
         g = np.minimum(k * delta, k * delta + c * delta_dot)
         return np.where(k == 0.0, delta, g)
 
@@ -711,9 +721,9 @@ class _Lockstep:
         K.append(self._rhs(rows, t + h, y_new))
         self.rhs_count[rows] += 6
         err = h[:, None] * _combine(np.zeros_like(y), np.ones_like(h), _E, K)
-        finite = np.all(np.isfinite(y_new), axis=1) & np.all(np.isfinite(K[-1]), axis=1)
-        for k in K[1:-1]:
-            finite &= np.all(np.isfinite(k), axis=1)
+        # a non-finite stage reaches y_new or the error estimate (every stage feeds a
+        # later one or both with non-zero weights), so two checks see it
+        finite = np.all(np.isfinite(y_new), axis=1) & np.all(np.isfinite(err), axis=1)
         scale = self.atol[rows][:, None] + self.rtol[rows][:, None] * np.maximum(
             np.abs(y), np.abs(y_new)
         )
@@ -848,13 +858,13 @@ class _Lockstep:
         ``lo`` (the crossing is at the start).
         """
 
-        def g_at(x: np.ndarray, sel: np.ndarray) -> np.ndarray:
-            yx = _interpolate(y[sel], h[sel], Q[sel], x)
-            return self._switching(members[sel], t[sel] + x * h[sel], yx)
+        def g_all(x: np.ndarray) -> np.ndarray:
+            # every bracket each time (the converged ones too): the same arrays, so the
+            # gathered parameters and references are kept over the iterations
+            return self._switching(members, t + x * h, _interpolate(y, h, Q, x))
 
-        every = np.arange(lo.size)
         a, b = lo.copy(), hi.copy()
-        fa, fb = g_at(a, every), g_at(b, every)
+        fa, fb = g_all(a), g_all(b)
         root = a.copy()
         open_ = ~((fa == 0.0) | ((fa > 0.0) == (fb > 0.0)))
         xtol = np.minimum(1e-13 / h, 1e-3)
@@ -869,7 +879,9 @@ class _Lockstep:
             x = sb - sfb * (sb - sa) / (sfb - sfa)
             bisect = (stale[sel] >= 2) | ~((x > sa) & (x < sb))
             x = np.where(bisect, 0.5 * (sa + sb), x)
-            fx = g_at(x, sel)
+            trial = a.copy()
+            trial[sel] = x
+            fx = g_all(trial)[sel]
             done = fx == 0.0
             same_as_a = (fx > 0.0) == (sfa > 0.0)
             # x replaces the end whose sign it shares; Illinois: halve the other
