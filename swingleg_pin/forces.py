@@ -510,9 +510,14 @@ class KneeStopBatch(LayerBatch):
         delta, delta_dot = penetration or self.penetration(members, q, v)
         _, _, k, c, r, rf, cutoff, _ = self.parameters(members)
         lin = k * delta + c * delta_dot
-        with np.errstate(over="ignore", invalid="ignore"):
-            smooth = lin * (0.5 + 0.5 * np.tanh(r * delta)) * (0.5 + 0.5 * np.tanh(rf * lin))
-        f = np.where(delta < cutoff, 0.0, smooth)
+        f = np.zeros_like(lin)
+        near = np.flatnonzero(delta >= cutoff)  # the law only where the stop can push
+        if near.size:
+            x, y = delta[near], lin[near]
+            with np.errstate(over="ignore", invalid="ignore"):
+                f[near] = (
+                    y * (0.5 + 0.5 * np.tanh(r[near] * x)) * (0.5 + 0.5 * np.tanh(rf[near] * y))
+                )
         if self.any_exact:
             exact = self.exact[members]
             f = np.where(exact, np.where((delta > 0.0) & (lin > 0.0), lin, 0.0), f)

@@ -979,8 +979,14 @@ class _Lockstep:
         where = np.repeat(self.offset[done] - bounds[:-1], counts) + np.arange(total)
         t = self.grid[where]
         ys = self.ys[where]
-        # the references sampled member by member (one small matrix product each)
-        qd, vd, ad = (np.full((total, nv), np.nan) for _ in range(3))
+        # the references sampled member by member (one small matrix product each); members
+        # without one share a read-only NaN block
+        has_ref = np.repeat([self.members[j].reference is not None for j in done.tolist()], counts)
+        qd, vd, ad = (np.full((total, nv), np.nan) if has_ref.any() else None for _ in range(3))
+        if qd is None:
+            nan = np.full((total, nv), np.nan)
+            nan.flags.writeable = False
+            qd = vd = ad = nan
         own: list[tuple[int, int, JointReference]] = []  # controllers' own references
         sampled: dict[tuple, tuple[int, int]] = {}  # equal references on equal grids: once
         for i, j in enumerate(done.tolist()):
@@ -1001,6 +1007,8 @@ class _Lockstep:
         use_err = np.array([p.error_coordinates for p in self.plans])[done]
         if use_err.all():
             q, v = ys[:, :nv] + qd, ys[:, nv:] + vd
+        elif not use_err.any():
+            q, v = ys[:, :nv].copy(), ys[:, nv:].copy()
         else:
             err = np.repeat(use_err, counts)[:, None]
             q = ys[:, :nv] + np.where(err, qd, 0.0)
