@@ -981,12 +981,12 @@ class _Lockstep:
         ys = self.ys[where]
         # the references sampled member by member (one small matrix product each); members
         # without one share a read-only NaN block
-        has_ref = np.repeat([self.members[j].reference is not None for j in done.tolist()], counts)
-        qd, vd, ad = (np.full((total, nv), np.nan) if has_ref.any() else None for _ in range(3))
-        if qd is None:
-            nan = np.full((total, nv), np.nan)
-            nan.flags.writeable = False
-            qd = vd = ad = nan
+        if any(self.members[j].reference is not None for j in done.tolist()):
+            qd, vd, ad = (np.full((total, nv), np.nan) for _ in range(3))
+        else:
+            qd = np.full((total, nv), np.nan)
+            qd.flags.writeable = False
+            vd = ad = qd
         own: list[tuple[int, int, JointReference]] = []  # controllers' own references
         sampled: dict[tuple, tuple[int, int]] = {}  # equal references on equal grids: once
         for i, j in enumerate(done.tolist()):
