@@ -26,7 +26,7 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--chunk",
         type=number(positive=True, integer=True),
-        help="cells per task (default: the cells / (4 x workers), at most 500)",
+        help="cells per task (default: the cells / (4 x workers), at most 1000)",
     )
     p.add_argument("--dry-run", action="store_true", help="print the cells and an estimate only")
     p.add_argument("--extend", action="store_true", help="add a changed spec's cells to --out")
