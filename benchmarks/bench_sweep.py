@@ -10,7 +10,8 @@ off), one stride each (``--scale`` shrinks every axis for a quick look). It runs
 
 Targets: 2 workers >= 1.7x the cells per second of 1 worker, and the whole
 sweep on 2 workers in <= 60 s. Dask's overhead per cell: the 1-worker sweep's
-time per cell minus the in-process time per cell.
+wall time minus the time its chunks took inside the worker (the rows'
+``wall_time_s``), per cell.
 
     python benchmarks/bench_sweep.py [--scale 1.0] [--sample 500] [--chunk 100]
 """
@@ -26,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingleg_pin.sweep import read_spec, run_sweep
+from swingleg_pin.sweep import load, read_spec, run_sweep
 from swingleg_pin.sweep.execute import run_in_process
 
 SPEC = """
@@ -64,7 +65,10 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         run_in_process(sample, args.chunk or 500)
         in_process = (time.perf_counter() - start) / len(sample.cells())
-        print(f"in process: {1e3 * in_process:.2f} ms a cell ({len(sample.cells())} cells)")
+        print(
+            f"in process, no Dask: {1e3 * in_process:.2f} ms a cell (a random sample of "
+            f"{len(sample.cells())} cells, chunked as the sweep chunks)"
+        )
 
         rates = {}
         for workers in (1, 2):
@@ -80,8 +84,14 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
             if workers == 1:
-                overhead = wall / n - in_process
-                print(f"  Dask's overhead: {1e3 * overhead:.2f} ms a cell (cluster start included)")
+                # each row's wall_time_s is its share of its chunk's time in the worker
+                compute = float(load(work / "out1")["wall_time_s"].sum())
+                overhead = (wall - compute) / n
+                print(
+                    f"  Dask's overhead: {1e3 * overhead:.2f} ms a cell (the sweep's wall time "
+                    f"minus the chunks' own time in the worker, {compute:.1f} s; the cluster's "
+                    "start, scheduling, transfers and the table included)"
+                )
         speedup = rates[2] / rates[1]
         total = n / rates[2]
         ok_speedup, ok_total = speedup >= 1.7, total <= 60.0 or n < 10000
