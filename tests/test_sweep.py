@@ -330,3 +330,18 @@ def test_an_existing_cluster_by_its_address(tmp_path):
     assert report.ran == 2 and set(load(tmp_path / "out")["status"]) == {"ok"}
     with pytest.raises(InvalidParameterError, match="--scheduler bogus"):
         run_sweep(spec, tmp_path / "other", scheduler="bogus", progress=False)
+
+
+def test_dry_run_prints_the_cells_and_an_estimate_and_writes_nothing(tmp_path):
+    path = _spec(tmp_path, TRACK)
+    proc = subprocess.run(
+        [sys.executable, "-m", "swingleg_pin", "sweep", str(path), "--dry-run",
+         "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "track sweep, 4 cells over axes ['stop_k', 'impact_compensation']" in proc.stdout
+    assert (
+        "estimate:" in proc.stdout and "0: stop_k = 20, impact_compensation = True" in proc.stdout
+    )
+    assert not (tmp_path / "o").exists()

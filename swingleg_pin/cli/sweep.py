@@ -56,17 +56,20 @@ def sweep(args: argparse.Namespace) -> int:
     cells = spec.cells()
     workers = int(args.workers) if args.workers else None
     if args.dry_run:
-        sample = cells[: min(4, len(cells))]
+        import os
+
+        # a few cells spread over the sweep, run here as one batch (chunks are batched too,
+        # and larger ones run a cell faster: the estimate errs on the long side)
+        step = max(1, len(cells) // 16)
+        sample = cells[::step][:16]
         start = time.perf_counter()
         run_chunk(spec.kind, [(c.key, c.params, c.setup) for c in sample])
         per_cell = (time.perf_counter() - start) / len(sample)
-        import os
-
         n = workers or os.cpu_count() or 1
         print(f"{args.spec}: {spec.kind} sweep, {len(cells)} cells over axes {spec.axis_names}")
         print(
-            f"estimate: {per_cell * 1e3:.1f} ms a cell here (from {len(sample)} cells run one "
-            f"by one; chunks run faster, batched), about {per_cell * len(cells) / n:.1f} s on "
+            f"estimate: {per_cell * 1e3:.1f} ms a cell here (from {len(sample)} cells spread over "
+            f"the sweep, run as one batch), about {per_cell * len(cells) / n:.1f} s on "
             f"{n} worker(s)"
         )
         for c in cells[:5]:
