@@ -202,43 +202,34 @@ def save_npz(path: str | os.PathLike[str], **arrays: np.ndarray) -> Path:
 
 
 # ------------------------------------------------------------ run results
-def save_tracking_run(run: TrackingRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
-    """Write a tracking run's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+def _save_simulated_run(
+    run: TrackingRun | PassiveRun, leg: str, options: dict[str, object], out_dir: Path
+) -> dict[str, Path]:
+    """``result.npz`` (the simulation with its leg spec), then ``summary.json`` with the setup."""
     from dataclasses import asdict
-
-    from swingleg_pin.experiments.tracking import leg_options
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"result": out / "result.npz", "summary": out / "summary.json"}
-    spec = leg_spec(run.setup.leg_name, leg_options(run.setup), out)
-    run.result.save(paths["result"], leg_spec=spec)
+    run.result.save(paths["result"], leg_spec=leg_spec(leg, options, out))
     doc = dict(run.summary)
-    setup = asdict(run.setup)
-    setup["integrator"] = asdict(run.setup.integrator)
-    setup["gait_columns"] = asdict(run.setup.gait_columns) if run.setup.gait_columns else None
-    doc["setup"] = setup
+    doc["setup"] = asdict(run.setup)  # nested settings (integrator, gait columns) as dicts
     write_json(paths["summary"], doc)
     return paths
+
+
+def save_tracking_run(run: TrackingRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a tracking run's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+    from swingleg_pin.experiments.tracking import leg_options
+
+    return _save_simulated_run(run, run.setup.leg_name, leg_options(run.setup), Path(out_dir))
 
 
 def save_passive_run(run: PassiveRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
     """Write a passive swing's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
-    from dataclasses import asdict
-
     from swingleg_pin.experiments.passive import leg_options
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {"result": out / "result.npz", "summary": out / "summary.json"}
-    spec = leg_spec(run.setup.leg, leg_options(run.setup), out)
-    run.result.save(paths["result"], leg_spec=spec)
-    doc = dict(run.summary)
-    setup = asdict(run.setup)
-    setup["integrator"] = asdict(run.setup.integrator)
-    doc["setup"] = setup
-    write_json(paths["summary"], doc)
-    return paths
+    return _save_simulated_run(run, run.setup.leg, leg_options(run.setup), Path(out_dir))
 
 
 def save_consensus_run(run: ConsensusRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:

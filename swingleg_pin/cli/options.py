@@ -293,7 +293,6 @@ def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     def d(name: str) -> Any:
         return default(TrackingSetup, name)
 
-    integ = default(TrackingSetup, "integrator")
     p.add_argument(
         "--leg",
         metavar="NAME|URDF",
@@ -367,44 +366,7 @@ def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
         default=SUPPRESS,
         help="'urdf' or a limit in N m (and N)",
     )
-    p.add_argument(
-        "--r",
-        type=number(limits.SHARPNESS_RANGE),
-        default=SUPPRESS,
-        help=f"stop sharpness r, 1/rad (default {d('sharpness'):g})",
-    )
-    p.add_argument(
-        "--stop-k",
-        type=number(limits.STOP_STIFFNESS_RANGE),
-        default=SUPPRESS,
-        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g}, Table 1)",
-    )
-    p.add_argument(
-        "--stop-c",
-        type=number(limits.STOP_DAMPING_RANGE),
-        default=SUPPRESS,
-        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g}, Table 1)",
-    )
-    p.add_argument("--switch", choices=("smooth", "exact"), default=SUPPRESS)
-    p.add_argument(
-        "--rtol",
-        type=number(limits.RTOL_RANGE),
-        default=SUPPRESS,
-        help=f"integrator rtol (default {integ.rtol:g})",
-    )
-    p.add_argument(
-        "--atol",
-        type=number(limits.ATOL_RANGE),
-        default=SUPPRESS,
-        help=f"integrator atol (default {integ.atol:g})",
-    )
-    p.add_argument(
-        "--dt",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help=f"output sample spacing, s (default {integ.output_dt:g})",
-    )
-    add_limit_options(p)
+    add_stop_and_integrator_options(p, TrackingSetup)
     add_run_output_options(p, out_default)
     p.add_argument("--svg", action="store_true", help="also write SVG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -578,7 +540,6 @@ def add_passive_options(p: argparse.ArgumentParser) -> None:
     def d(name: str) -> Any:
         return default(PassiveSetup, name)
 
-    integ = default(PassiveSetup, "integrator")
     p.add_argument(
         "--leg", metavar="NAME|URDF", default=SUPPRESS, help=f"a fixed-hip leg (default {d('leg')})"
     )
@@ -609,6 +570,28 @@ def add_passive_options(p: argparse.ArgumentParser) -> None:
         default=SUPPRESS,
         help="knee flexion (deg) at which the stop engages (default: the leg's, a straight knee)",
     )
+    add_stop_and_integrator_options(p, PassiveSetup)
+    add_run_output_options(p, "runs/swing")
+    p.add_argument("--svg", action="store_true", help="also write SVG figures")
+
+
+def passive_setup(args: argparse.Namespace) -> PassiveSetup:
+    """The :class:`PassiveSetup` of the options given (every other field its default)."""
+    fields = _given(args, PASSIVE_FIELDS)
+    integrator = _given(args, INTEGRATOR_FIELDS)
+    if integrator:
+        fields["integrator"] = IntegratorOptions(**integrator)
+    return PassiveSetup(**fields)
+
+
+def add_stop_and_integrator_options(p: argparse.ArgumentParser, setup: type) -> None:
+    """The knee stop's r, k, c and switch, the integrator's tolerances and output spacing, and
+    the limits (the defaults quoted from the dataclass ``setup``)."""
+
+    def d(name: str) -> Any:
+        return default(setup, name)
+
+    integ = d("integrator")
     p.add_argument(
         "--r",
         type=number(limits.SHARPNESS_RANGE),
@@ -619,13 +602,13 @@ def add_passive_options(p: argparse.ArgumentParser) -> None:
         "--stop-k",
         type=number(limits.STOP_STIFFNESS_RANGE),
         default=SUPPRESS,
-        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g})",
+        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g}, Table 1)",
     )
     p.add_argument(
         "--stop-c",
         type=number(limits.STOP_DAMPING_RANGE),
         default=SUPPRESS,
-        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g})",
+        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g}, Table 1)",
     )
     p.add_argument("--switch", choices=("smooth", "exact"), default=SUPPRESS)
     p.add_argument(
@@ -647,14 +630,3 @@ def add_passive_options(p: argparse.ArgumentParser) -> None:
         help=f"output sample spacing, s (default {integ.output_dt:g})",
     )
     add_limit_options(p)
-    add_run_output_options(p, "runs/swing")
-    p.add_argument("--svg", action="store_true", help="also write SVG figures")
-
-
-def passive_setup(args: argparse.Namespace) -> PassiveSetup:
-    """The :class:`PassiveSetup` of the options given (every other field its default)."""
-    fields = _given(args, PASSIVE_FIELDS)
-    integrator = _given(args, INTEGRATOR_FIELDS)
-    if integrator:
-        fields["integrator"] = IntegratorOptions(**integrator)
-    return PassiveSetup(**fields)

@@ -61,7 +61,7 @@ from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
 from swingleg_pin.results import ConsensusSummary, Summary
-from swingleg_pin.simulation.batch import BatchMember, simulate_batch
+from swingleg_pin.simulation.batch import BatchMember, simulate_by_structure
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     SimulationResult,
@@ -386,14 +386,8 @@ def run_consensus_batch(
         except SwingLegError as exc:
             plans.append(exc)
     simulated = [p for p in plans if isinstance(p, ConsensusPlan) and p.controller is not None]
-    outcomes: dict[int, SimulationResult | SwingLegError] = {}
-    by_nv: dict[int, list[ConsensusPlan]] = {}
-    for s in simulated:
-        by_nv.setdefault(s.leg.nv, []).append(s)
-    for group in by_nv.values():  # one batch per leg structure
-        batch = simulate_batch([g.member() for g in group], threads=threads)
-        for g, outcome in zip(group, batch.outcomes, strict=True):
-            outcomes[id(g)] = outcome
+    results = simulate_by_structure([s.member() for s in simulated], threads)
+    outcomes = {id(s): r for s, r in zip(simulated, results, strict=True)}
     out: list[ConsensusRun | SwingLegError] = []
     for p in plans:
         if isinstance(p, SwingLegError):

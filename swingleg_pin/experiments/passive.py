@@ -29,7 +29,7 @@ from swingleg_pin.limits import (
 )
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.results import Summary
-from swingleg_pin.simulation.batch import BatchMember, simulate_batch
+from swingleg_pin.simulation.batch import BatchMember, simulate_by_structure
 from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     SimulationResult,
@@ -224,15 +224,9 @@ def run_passive_batch(
             plans.append(plan_passive(setup))
         except SwingLegError as exc:
             plans.append(exc)
-    groups: dict[int, list[PassivePlan]] = {}
-    for p in plans:
-        if isinstance(p, PassivePlan):
-            groups.setdefault(p.plant.nv, []).append(p)
-    outcomes: dict[int, SimulationResult | SwingLegError] = {}
-    for group in groups.values():
-        batch = simulate_batch([g.member() for g in group], threads=threads)
-        for g, outcome in zip(group, batch.outcomes, strict=True):
-            outcomes[id(g)] = outcome
+    ready = [p for p in plans if isinstance(p, PassivePlan)]
+    results = simulate_by_structure([p.member() for p in ready], threads)
+    outcomes = {id(p): r for p, r in zip(ready, results, strict=True)}
     out: list[PassiveRun | SwingLegError] = []
     for p in plans:
         if isinstance(p, SwingLegError):

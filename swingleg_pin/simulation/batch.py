@@ -177,6 +177,24 @@ def simulate_batch(
     return _Lockstep(list(members), options or IntegratorOptions(), threads, progress).run()
 
 
+def simulate_by_structure(
+    members: Sequence[BatchMember], threads: int = 1
+) -> list[SimulationResult | SimulationError]:
+    """:func:`simulate_batch` over members of any sizes: one batch per number of coordinates.
+
+    Returns each member's outcome (result or error) in the members' order.
+    """
+    groups: dict[int, list[int]] = {}
+    for j, m in enumerate(members):
+        groups.setdefault(m.plant.nv, []).append(j)
+    out: list[SimulationResult | SimulationError | None] = [None] * len(members)
+    for rows in groups.values():
+        batch = simulate_batch([members[j] for j in rows], threads=threads)
+        for j, outcome in zip(rows, batch.outcomes, strict=True):
+            out[j] = outcome
+    return out  # type: ignore[return-value]
+
+
 def _reference_key(ref: JointReference) -> tuple:
     """A key equal for references that sample alike (Fourier: by coefficients)."""
     series = ref.series
@@ -1112,4 +1130,4 @@ class _Lockstep:
             )
 
 
-__all__ = ["BatchMember", "BatchResult", "simulate_batch"]
+__all__ = ["BatchMember", "BatchResult", "simulate_batch", "simulate_by_structure"]
