@@ -70,6 +70,11 @@ class Leg:
         absolute_map: joint <-> absolute coordinate map.
         layers: force layers, applied in order.
         source: the URDF the model was built from.
+        geometry_builder: builds ``(visual, collision)`` on first use (picklable).
+        notes: what the loader did that a user should know (locked joints, tilt,
+            URDF friction left out), one line each.
+        mount: how a reduced leg was placed in our frame
+            (:class:`~swingleg_pin.models.reduction.Mount`), else None.
         data: Pinocchio data of ``model`` (work space; not thread-safe).
     """
 
@@ -80,6 +85,8 @@ class Leg:
     layers: list[ForceLayer] = field(default_factory=list)
     source: Path | None = None
     geometry_builder: Callable[[], tuple[pin.GeometryModel, pin.GeometryModel]] | None = None
+    notes: tuple[str, ...] = ()
+    mount: Any = None
     data: pin.Data = field(init=False, repr=False)
     #: Pinocchio's buffers of the derivative hot path (rebuilt with ``data``).
     _work: tuple[Any, ...] = field(init=False, repr=False, compare=False)
@@ -383,4 +390,5 @@ class Leg:
             "  C = " + np.array2string(self.coriolis_matrix(q, v), precision=5),
             "  G = " + np.array2string(self.gravity(q), precision=5),
         ]
+        lines += [f"  note: {note}" for note in self.notes]
         return "\n".join(lines)

@@ -477,10 +477,10 @@ def leg_spec(
     leg: str, options: dict[str, object], result_dir: str | os.PathLike[str]
 ) -> dict[str, object]:
     """The leg spec stored in a result: a built-in name, or a URDF path relative to it."""
-    from swingleg_pin.models.loader import BUILTIN_LEGS
+    from swingleg_pin.models.loader import is_leg_name
 
     name = str(leg)
-    if name not in BUILTIN_LEGS:
+    if not is_leg_name(name):
         target = Path(name).resolve()
         with contextlib.suppress(ValueError):  # another drive: keep it absolute
             name = os.path.relpath(target, Path(result_dir).resolve())
@@ -515,7 +515,7 @@ _SPEC_VALUE = (str, int, float, bool, type(None))
 
 def parse_leg_spec(text: str, result_path: Path) -> tuple[str, dict[str, object]]:
     """``(leg, options)`` of a stored spec; a URDF path resolved against the result's directory."""
-    from swingleg_pin.models.loader import BUILTIN_LEGS
+    from swingleg_pin.models.loader import is_leg_name
 
     try:
         spec = json.loads(text)
@@ -534,7 +534,7 @@ def parse_leg_spec(text: str, result_path: Path) -> tuple[str, dict[str, object]
     if not ok:
         raise ResultFileError(f"{result_path}: malformed leg spec {text[:80]!r}")
     name = spec["leg"]
-    if name not in BUILTIN_LEGS:
+    if not is_leg_name(name):
         p = Path(name)
         name = str(p if p.is_absolute() else result_path.parent / p)
     return name, dict(spec.get("options", {}))

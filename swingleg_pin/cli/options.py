@@ -23,6 +23,7 @@ from typing import Any, NoReturn
 
 from swingleg_pin import limits
 from swingleg_pin.experiments.consensus import ConsensusSetup
+from swingleg_pin.experiments.legs import SUBJECT_OPTIONS
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.reference.files import GaitColumns
@@ -52,12 +53,13 @@ TRACKING_FIELDS = {
     "accept_poor_fit": "accept_poor_fit",
     "smoothing_hz": "smoothing_hz",
     "gait_format": "gait_format",
-}
+} | SUBJECT_OPTIONS
 #: Options that set a PassiveSetup field.
 PASSIVE_FIELDS = {
     name: name
     for name in ("leg", "theta0", "thetadot0", "duration", "stop_deg", "switch")
 } | {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}  # fmt: skip
+PASSIVE_FIELDS |= SUBJECT_OPTIONS
 #: Options that set an IntegratorOptions field.
 INTEGRATOR_FIELDS = {
     "rtol": "rtol",
@@ -87,7 +89,7 @@ CONSENSUS_FIELDS = {
         "leg", "graph", "alpha", "beta", "scenario", "mode", "duration", "initial", "agents",
         "control_period", "torque_limit", "ankle", "stop_deg", "max_samples",
     )
-} | {"max_rhs": "max_rhs_evaluations"}  # fmt: skip
+} | {"max_rhs": "max_rhs_evaluations"} | SUBJECT_OPTIONS  # fmt: skip
 
 
 def default(cls: type, name: str) -> Any:
@@ -185,6 +187,50 @@ class Parser(argparse.ArgumentParser):
 
 
 # ------------------------------------------------------------ option groups
+def add_subject_options(p: argparse.ArgumentParser) -> None:
+    """The subject of ``--leg anthropometric``: height, mass, sex and table."""
+    from swingleg_pin.models.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG, SEXES, TABLES
+
+    g = p.add_argument_group("subject (--leg anthropometric)")
+    g.add_argument(
+        "--height",
+        type=number(HEIGHT_RANGE_M),
+        default=SUPPRESS,
+        help="the subject's height (m)",
+    )
+    g.add_argument(
+        "--mass", type=number(MASS_RANGE_KG), default=SUPPRESS, help="the subject's body mass (kg)"
+    )
+    g.add_argument("--sex", choices=SEXES, default=SUPPRESS, help="male (default) or female")
+    g.add_argument(
+        "--table",
+        choices=TABLES,
+        default=SUPPRESS,
+        help="anthropometric table: de_leva (1996, default) or winter (2009)",
+    )
+
+
+def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
+    """``load_leg`` options of leg ``leg`` from the subject options given (``info``, ``view``);
+    refused for a leg that is not ``anthropometric``."""
+    from swingleg_pin.experiments.legs import subject_options
+
+    return subject_options(
+        leg,
+        getattr(args, "height", None),
+        getattr(args, "mass", None),
+        getattr(args, "sex", "male"),
+        getattr(args, "table", "de_leva"),
+    )
+
+
+def subject_fields(args: argparse.Namespace) -> dict[str, Any]:
+    """The setup fields of the subject options given."""
+    return {
+        field: getattr(args, opt) for opt, field in SUBJECT_OPTIONS.items() if hasattr(args, opt)
+    }
+
+
 def add_gait_file_options(p: argparse.ArgumentParser) -> None:
     """Columns, units and signs of a gait file (GaitColumns), and how to follow it."""
     col = dataclasses.fields(GaitColumns)
@@ -307,8 +353,12 @@ def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
     )
     add_gait_file_options(p)
     p.add_argument(
-        "--ankle", action="store_true", default=SUPPRESS, help="human leg: keep its ankle joint"
+        "--ankle",
+        action="store_true",
+        default=SUPPRESS,
+        help="human, anthropometric or Talos leg: keep its ankle joint",
     )
+    add_subject_options(p)
     p.add_argument(
         "--strides",
         type=number(positive=True),
@@ -485,7 +535,7 @@ def add_consensus_options(p: argparse.ArgumentParser) -> None:
         "--ankle",
         action="store_true",
         default=SUPPRESS,
-        help="human leg: keep the ankle (3 agents)",
+        help="human, anthropometric or Talos leg: keep the ankle (3 agents)",
     )
     p.add_argument(
         "--stop-deg",
@@ -493,6 +543,7 @@ def add_consensus_options(p: argparse.ArgumentParser) -> None:
         default=SUPPRESS,
         help=f"knee stop flexion, gait (deg; default {d('stop_deg'):g})",
     )
+    add_subject_options(p)
     add_limit_options(p)
     add_run_output_options(p, "runs/consensus")
 
@@ -570,6 +621,7 @@ def add_passive_options(p: argparse.ArgumentParser) -> None:
         default=SUPPRESS,
         help="knee flexion (deg) at which the stop engages (default: the leg's, a straight knee)",
     )
+    add_subject_options(p)
     add_stop_and_integrator_options(p, PassiveSetup)
     add_run_output_options(p, "runs/swing")
     p.add_argument("--svg", action="store_true", help="also write SVG figures")

@@ -12,12 +12,13 @@ from swingleg_pin.cli.options import (
     Parser,
     add_consensus_options,
     add_passive_options,
+    add_subject_options,
     add_tracking_options,
     add_view_options,
     html_path,
     out_dir,
 )
-from swingleg_pin.models.loader import BUILTIN_LEGS
+from swingleg_pin.models.loader import BUILTIN_LEGS, LEG_NAMES
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,8 +32,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--leg",
         action="append",
         metavar="NAME|URDF",
-        help=f"a built-in leg {BUILTIN_LEGS} or a URDF path (repeatable; default: all built-in)",
+        help=f"a leg {LEG_NAMES} (a robot's leg as solo12:HR), or a URDF path (repeatable; "
+        f"default: {', '.join(BUILTIN_LEGS)})",
     )
+    add_subject_options(info)
     info.set_defaults(func=tracking_commands.info)
 
     track = sub.add_parser("track", help="computed-torque gait tracking with the knee stop")
@@ -55,6 +58,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument(
         "--out", type=out_dir, default="runs/study", metavar="DIR", help="output directory"
     )
+    study.add_argument(
+        "--leg",
+        metavar="NAME|URDF",
+        help="run the studies on this leg (cases A and B where it has a hip origin) instead of "
+        "the seed and human legs",
+    )
+    add_subject_options(study)
     study.set_defaults(func=tracking_commands.study)
 
     cons = sub.add_parser("consensus", help="leader-follower consensus control (seed 001)")
@@ -71,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="meshcat viewer of a leg or a run (127.0.0.1 only)")
     view.add_argument("--leg", metavar="NAME|URDF", help="the leg to show (or the run's leg)")
+    add_subject_options(view)
     view.add_argument("--result", metavar="RUN.npz", help="a result file to replay")
     view.add_argument(
         "--html", type=html_path, metavar="FILE", help="write offline HTML instead of serving"

@@ -17,9 +17,13 @@ from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
 
 
 def info(args: argparse.Namespace) -> int:
+    from swingleg_pin.cli.options import leg_load_options
+    from swingleg_pin.experiments.legs import dynamically_similar_stride
+
     legs = args.leg or list(BUILTIN_LEGS)
+    subject = [n for n in legs if n == "anthropometric"] or legs[:1]  # the others: refused
     for name in legs:
-        leg = load_leg(name)
+        leg = load_leg(name, **(leg_load_options(args, name) if name in subject else {}))
         print(leg.summary())
         stop = leg.stop
         if stop is not None:
@@ -28,6 +32,15 @@ def info(args: argparse.Namespace) -> int:
                 f"  knee stop: k = {p.stiffness} N m/rad, c = {p.damping} N m s/rad, "
                 f"r = {p.sharpness:g} 1/rad, {p.switch} switch, engages at knee "
                 f"q = {np.rad2deg(stop.stop_position):.2f} deg"
+            )
+        others = [layer.name for layer in leg.layers if layer is not stop]
+        if others:
+            print(f"  other layers: {', '.join(others)}")
+        if leg.joints.knee is not None and leg.joints.hip_x is None:
+            length, stride = dynamically_similar_stride(leg)
+            print(
+                f"  leg length {length:.3f} m: normal gait's stride scaled to it (equal Froude "
+                f"number) {stride:.3f} s (--stride-s)"
             )
         print()
     return 0
@@ -125,11 +138,12 @@ def demo(args: argparse.Namespace) -> int:
 
 
 def study(args: argparse.Namespace) -> int:
+    from swingleg_pin.cli.options import subject_fields
     from swingleg_pin.reports.studies import run_all
     from swingleg_pin.results import RunDirectory
 
     with RunDirectory(args.out, "study"):
-        doc = run_all(args.out)
+        doc = run_all(args.out, leg=args.leg, subject=subject_fields(args))
     print("\n\n".join(doc["_tables"]))
     print(f"\nstudies.json, studies.txt and comparison figures in {args.out}")
     return 0

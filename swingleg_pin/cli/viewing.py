@@ -52,8 +52,17 @@ def view(args: argparse.Namespace) -> int:
         raise SwingLegError("give --leg NAME|URDF or --result RUN.npz")
     if args.html:
         probe_writable(Path(args.html), "--html")
-    run = load_run(args.result, args.leg) if args.result else None
-    leg = run.leg if run is not None else load_leg(args.leg)
+    from swingleg_pin.cli.options import leg_load_options
+
+    options = leg_load_options(args, args.leg) if args.leg else {}
+    given = load_leg(args.leg, **options) if options else args.leg
+    run = load_run(args.result, given) if args.result else None
+    if run is not None:
+        leg = run.leg
+    elif isinstance(given, str):
+        leg = load_leg(given)
+    else:
+        leg = given
     if args.html:
         html = (
             animation_html(leg, run.frames, args.fps, args.replay_speed, args.max_frames)

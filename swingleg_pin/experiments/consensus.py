@@ -48,6 +48,7 @@ from swingleg_pin.errors import (
     SimulationError,
     SwingLegError,
 )
+from swingleg_pin.experiments.legs import has_optional_ankle, subject_options
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -96,6 +97,8 @@ class ConsensusSetup:
         stop_deg: knee stop at this flexion (deg) for the gait scenario.
         max_samples, max_rhs_evaluations: the run's limits (see
             :class:`~swingleg_pin.simulation.IntegratorOptions`).
+        subject_height, subject_mass, subject_sex, subject_table: the subject of
+            ``leg="anthropometric"`` (:mod:`swingleg_pin.experiments.legs`).
     """
 
     leg: str = "inverted"
@@ -113,6 +116,10 @@ class ConsensusSetup:
     stop_deg: float = 3.0
     max_samples: int = MAX_SAMPLES
     max_rhs_evaluations: int | None = None
+    subject_height: float | None = None
+    subject_mass: float | None = None
+    subject_sex: str = "male"
+    subject_table: str = "de_leva"
 
     def __post_init__(self) -> None:
         in_range(self.alpha, CONSENSUS_ALPHA_RANGE, "alpha")
@@ -134,6 +141,18 @@ class ConsensusSetup:
             positive(self.duration, "duration (s)")
         if self.torque_limit is not None:
             positive(self.torque_limit, "torque limit (N m)")
+        if self.ankle and not has_optional_ankle(self.leg):
+            raise InvalidParameterError(
+                f"ankle=True keeps the ankle of the human, anthropometric or Talos leg; leg "
+                f"{self.leg!r} has its own joints"
+            )
+        self.subject_options()
+
+    def subject_options(self) -> dict[str, Any]:
+        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
+        return subject_options(
+            self.leg, self.subject_height, self.subject_mass, self.subject_sex, self.subject_table
+        )
 
 
 @dataclass
@@ -168,8 +187,8 @@ def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np
 
 
 def leg_options(setup: ConsensusSetup) -> dict[str, Any]:
-    options: dict[str, Any] = {}
-    if setup.leg == "human" and setup.ankle:
+    options: dict[str, Any] = setup.subject_options()
+    if setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)

@@ -19,6 +19,7 @@ import numpy as np
 
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
+from swingleg_pin.experiments.legs import subject_options
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -53,6 +54,8 @@ class PassiveSetup:
         sharpness, stop_stiffness, stop_damping, switch: the stop's r (1/rad),
             k (N m/rad), c (N m s/rad) and switch.
         integrator: integration settings.
+        subject_height, subject_mass, subject_sex, subject_table: the subject of
+            ``leg="anthropometric"`` (:mod:`swingleg_pin.experiments.legs`).
     """
 
     leg: str = "fixed"
@@ -65,6 +68,10 @@ class PassiveSetup:
     stop_damping: float = 2.4
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
+    subject_height: float | None = None
+    subject_mass: float | None = None
+    subject_sex: str = "male"
+    subject_table: str = "de_leva"
 
     def __post_init__(self) -> None:
         theta0 = tuple(finite(x, "initial angle theta0 (rad)") for x in self.theta0)
@@ -84,6 +91,13 @@ class PassiveSetup:
         in_range(self.stop_damping, STOP_DAMPING_RANGE, "stop damping c (N m s/rad)")
         if self.switch not in ("smooth", "exact"):
             raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
+        self.subject_options()
+
+    def subject_options(self) -> dict[str, Any]:
+        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
+        return subject_options(
+            self.leg, self.subject_height, self.subject_mass, self.subject_sex, self.subject_table
+        )
 
     @property
     def stop_parameters(self) -> SelfImpactParameters:
@@ -111,7 +125,7 @@ def leg_options(setup: PassiveSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    return options
+    return options | setup.subject_options()
 
 
 @dataclass

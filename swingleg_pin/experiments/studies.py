@@ -7,6 +7,7 @@ them with a comparison figure per study.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -21,9 +22,14 @@ def max_errors(run: TrackingRun) -> dict[str, float]:
     return {n: c["max_error"] for n, c in run.summary["coordinates"].items()}
 
 
-def compensation_and_mismatch(case: str, leg: str | None = None) -> list[TrackingRun]:
-    """Case ``case``: compensated, uncompensated, and 10 % / 20 % model mismatch."""
-    base = TrackingSetup(case=case, leg=leg)  # type: ignore[arg-type]
+def compensation_and_mismatch(
+    case: str, leg: str | None = None, subject: dict[str, Any] | None = None
+) -> list[TrackingRun]:
+    """Case ``case``: compensated, uncompensated, and 10 % / 20 % model mismatch.
+
+    ``subject``: the setup's ``subject_*`` fields for ``leg="anthropometric"``.
+    """
+    base = TrackingSetup(case=case, leg=leg, **(subject or {}))  # type: ignore[arg-type]
     setups = [
         base,
         replace(base, impact_compensation=False),
@@ -33,13 +39,20 @@ def compensation_and_mismatch(case: str, leg: str | None = None) -> list[Trackin
     return [run_tracking(s) for s in setups]
 
 
-def sharpness_convergence(case: str = "A") -> list[Summary]:
+def sharpness_convergence(
+    case: str = "A", leg: str | None = None, subject: dict[str, Any] | None = None
+) -> list[Summary]:
     """Uncompensated runs with the smooth stop for each r, against the exact switch.
 
     Returns rows ``{r, max_state_difference_rad, activations}``; the exact
     switch's row has ``r = inf``.
     """
-    base = TrackingSetup(case=case, impact_compensation=False)  # type: ignore[arg-type]
+    base = TrackingSetup(
+        case=case,  # type: ignore[arg-type]
+        leg=leg,
+        impact_compensation=False,
+        **(subject or {}),
+    )
     exact = run_tracking(replace(base, switch="exact"))
     rows: list[Summary] = []
     for r in SHARPNESS_SWEEP:

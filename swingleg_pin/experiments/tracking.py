@@ -33,6 +33,7 @@ from swingleg_pin.control.computed_torque import (
 )
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
+from swingleg_pin.experiments.legs import case_b_options, has_optional_ankle, subject_options
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -112,6 +113,9 @@ class TrackingSetup:
             more than ``RESIDUAL_REFUSE_DEG`` RMS.
         smoothing_hz: cutoff of the smoothing spline for ``follow="trial"`` (Hz).
         gait_format: ``"csv"`` or ``"mot"`` for a gait file of another extension.
+        subject_height, subject_mass, subject_sex, subject_table: the subject of
+            ``leg="anthropometric"`` (m, kg, ``"male"``/``"female"``,
+            ``"de_leva"``/``"winter"``; :mod:`swingleg_pin.experiments.legs`).
     """
 
     case: Case = "A"
@@ -138,6 +142,10 @@ class TrackingSetup:
     accept_poor_fit: bool = False
     smoothing_hz: float = DEFAULT_SMOOTHING_HZ
     gait_format: str | None = None
+    subject_height: float | None = None
+    subject_mass: float | None = None
+    subject_sex: str = "male"
+    subject_table: str = "de_leva"
 
     def __post_init__(self) -> None:
         if self.case not in ("A", "B"):
@@ -174,10 +182,22 @@ class TrackingSetup:
             raise InvalidParameterError(
                 f"torque_limit must be a number, 'urdf' or None, got {self.torque_limit!r}"
             )
-        if self.ankle and self.leg_name != "human":
+        if self.ankle and not has_optional_ankle(self.leg_name):
             raise InvalidParameterError(
-                f"ankle=True keeps the human leg's ankle; leg {self.leg_name!r} has its own joints"
+                f"ankle=True keeps the ankle of the human, anthropometric or Talos leg; leg "
+                f"{self.leg_name!r} has its own joints"
             )
+        self.subject_options()  # a bad subject is refused with the setup
+
+    def subject_options(self) -> dict[str, Any]:
+        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
+        return subject_options(
+            self.leg_name,
+            self.subject_height,
+            self.subject_mass,
+            self.subject_sex,
+            self.subject_table,
+        )
 
     @property
     def stop_parameters(self) -> SelfImpactParameters:
@@ -212,8 +232,9 @@ def leg_options(setup: TrackingSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    if setup.leg_name == "human" and setup.case == "B":
-        options["movable"] = True
+    options |= setup.subject_options()
+    if setup.case == "B":
+        options |= case_b_options(setup.leg_name)
     if setup.ankle:
         options["ankle_joint"] = True
     return options

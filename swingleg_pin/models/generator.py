@@ -41,6 +41,8 @@ class LinkSpec:
         inertia: centroidal moment of inertia about the joint axis (kg m^2), >= 0.
         up: True if the link points up (+z) at q = 0, else down (-z).
         radius: radius of the visual rod (m).
+        forward: True if the link points forward (+x) at q = 0 (a foot); ``up`` is then
+            ignored.
     """
 
     name: str
@@ -50,6 +52,7 @@ class LinkSpec:
     inertia: float
     up: bool = False
     radius: float = 0.02
+    forward: bool = False
 
     def __post_init__(self) -> None:
         positive(self.length, f"length of link {self.name!r} (m)")
@@ -78,24 +81,29 @@ class LinkSpec:
     @property
     def direction(self) -> np.ndarray:
         """Unit vector from the proximal joint to the distal point at q = 0."""
+        if self.forward:
+            return np.array([1.0, 0.0, 0.0])
         return np.array([0.0, 0.0, 1.0 if self.up else -1.0])
 
 
 @dataclass(frozen=True)
 class JointSpec:
-    """A revolute joint at the proximal end of a link.
+    """A revolute (or fixed) joint at the proximal end of a link.
 
     Attributes:
         name: joint name (``hip``, ``knee``, ``ankle``...).
         lower, upper: position limits (rad).
         effort: torque limit (N m); velocity: speed limit (rad/s).
+        fixed: weld the link to its parent (a URDF ``fixed`` joint: the link is a
+            rigid part of the parent, as a foot without an ankle); the limits are unused.
     """
 
     name: str
-    lower: float
-    upper: float
+    lower: float = -math.pi
+    upper: float = math.pi
     effort: float = 200.0
     velocity: float = 20.0
+    fixed: bool = False
 
     def __post_init__(self) -> None:
         if (
@@ -197,12 +205,15 @@ def build_urdf(spec: LegSpec) -> yourdfpy.URDF:
         inertial = y.Inertial(
             origin=_origin(link.com * d),
             mass=link.mass,
-            inertia=np.diag([rot, rot, 0.0]),
+            inertia=np.diag([0.0, rot, rot] if link.forward else [rot, rot, 0.0]),
         )
+        rod = _origin(0.5 * link.length * d)
+        if link.forward:  # a URDF cylinder lies along its z: turn it onto x
+            rod[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]
         visuals = [
             y.Visual(
                 name=f"{link.name}_rod",
-                origin=_origin(0.5 * link.length * d),
+                origin=rod,
                 geometry=y.Geometry(cylinder=y.Cylinder(radius=link.radius, length=link.length)),
                 material=_material(f"{link.name}_color", color),
             ),
@@ -223,22 +234,33 @@ def build_urdf(spec: LegSpec) -> yourdfpy.URDF:
                 )
             )
         links.append(y.Link(name=link.name, inertial=inertial, visuals=visuals))
-        joints.append(
-            y.Joint(
-                name=joint.name,
-                type="revolute",
-                parent=parent,
-                child=link.name,
-                origin=_origin(offset),
-                axis=axis_y,
-                limit=y.Limit(
-                    effort=joint.effort,
-                    velocity=joint.velocity,
-                    lower=joint.lower,
-                    upper=joint.upper,
-                ),
+        if joint.fixed:
+            joints.append(
+                y.Joint(
+                    name=joint.name,
+                    type="fixed",
+                    parent=parent,
+                    child=link.name,
+                    origin=_origin(offset),
+                )
             )
-        )
+        else:
+            joints.append(
+                y.Joint(
+                    name=joint.name,
+                    type="revolute",
+                    parent=parent,
+                    child=link.name,
+                    origin=_origin(offset),
+                    axis=axis_y,
+                    limit=y.Limit(
+                        effort=joint.effort,
+                        velocity=joint.velocity,
+                        lower=joint.lower,
+                        upper=joint.upper,
+                    ),
+                )
+            )
         parent = link.name
         offset = link.length * d
     links.append(y.Link(name=spec.tip))

@@ -52,10 +52,12 @@ def human_joint_names(side: str, with_ankle: bool) -> list[str]:
     return names
 
 
-def _carrier_model(movable: bool) -> tuple[pin.Model, pin.GeometryModel, int]:
+def carrier_model(
+    movable: bool, name: str = "human_leg"
+) -> tuple[pin.Model, pin.GeometryModel, int]:
     """Empty model, or two massless prismatic joints (hip_x, hip_z), with the mount frame."""
     model = pin.Model()
-    model.name = "human_leg"
+    model.name = name
     parent = 0
     if movable:
         for name, joint in (("hip_x", pin.JointModelPX()), ("hip_z", pin.JointModelPZ())):
@@ -104,7 +106,7 @@ def build_human_leg(
         reduced = pin.buildReducedModel(full, lock, q_ref)
     # The locked upper body is not part of the swing leg.
     reduced.inertias[0] = pin.Inertia.Zero()
-    carrier, carrier_geom, frame = _carrier_model(movable)
+    carrier, carrier_geom, frame = carrier_model(movable)
     mount = pin.SE3(MOUNT_ROTATION, np.zeros(3))
     if geometry:
         out = []

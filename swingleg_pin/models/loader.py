@@ -28,7 +28,10 @@ from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters, Visc
 from swingleg_pin.leg import Leg, LegJoints
 from swingleg_pin.limits import MAX_URDF_BYTES
 from swingleg_pin.models import generator
+from swingleg_pin.models.anthropometry import Subject, anthropometric_spec
 from swingleg_pin.models.human import build_human_leg
+from swingleg_pin.models.reduction import axis_vector, lock_configuration, reduce_to_leg
+from swingleg_pin.models.robots import ROBOT_LEGS, robot_files, robot_leg_joints
 from swingleg_pin.validation import (
     finite,
     flag,
@@ -38,8 +41,11 @@ from swingleg_pin.validation import (
     real_array,
 )
 
-#: Names accepted by :func:`load_leg` besides file paths.
+#: The built-in legs that load without options (``swingleg info`` shows them).
 BUILTIN_LEGS = ("fixed", "movable", "inverted", "human")
+#: Every name :func:`load_leg` takes besides file paths: the built-in legs, a subject's
+#: ``anthropometric`` leg and example-robot-data's robots (``"solo12"`` or ``"solo12:FL"``).
+LEG_NAMES = BUILTIN_LEGS + ("anthropometric",) + tuple(ROBOT_LEGS)
 
 #: Largest angle (rad) between a revolute axis and the sagittal normal (world y), or a
 #: prismatic axis and x or z; a larger tilt is refused (write pi/2 with enough digits).
@@ -50,8 +56,27 @@ INERTIA_TOLERANCE = 1e-9
 _GEOMETRY_KEYS = ("m1", "m2", "l1", "l2")
 _STOP_KEYS = ("k", "c", "r", "r_force", "switch")
 _ROLE_KEYS = ("hip", "knee", "ankle", "hip_x", "hip_z")
-_HUMAN_KEYS = ("side", "ankle_joint", "movable")
-_COMMON_KEYS = ("knee_stop", "stop_angle", "joint_damping") + _STOP_KEYS
+_HUMAN_KEYS = ("side", "leg", "ankle_joint", "movable")
+_ANTHROPOMETRIC_KEYS = ("height", "mass", "sex", "table", "ankle_joint", "movable")
+_REDUCTION_KEYS = ("lock", "base", "up", "forward", "srdf")
+_ROBOT_KEYS = ("leg", "ankle_joint", "lock", "base")
+_COMMON_KEYS = ("knee_stop", "stop_angle", "joint_damping", "limit_stops") + _STOP_KEYS
+
+
+def split_leg_name(name: str) -> tuple[str, str | None]:
+    """``("solo12", "FL")`` of ``"solo12:FL"`` (a robot's or the human's leg).
+
+    Any other name or path is ``(name, None)``.
+    """
+    base, sep, leg = name.partition(":")
+    if sep and leg and (base in ROBOT_LEGS or base == "human"):
+        return base, leg
+    return name, None
+
+
+def is_leg_name(name: str) -> bool:
+    """True if ``name`` is a leg of :data:`LEG_NAMES` (with or without ``:LEG``), not a path."""
+    return split_leg_name(name)[0] in LEG_NAMES
 
 
 def urdf_directory() -> Path:
@@ -67,7 +92,11 @@ def urdf_directory() -> Path:
     return package.parent / "urdf"
 
 
-def _parse_xml(xml: str, source: str, base_dir: Path | None) -> None:
+def _parse_xml(
+    xml: str, source: str, base_dir: Path | None, inertia_of: set[str] | None = None
+) -> None:
+    """Refuse a malformed URDF, impossible inertias (of every link, or of ``inertia_of``'s
+    links) and missing meshes."""
     try:
         root = etree.fromstring(xml.encode())
     except etree.XMLSyntaxError as exc:
@@ -75,7 +104,8 @@ def _parse_xml(xml: str, source: str, base_dir: Path | None) -> None:
     if root.tag != "robot":
         raise ModelFileError(f"{source}: not a URDF (root element <{root.tag}>, expected <robot>)")
     for link in root.iter("link"):
-        _check_inertial(link, source)
+        if inertia_of is None or link.get("name") in inertia_of:
+            _check_inertial(link, source)
         if base_dir is not None:
             _check_meshes(link, source, base_dir)
 
@@ -151,8 +181,10 @@ def _check_meshes(link: etree._Element, source: str, base_dir: Path) -> None:
             )
 
 
-def _build_model(xml: str, source: str, base_dir: Path | None = None) -> pin.Model:
-    _parse_xml(xml, source, base_dir)
+def _build_model(
+    xml: str, source: str, base_dir: Path | None = None, inertia_of: set[str] | None = None
+) -> pin.Model:
+    _parse_xml(xml, source, base_dir, inertia_of)
     try:
         return pin.buildModelFromXML(xml)
     except (ValueError, RuntimeError, IndexError) as exc:
@@ -315,7 +347,9 @@ def with_knee_stop(leg: Leg, params: SelfImpactParameters, stop_angle: float | N
     """A copy of ``leg`` whose knee stop has ``params`` (and engages at ``stop_angle``, rad of
     hyperextension, if given), as ``load_leg(..., knee_stop=params, stop_angle=...)`` builds it.
 
-    The Pinocchio model is shared (it is not changed); the other layers are kept.
+    The Pinocchio model is shared (it is not changed); the other layers are kept,
+    and joint-limit stops that had the knee stop's parameters (the default of
+    ``limit_stops=True``) get ``params`` too, as ``load_leg`` gives them.
     Cheaper than loading the URDF again: what a parameter study does per cell.
     """
     stop = leg.stop
@@ -327,29 +361,109 @@ def with_knee_stop(leg: Leg, params: SelfImpactParameters, stop_angle: float | N
         else _stop_coordinate(leg, stop.direction, finite(stop_angle, "stop angle (rad)"))
     )
     new = KneeStop(stop.index, stop.direction, position, params, stop.name)
-    layers = [new if layer is stop else layer for layer in leg.layers]
+    layers: list[ForceLayer] = []
+    for layer in leg.layers:
+        if layer is stop:
+            layers.append(new)
+        elif isinstance(layer, KneeStop) and layer.params == stop.params:
+            layers.append(dataclasses.replace(layer, params=params))
+        else:
+            layers.append(layer)
     return dataclasses.replace(leg, layers=layers)
 
 
-def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object]) -> None:
+def _stop_parameters(options: dict[str, object]) -> SelfImpactParameters:
+    """The knee stop's parameters of ``load_leg``'s options (Table 1 where not given)."""
+    stop_opt = options.get("knee_stop", True)
+    if isinstance(stop_opt, SelfImpactParameters):
+        return stop_opt
+    kw = {}
+    for key, field in (
+        ("k", "stiffness"),
+        ("c", "damping"),
+        ("r", "sharpness"),
+        ("r_force", "force_sharpness"),
+        ("switch", "switch"),
+    ):
+        if key in options:
+            kw[field] = options[key]
+    return SelfImpactParameters(**kw)  # type: ignore[arg-type]
+
+
+#: Revolute limits at or beyond a full turn from zero (rad) are no mechanical stop (Solo's
+#: and ANYmal's +-10 rad, Pinocchio's default 1.8e308): the knee stop then engages at a
+#: straight knee and no limit stop is installed there.
+NO_LIMIT_RAD = 2.0 * math.pi
+
+
+def _limit_stops(
+    leg: Leg, knee_stop: KneeStop | None, option: object, base: SelfImpactParameters
+) -> list[ForceLayer]:
+    """A self-impact stop at each finite limit of the revolute joints (see :func:`load_leg`).
+
+    The knee's limit on its stop's side is the knee stop itself (it is not doubled,
+    even where ``stop_angle`` moved the knee stop off the limit).
+    """
+    if option is True:
+        chosen: dict[str, object] = {}
+    elif isinstance(option, dict):
+        chosen = dict(option)
+    else:
+        raise InvalidParameterError(
+            "load_leg option limit_stops must be True, False or a dict {stop name: "
+            f"SelfImpactParameters}}, got {option!r}"
+        )
+    model = leg.model
+    stops: list[ForceLayer] = []
+    names = []
+    for i in leg.joints.revolute:
+        jname = leg.joints.names[i]
+        iq = model.joints[model.getJointId(jname)].idx_q
+        for end, position, direction in (
+            ("lower", float(model.lowerPositionLimit[iq]), -1.0),
+            ("upper", float(model.upperPositionLimit[iq]), 1.0),
+        ):
+            if not (math.isfinite(position) and abs(position) < NO_LIMIT_RAD):
+                continue
+            if knee_stop is not None and i == knee_stop.index and direction == knee_stop.direction:
+                continue
+            name = f"{jname}:{end}"
+            names.append(name)
+            params = chosen.pop(name, base)
+            if not isinstance(params, SelfImpactParameters):
+                raise InvalidParameterError(
+                    f"load_leg option limit_stops[{name!r}] must be SelfImpactParameters, "
+                    f"got {params!r}"
+                )
+            stops.append(KneeStop(i, direction, position, params, name))
+    if chosen:
+        raise InvalidParameterError(
+            f"load_leg option limit_stops names no stop of leg {leg.name!r}: {sorted(chosen)}; "
+            f"its limit stops: {names}"
+        )
+    return stops
+
+
+def _urdf_damping(leg: Leg) -> list[ForceLayer]:
+    """The URDF's ``<dynamics damping>`` of the revolute joints as a viscous layer (or none)."""
+    model = leg.model
+    rev = leg.joints.revolute
+    ids = [model.joints[model.getJointId(leg.joints.names[i])].idx_v for i in rev]
+    coeffs = [float(model.damping[j]) for j in ids]
+    if not any(c > 0.0 for c in coeffs):
+        return []
+    return [ViscousDamping(indices=rev, coefficients=tuple(coeffs), name="urdf_damping")]
+
+
+def _install_layers(
+    leg: Leg, signs: dict[int, float], options: dict[str, object], default_limit_stops: bool = False
+) -> None:
     layers: list[ForceLayer] = []
+    knee_stop: KneeStop | None = None
     knee = leg.joints.knee
     stop_opt = options.get("knee_stop", True)
     if knee is not None and stop_opt is not False and stop_opt is not None:
-        if isinstance(stop_opt, SelfImpactParameters):
-            params = stop_opt
-        else:
-            kw = {}
-            for key, field in (
-                ("k", "stiffness"),
-                ("c", "damping"),
-                ("r", "sharpness"),
-                ("r_force", "force_sharpness"),
-                ("switch", "switch"),
-            ):
-                if key in options:
-                    kw[field] = options[key]
-            params = SelfImpactParameters(**kw)  # type: ignore[arg-type]
+        params = _stop_parameters(options)
         direction = signs[knee]
         if "stop_angle" in options and options["stop_angle"] is not None:
             h_stop = finite(options["stop_angle"], "load_leg option stop_angle (rad)")
@@ -364,15 +478,22 @@ def _install_layers(leg: Leg, signs: dict[int, float], options: dict[str, object
                 else leg.model.lowerPositionLimit[iq]
             )
             stop_q = (
-                float(limit) if math.isfinite(limit) and abs(limit) < 1e10 else direction * -o_knee
+                float(limit)
+                if math.isfinite(limit) and abs(limit) < NO_LIMIT_RAD
+                else direction * -o_knee
             )
-        layers.append(
-            KneeStop(index=knee, direction=direction, stop_position=stop_q, params=params)
-        )
+        knee_stop = KneeStop(index=knee, direction=direction, stop_position=stop_q, params=params)
+        layers.append(knee_stop)
     elif any(k in options for k in _STOP_KEYS + ("stop_angle",)) and knee is None:
         raise InvalidParameterError(f"leg {leg.name!r} has no knee, so no knee stop to configure")
+    limit_opt = options.get("limit_stops", default_limit_stops)
+    if limit_opt is not False and limit_opt is not None:
+        base = knee_stop.params if knee_stop is not None else _stop_parameters(options)
+        layers += _limit_stops(leg, knee_stop, limit_opt, base)
     damping = options.get("joint_damping")
-    if damping is not None:
+    if damping is None:
+        layers += _urdf_damping(leg)
+    else:
         rev = leg.joints.revolute
         try:
             values = real_array(damping, "load_leg option joint_damping (N m s/rad)")
@@ -407,12 +528,19 @@ def _urdf_geometry(
 
 
 def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
-    """Load a built-in leg or a user URDF as a :class:`Leg`.
+    """Load a built-in leg, a subject's leg, a robot's leg or a user URDF as a :class:`Leg`.
+
+    Three routes (docs/legs.md): a generated or built-in leg; ``"anthropometric"``,
+    a subject's leg from a standard table; any URDF (example-robot-data's robots by
+    name, or a file) reduced to one sagittal leg.
 
     Args:
         name_or_path: ``"fixed"`` (seed 000 Case A), ``"movable"`` (Case B),
-            ``"inverted"`` (seed 001), ``"human"`` (example-robot-data), or a
-            path to a URDF of a sagittal leg.
+            ``"inverted"`` (seed 001), ``"human"`` (example-robot-data's human,
+            ``"human:left"`` its left leg), ``"anthropometric"``, a robot of
+            :data:`~swingleg_pin.models.robots.ROBOT_LEGS` (``"solo12"``,
+            ``"solo12:HR"``, ``"anymal"``, ``"go1"``, ``"a1"``, ``"talos"``), or a
+            path to a URDF.
         **overrides:
             ``m1, m2, l1, l2`` (kg, m): regenerate a seed leg with other masses
             and lengths (``fixed``, ``movable``, ``inverted``).
@@ -421,11 +549,26 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             its parameters (Table 1 defaults). ``stop_angle``: knee
             hyperextension ``theta2 - theta1`` (rad) at which the stop engages
             (default: the knee's URDF limit, i.e. a straight knee for our legs).
+            ``limit_stops``: a stop at each other finite URDF limit of the revolute
+            joints (``"<joint>:lower"``, ``"<joint>:upper"``), the knee stop's law and
+            parameters; ``True``, ``False``, or ``{stop name: SelfImpactParameters}``
+            (default True for reduced legs, else False).
             ``joint_damping``: viscous damping of the revolute joints (N m s/rad,
-            scalar or one per joint).
+            scalar or one per joint; default the URDF's ``<dynamics damping>``).
             ``hip, knee, ankle, hip_x, hip_z``: joint names in a user URDF.
-            ``side`` (``"right"``/``"left"``), ``ankle_joint`` (keep the ankle),
-            ``movable`` (add hip-origin joints): ``human`` only.
+            ``side`` or ``leg`` (``"right"``/``"left"``), ``ankle_joint`` (keep the
+            ankle), ``movable`` (add hip-origin joints): ``human``.
+            ``height`` (m), ``mass`` (kg), ``sex`` (``"male"``/``"female"``),
+            ``table`` (``"de_leva"``/``"winter"``), ``ankle_joint``, ``movable``:
+            ``anthropometric``.
+            ``leg`` (which leg), ``ankle_joint`` (keep an ankle, Talos), ``lock``
+            (``"reference"``: the robot's SRDF posture, default; ``"zero"``; another
+            posture name; or ``{joint: value}`` in rad or m, the others at zero),
+            ``base`` (``"fixed"``, or ``"movable"`` for Case B's hip origin): robots.
+            A URDF file is reduced when ``lock``, ``base`` or ``up`` is given or it
+            has joints besides the named hip and knee (and ankle): ``lock``
+            (default ``"zero"``, posture names with ``srdf=PATH``), ``base``,
+            ``up`` (the file's up axis, default ``"z"``), ``forward`` (default ``"x"``).
 
     Raises:
         UnknownModelError, LegFileNotFoundError, ModelFileError, MissingJointError,
@@ -437,14 +580,28 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         ('right_hip_Z', 'right_knee_Z')
         >>> load_leg("fixed", k=40.0, stop_angle=0.02).stop.params.stiffness
         40.0
+        >>> load_leg("solo12", leg="FL").joints.names
+        ('FL_HFE', 'FL_KFE')
+        >>> round(load_leg("anthropometric", height=1.75, mass=70.0).model.inertias[1].mass, 3)
+        9.912
     """
-    key = str(name_or_path)
+    key, sub_leg = split_leg_name(str(name_or_path))
     options = dict(overrides)
-    if key in BUILTIN_LEGS:
+    if sub_leg is not None:
+        if "leg" in options or "side" in options:
+            raise InvalidParameterError(
+                f"load_leg({str(name_or_path)!r}) names its leg; do not also pass leg= or side="
+            )
+        options["leg"] = sub_leg
+    if key in ROBOT_LEGS:
+        allowed = set(_COMMON_KEYS) | set(_ROBOT_KEYS)
+    elif key == "anthropometric":
+        allowed = set(_COMMON_KEYS) | set(_ANTHROPOMETRIC_KEYS)
+    elif key in BUILTIN_LEGS:
         allowed = set(_COMMON_KEYS)
         allowed |= set(_HUMAN_KEYS) if key == "human" else set(_GEOMETRY_KEYS)
     else:
-        allowed = set(_COMMON_KEYS) | set(_ROLE_KEYS)
+        allowed = set(_COMMON_KEYS) | set(_ROLE_KEYS) | set(_REDUCTION_KEYS)
     unknown = sorted(set(options) - allowed)
     if unknown:
         raise InvalidParameterError(
@@ -452,8 +609,14 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         )
 
     _check_options(options)
-    if key == "human":
-        side = str(options.get("side", "right"))
+    reduced = False
+    if key in ROBOT_LEGS:
+        leg, signs = _load_robot(key, options)
+        reduced = True
+    elif key == "human":
+        if "leg" in options and "side" in options:
+            raise InvalidParameterError("load_leg('human'): pass side= or leg=, not both")
+        side = str(options.get("leg", options.get("side", "right")))
         with_ankle = flag(options.get("ankle_joint", False), "load_leg option ankle_joint")
         movable = flag(options.get("movable", False), "load_leg option movable")
         model, _, urdf, kept = build_human_leg(side, with_ankle, movable)
@@ -462,16 +625,26 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
         roles = {"hip": kept[0], "knee": kept[1], "ankle": kept[2] if with_ankle else None}
         leg, signs = _make_leg(model, "human", urdf, roles, human_geometry, ("hip", "knee"))
     else:
-        if key in ("fixed", "movable", "inverted"):
-            geo = {
-                k: real(options[k], f"load_leg option {k}") for k in _GEOMETRY_KEYS if k in options
-            }
-            if geo:
-                xml = generator.urdf_string(generator.builtin_spec(key, **geo))
-                source = None
+        if key in ("fixed", "movable", "inverted", "anthropometric"):
+            if key == "anthropometric":
+                spec = anthropometric_spec(
+                    _subject(options),
+                    flag(options.get("ankle_joint", False), "load_leg option ankle_joint"),
+                    flag(options.get("movable", False), "load_leg option movable"),
+                )
+                xml, source = generator.urdf_string(spec), None
             else:
-                source = urdf_directory() / f"{key}.urdf"
-                xml = source.read_text()
+                geo = {
+                    k: real(options[k], f"load_leg option {k}")
+                    for k in _GEOMETRY_KEYS
+                    if k in options
+                }
+                if geo:
+                    xml = generator.urdf_string(generator.builtin_spec(key, **geo))
+                    source = None
+                else:
+                    source = urdf_directory() / f"{key}.urdf"
+                    xml = source.read_text()
             name = key
             required = ("ankle", "hip") if key == "inverted" else ("hip", "knee")
         else:
@@ -479,7 +652,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             if not source.exists():
                 if source.suffix.lower() != ".urdf" and "/" not in key:
                     raise UnknownModelError(
-                        f"unknown leg {key!r}: not one of {BUILTIN_LEGS} and no such file"
+                        f"unknown leg {key!r}: not one of {LEG_NAMES} and no such file"
                     )
                 raise LegFileNotFoundError(f"URDF file not found: {source}")
             try:
@@ -491,20 +664,246 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             name = source.stem
             required = ("hip", "knee")
         label = str(source) if source is not None else f"generated {key}"
-        model = _build_model(xml, label, source.parent if source is not None else None)
+        base_dir = source.parent if source is not None else None
+        reduce = (
+            source is not None and key not in BUILTIN_LEGS and _needs_reduction(xml, label, options)
+        )
+        # a reduced leg keeps only the links below its hip: only their inertias matter
+        kept_links = _leg_links(xml, _optional_str(options, "hip") or "") if reduce else None
+        model = _build_model(xml, label, base_dir, inertia_of=kept_links)
         model.name = name
-        package_dirs = (str(source.parent),) if source is not None else ()
-        urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
-        roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
-        leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)
+        if reduce:
+            assert source is not None
+            leg, signs = _load_reduced_file(model, source, xml, options)
+            reduced = True
+        else:
+            package_dirs = (str(source.parent),) if source is not None else ()
+            urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
+            roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
+            leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)
     _check_inertia(leg)
-    _install_layers(leg, signs, options)
+    _install_layers(leg, signs, options, default_limit_stops=reduced)
+    friction = [
+        f"{n} {leg.model.friction[i]:g} N m"
+        for i, n in enumerate(leg.joints.names)
+        if leg.model.friction[i] > 0.0
+    ]
+    if friction:
+        leg.notes += (
+            "URDF <dynamics friction> left out (Coulomb friction is not modelled): "
+            + ", ".join(friction),
+        )
     return leg
+
+
+def _subject(options: dict[str, object]) -> Subject:
+    missing = [k for k in ("height", "mass") if k not in options]
+    if missing:
+        raise InvalidParameterError(
+            f"the anthropometric leg needs the subject's {' and '.join(missing)} "
+            "(load_leg options height= in m and mass= in kg; --height, --mass)"
+        )
+    return Subject(
+        real(options["height"], "anthropometric leg option height (m)"),
+        real(options["mass"], "anthropometric leg option mass (kg)"),
+        str(options.get("sex", "male")),
+        str(options.get("table", "de_leva")),
+    )
+
+
+def _needs_reduction(xml: str, label: str, options: dict[str, object]) -> bool:
+    """A user URDF is reduced when asked (lock, base, up) or when it has other joints."""
+    if any(k in options for k in _REDUCTION_KEYS):
+        return True
+    named = [options.get(r) for r in ("hip", "knee")]
+    if not all(isinstance(n, str) for n in named):
+        return False
+    chain = set(named) | {options.get(r) for r in ("ankle", "hip_x", "hip_z")}
+    try:
+        root = etree.fromstring(xml.encode())
+    except etree.XMLSyntaxError as exc:
+        raise ModelFileError(f"{label}: malformed URDF (XML error: {exc})") from None
+    moving = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
+    return any(name not in chain for name in moving)
+
+
+def _load_robot(name: str, options: dict[str, object]) -> tuple[Leg, dict[int, float]]:
+    entry = ROBOT_LEGS[name]
+    leg_name, (hip, knee, ankle) = robot_leg_joints(name, _optional_str(options, "leg"))
+    with_ankle = flag(options.get("ankle_joint", False), "load_leg option ankle_joint")
+    if with_ankle and ankle is None:
+        raise InvalidParameterError(f"robot {name!r} leg {leg_name!r} has no ankle in our table")
+    files = robot_files(name)
+    label = f"{name} ({files.urdf})"
+    xml = read_text_file(files.urdf, "URDF file", MAX_URDF_BYTES)
+    full = _build_model(xml, label, files.urdf.parent, inertia_of=_leg_links(xml, hip))
+    chain = tuple(j for j in (hip, knee, ankle if with_ankle else None) if j is not None)
+    return _reduced_leg(
+        full,
+        chain,
+        f"{name}:{leg_name}",
+        files.urdf,
+        options.get("lock", "reference"),
+        files.srdf,
+        entry.posture,
+        axis_vector(entry.up, "up"),
+        axis_vector("x", "forward"),
+        _base_movable(options),
+        (str(files.package_dir),),
+        label,
+    )
+
+
+def _load_reduced_file(
+    full: pin.Model, source: Path, xml: str, options: dict[str, object]
+) -> tuple[Leg, dict[int, float]]:
+    hip, knee, ankle = (_optional_str(options, r) for r in ("hip", "knee", "ankle"))
+    if hip is None or knee is None:
+        raise MissingJointError(
+            f"{source}: to reduce a URDF to one leg, name its hip and knee joints "
+            "(load_leg(path, hip='<joint>', knee='<joint>'))"
+        )
+    srdf = _optional_str(options, "srdf")
+    return _reduced_leg(
+        full,
+        (hip, knee, ankle) if ankle else (hip, knee),
+        source.stem,
+        source,
+        options.get("lock", "zero"),
+        Path(srdf) if srdf else None,
+        None,
+        axis_vector(str(options.get("up", "z")), "load_leg option up"),
+        axis_vector(str(options.get("forward", "x")), "load_leg option forward"),
+        _base_movable(options),
+        (str(source.parent),),
+        str(source),
+    )
+
+
+def _leg_links(xml: str, hip: str) -> set[str]:
+    """Names of the links below joint ``hip`` in a URDF (the links a reduced leg keeps).
+
+    The other links are welded to the world and dropped, so their inertias (a robot's
+    trunk often carries a placeholder one) are not checked.
+    """
+    root = etree.fromstring(xml.encode())
+    children: dict[str, list[str]] = {}
+    start = None
+    for joint in root.findall("joint"):  # not <transmission>'s <joint>
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue
+        children.setdefault(parent.get("link", ""), []).append(child.get("link", ""))
+        if joint.get("name") == hip:
+            start = child.get("link", "")
+    out: set[str] = set()
+    todo = [start] if start is not None else []
+    while todo:
+        link = todo.pop()
+        if link not in out:
+            out.add(link)
+            todo += children.get(link, [])
+    return out
+
+
+def _optional_str(options: dict[str, object], key: str) -> str | None:
+    value = options.get(key)
+    return None if value is None else str(value)
+
+
+def _base_movable(options: dict[str, object]) -> bool:
+    base = options.get("base", "fixed")
+    if base not in ("fixed", "movable"):
+        raise InvalidParameterError(
+            f"load_leg option base must be 'fixed' or 'movable' (Case B's hip origin), got {base!r}"
+        )
+    return base == "movable"
+
+
+def _postures(full: pin.Model, srdf: Path | None, default: str | None, label: str) -> dict:
+    if srdf is None:
+        return {}
+    if not srdf.is_file():
+        raise LegFileNotFoundError(f"{label}: SRDF file not found: {srdf}")
+    try:
+        pin.loadReferenceConfigurations(full, str(srdf), False)
+    except (ValueError, RuntimeError) as exc:
+        raise ModelFileError(f"{srdf}: cannot read its reference postures: {exc}") from None
+    postures = {item.key(): np.array(item.data()) for item in full.referenceConfigurations}
+    if default is not None and default in postures:
+        postures["reference"] = postures[default]
+    return postures
+
+
+def _reduced_leg(
+    full: pin.Model,
+    chain: tuple[str, ...],
+    name: str,
+    source: Path,
+    lock: object,
+    srdf: Path | None,
+    posture: str | None,
+    up: np.ndarray,
+    forward: np.ndarray,
+    movable: bool,
+    package_dirs: tuple[str, ...],
+    label: str,
+) -> tuple[Leg, dict[int, float]]:
+    postures = _postures(full, srdf, posture, label)
+    q_lock = lock_configuration(full, chain, lock, postures, label)  # type: ignore[arg-type]
+    model, _, mount = reduce_to_leg(full, chain, q_lock, label, up, forward, movable)
+    model.name = name
+    geometry = partial(
+        _reduced_geometry, str(source), chain, q_lock, up, forward, movable, package_dirs
+    )
+    roles: dict[str, str | None] = dict(zip(("hip", "knee", "ankle"), chain, strict=False))
+    leg, signs = _make_leg(model, name, source, roles, geometry, ("hip", "knee"))
+    posture_name = lock if isinstance(lock, str) else "given values"
+    leg.notes = (
+        f"reduced from {source.name}: {len(mount.locked)} joints locked at {posture_name}",
+        f"leg plane {math.degrees(mount.tilt):.3g} deg from vertical; gravity "
+        f"{np.round(mount.gravity, 4).tolist()} m/s^2",
+    )
+    leg.mount = mount
+    return leg, signs
+
+
+def _reduced_geometry(
+    urdf: str,
+    chain: tuple[str, ...],
+    q_lock: np.ndarray,
+    up: np.ndarray,
+    forward: np.ndarray,
+    movable: bool,
+    package_dirs: tuple[str, ...],
+) -> tuple[pin.GeometryModel, pin.GeometryModel]:
+    """Visual and collision geometry of a reduced leg (module level: picklable)."""
+    full = pin.buildModelFromUrdf(urdf)
+    geoms = [
+        pin.buildGeomFromUrdf(full, urdf, t, package_dirs=list(package_dirs))
+        for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
+    ]
+    _, merged, _ = reduce_to_leg(full, chain, q_lock, urdf, up, forward, movable, geoms)
+    return merged[0], merged[1]
 
 
 def _check_options(options: dict[str, object]) -> None:
     """Refuse option values of the wrong type, naming the option."""
-    for key in ("hip", "knee", "ankle", "hip_x", "hip_z", "side", "switch"):
+    for key in (
+        "hip",
+        "knee",
+        "ankle",
+        "hip_x",
+        "hip_z",
+        "side",
+        "switch",
+        "leg",
+        "sex",
+        "table",
+        "up",
+        "forward",
+        "srdf",
+    ):
         value = options.get(key)
         if value is not None and not isinstance(value, str):
             raise InvalidParameterError(f"load_leg option {key} must be a string, got {value!r}")

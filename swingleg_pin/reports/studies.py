@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+from swingleg_pin.experiments.legs import case_b_options
 from swingleg_pin.experiments.studies import (
     compensation_and_mismatch,
     max_errors,
@@ -14,14 +16,36 @@ from swingleg_pin.reports.tables import metrics_table
 from swingleg_pin.results import Summary, write_json, write_text
 
 
-def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> Summary:
-    """Run every study, write ``studies.json``, tables and figures; return the document."""
+def run_all(
+    out_dir: str | Path,
+    formats: tuple[str, ...] = ("png",),
+    leg: str | None = None,
+    subject: dict[str, Any] | None = None,
+) -> Summary:
+    """Run every study, write ``studies.json``, tables and figures; return the document.
+
+    By default on the seed legs and the human leg; with ``leg`` (and ``subject``, the
+    ``subject_*`` setup fields of an anthropometric leg) on that leg, in case A and,
+    where it can carry Case B's hip origin (:func:`~swingleg_pin.experiments.legs.case_b_options`),
+    in case B too.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc: Summary = {}
     tables = []
-    for case, leg in (("A", None), ("B", None), ("A", "human"), ("B", "human")):
-        runs = compensation_and_mismatch(case, leg)
+    if leg is None:
+        cases: list[tuple[str, str | None]] = [
+            ("A", None),
+            ("B", None),
+            ("A", "human"),
+            ("B", "human"),
+        ]
+    else:
+        cases = [("A", leg)]
+        if case_b_options(leg):
+            cases.append(("B", leg))
+    for case, name in cases:
+        runs = compensation_and_mismatch(case, name, subject)
         key = f"case_{case}_{runs[0].plant.name}"
         doc[key] = [
             {
@@ -40,7 +64,7 @@ def run_all(out_dir: str | Path, formats: tuple[str, ...] = ("png",)) -> Summary
             out / f"{key}_knee_error",
             formats=formats,
         )
-    conv = sharpness_convergence("A")
+    conv = sharpness_convergence("A", leg, subject)
     doc["sharpness_convergence_case_A"] = conv
     lines = ["r (1/rad)   max |q_r - q_exact| (rad)   RHS evaluations"]
     for row in conv:
