@@ -48,6 +48,7 @@ _LAZY = {
     "AbsoluteMap": "swingleg_pin.conventions",
     "ForceLayer": "swingleg_pin.forces",
     "KneeStop": "swingleg_pin.forces",
+    "LimitStop": "swingleg_pin.forces",
     "SelfImpactParameters": "swingleg_pin.forces",
     "ViscousDamping": "swingleg_pin.forces",
     "self_impact_torque": "swingleg_pin.forces",
@@ -69,6 +70,7 @@ if TYPE_CHECKING:
     from swingleg_pin.forces import (
         ForceLayer,
         KneeStop,
+        LimitStop,
         SelfImpactParameters,
         ViscousDamping,
         self_impact_torque,
@@ -109,6 +111,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidStateError",
     "KneeStop",
+    "LimitStop",
     "Leg",
     "LegFileNotFoundError",
     "LegJoints",

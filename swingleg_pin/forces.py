@@ -534,6 +534,21 @@ class KneeStopBatch(LayerBatch):
 
 
 @dataclass(frozen=True)
+class LimitStop(KneeStop):
+    """A joint-limit stop: :class:`KneeStop`'s law at one end of a joint's range.
+
+    ``direction`` = +1 at the upper limit (``delta = q - upper``), -1 at the lower
+    (``delta = lower - q``); the torque pushes back into the range. It is a
+    separate type so that :attr:`~swingleg_pin.leg.Leg.stop` (the knee stop, whose
+    crossings the simulator locates) never names a limit stop; the simulator
+    integrates through a limit stop's switch under its error control. Named
+    ``"<joint>:lower"`` or ``"<joint>:upper"`` by :func:`~swingleg_pin.load_leg`.
+    """
+
+    name: str = "limit_stop"
+
+
+@dataclass(frozen=True)
 class ViscousDamping(ForceLayer):
     """Linear viscous joint damping ``tau_i = -b_i v_i``.
 

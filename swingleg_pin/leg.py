@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import InvalidStateError
-from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop
+from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop, LimitStop
 from swingleg_pin.validation import as_vector, require_finite
 
 
@@ -148,9 +148,9 @@ class Leg:
 
     @property
     def stop(self) -> KneeStop | None:
-        """The knee self-impact layer, if installed."""
+        """The knee self-impact layer, if installed (never a joint-limit stop)."""
         for layer in self.layers:
-            if isinstance(layer, KneeStop):
+            if isinstance(layer, KneeStop) and not isinstance(layer, LimitStop):
                 return layer
         return None
 

@@ -402,6 +402,8 @@ def test_anthropometric_leg_matches_the_table_by_hand(height, mass, sex, table):
     sign = leg.absolute_map.matrix[0, 0]
     np.testing.assert_allclose(leg.gravity(np.zeros(2)) * sign, [expected, expected], rtol=1e-12)
     assert leg_length(leg) == pytest.approx(l1 + l2, rel=1e-12)
+    # the shank's absolute angle runs knee -> ankle, not to the welded foot's toe
+    np.testing.assert_allclose(leg.absolute_map.offset, [0.0, 0.0], atol=1e-15)
     with_ankle = sl.load_leg("anthropometric", height=height, mass=mass, sex=sex, table=table,
                              ankle_joint=True)  # fmt: skip
     assert with_ankle.joints.names == ("hip", "knee", "ankle")
@@ -454,6 +456,8 @@ def test_tracking_normal_gait_on_a_robot_leg_with_a_scaled_stride():
     length, stride = dynamically_similar_stride(leg)
     assert stride == pytest.approx(1.1 * math.sqrt(length / 1.1), rel=1e-12)
     assert 0.7 < length < 0.9  # Talos's thigh and shank
+    # straight leg at q = 0: the shank's angle runs knee -> the locked ankle, not the sole
+    np.testing.assert_allclose(leg.absolute_map.offset, [0.0, 0.0], atol=1e-12)
     for case in ("A", "B"):
         run = run_tracking(TrackingSetup(case=case, leg="talos", stride_s=round(stride, 3)))
         assert max(c["max_error"] for c in run.summary["coordinates"].values()) < 1e-9
@@ -495,3 +499,30 @@ def test_unknown_names_are_errors():
         sl.load_leg("solo13")
     with pytest.raises(InvalidParameterError, match="unknown option"):
         sl.load_leg("solo12", height=1.7)
+
+
+def test_a_sweep_over_subjects_and_robot_legs(tmp_path):
+    from swingleg_pin.sweep.cells import run_chunk
+    from swingleg_pin.sweep.spec import SpecError, read_spec
+
+    spec = tmp_path / "subjects.toml"
+    spec.write_text(
+        'kind = "track"\n[base]\nleg = "anthropometric"\nmass = 70.0\n'
+        '[grid]\nheight = [1.6, 1.8]\nsex = ["male", "female"]\n'
+    )
+    cells = read_spec(spec).cells()
+    assert [c.setup.subject_height for c in cells] == [1.6, 1.6, 1.8, 1.8]
+    assert read_spec(spec).axis_units["height"] == "m"
+    rows = run_chunk("track", [(c.key, c.params, c.setup) for c in cells])
+    single = run_tracking(cells[3].setup)
+    assert rows[3]["hip_peak_torque"] == pytest.approx(
+        single.summary["coordinates"]["hip"]["peak_torque"], rel=1e-9
+    )
+    spec.write_text(spec.read_text().replace("1.8]", "2.8]"))
+    with pytest.raises(SpecError, match="height = 2.8.*--height"):
+        read_spec(spec)
+    robots = tmp_path / "robots.toml"
+    robots.write_text('kind = "track"\n[grid]\nleg = ["talos", "solo12:HR"]\nstride_s = [0.6]\n')
+    cells = read_spec(robots).cells()
+    rows = run_chunk("track", [(c.key, c.params, c.setup) for c in cells])
+    assert [r["status"] for r in rows] == ["ok", "ok"]

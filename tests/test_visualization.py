@@ -54,9 +54,21 @@ def unpack(window):
     return [umsgpack.unpackb(c) for c in window.commands]
 
 
-@pytest.mark.parametrize("name", ["fixed", "movable", "inverted", "human"])
-def test_every_leg_draws_its_geometry(name):
-    leg = sl.load_leg(name)
+LEGS_TO_DRAW = [
+    ("fixed", {}),
+    ("movable", {}),
+    ("inverted", {}),
+    ("human", {}),
+    ("anthropometric", {"height": 1.7, "mass": 65.0, "ankle_joint": True}),
+    ("talos", {}),
+    ("solo12:HR", {}),
+    ("go1", {"base": "movable"}),
+]
+
+
+@pytest.mark.parametrize(("name", "options"), LEGS_TO_DRAW)
+def test_every_leg_draws_its_geometry(name, options):
+    leg = sl.load_leg(name, **options)
     scene, window = recorded(leg)
     scene.show(np.zeros(leg.nq))
     cmds = unpack(window)
@@ -250,6 +262,28 @@ def test_offline_html_draws_and_animates(run_b, tmp_path):
         assert 40 < cols.mean() < 600 and 40 < rows.mean() < 440  # inside the view
     moved = np.sum(np.abs(early - later), axis=2) > 60
     assert moved.sum() > 100  # the animation advanced
+
+
+@browser
+@needs_chromium
+def test_a_robot_leg_replays_in_the_browser(tmp_path):
+    """Talos's left leg tracking normal gait (its Froude-scaled stride), replayed offline:
+    the robot's meshes are drawn and the leg moves."""
+    from swingleg_pin.experiments.legs import dynamically_similar_stride
+    from swingleg_pin.experiments.tracking import TrackingSetup
+    from swingleg_pin.experiments.tracking import run_tracking as run_setup
+
+    _, stride = dynamically_similar_stride(sl.load_leg("talos"))
+    run = run_setup(TrackingSetup(leg="talos", stride_s=round(stride, 3)))
+    res = run.result
+    html = tmp_path / "talos.html"
+    html.write_text(animation_html(run.plant, Frames(res.t, res.q, res.q_des, res.stop_engaged)))
+    early = screenshot(html.as_uri(), tmp_path / "a.png", 300)
+    later = screenshot(html.as_uri(), tmp_path / "b.png", 1200)
+    for img in (early, later):
+        assert drawn_pixels(img).sum() > 2000  # a robot, not a stick
+    moved = np.sum(np.abs(early - later), axis=2) > 60
+    assert moved.sum() > 100  # the swing leg moved
 
 
 @browser

@@ -143,8 +143,8 @@ class ConsensusSetup:
             positive(self.torque_limit, "torque limit (N m)")
         if self.ankle and not has_optional_ankle(self.leg):
             raise InvalidParameterError(
-                f"ankle=True keeps the ankle of the human, anthropometric or Talos leg; leg "
-                f"{self.leg!r} has its own joints"
+                "ankle=True keeps the human leg's ankle (or an anthropometric or Talos leg's); "
+                f"leg {self.leg!r} has its own joints"
             )
         self.subject_options()
 

@@ -184,8 +184,8 @@ class TrackingSetup:
             )
         if self.ankle and not has_optional_ankle(self.leg_name):
             raise InvalidParameterError(
-                f"ankle=True keeps the ankle of the human, anthropometric or Talos leg; leg "
-                f"{self.leg_name!r} has its own joints"
+                "ankle=True keeps the human leg's ankle (or an anthropometric or Talos leg's); "
+                f"leg {self.leg_name!r} has its own joints"
             )
         self.subject_options()  # a bad subject is refused with the setup
 
@@ -363,7 +363,10 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
         duration = stride_s * strides
     output_samples(duration, setup.integrator)  # refuse before any work
     ref_args = (stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
-    ref_key = ("reference", setup.leg_name, setup.case, setup.ankle, gait_key, ref_args)
+    # the reference maps the gait through the leg's geometry (its absolute map): keyed by
+    # everything that shapes the leg
+    shape = tuple(sorted(setup.subject_options().items()))
+    ref_key = ("reference", setup.leg_name, shape, setup.case, setup.ankle, gait_key, ref_args)
     if memo is not None and ref_key in memo:
         reference = memo[ref_key]
     else:

@@ -24,7 +24,13 @@ from swingleg_pin.errors import (
     ResourceLimitError,
     UnknownModelError,
 )
-from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters, ViscousDamping
+from swingleg_pin.forces import (
+    ForceLayer,
+    KneeStop,
+    LimitStop,
+    SelfImpactParameters,
+    ViscousDamping,
+)
 from swingleg_pin.leg import Leg, LegJoints
 from swingleg_pin.limits import MAX_URDF_BYTES
 from swingleg_pin.models import generator
@@ -232,12 +238,20 @@ def _find_role(
 
 
 def _distal_direction(
-    model: pin.Model, data: pin.Data, joint: int, child: int | None
+    model: pin.Model, data: pin.Data, joint: int, child: int | None, end: str | None = None
 ) -> np.ndarray:
-    """World vector from a joint to its link's distal point at q = 0 (zeros if unknown)."""
+    """World vector from a joint to its link's distal point at q = 0 (zeros if unknown).
+
+    The distal point is the next joint, else the frame named ``end`` (a welded or locked
+    ankle), else the farthest frame the joint carries.
+    """
     origin = data.oMi[joint].translation
     if child is not None:
         return data.oMi[child].translation - origin
+    if end is not None and model.existFrame(end):
+        frame_id = model.getFrameId(end)
+        if model.frames[frame_id].parentJoint == joint:
+            return data.oMf[frame_id].translation - origin
     best = np.zeros(3)
     for frame_id, frame in enumerate(model.frames):
         if frame.parentJoint == joint:
@@ -254,7 +268,10 @@ def _make_leg(
     roles: dict[str, str | None],
     geometry_builder: Callable[[], tuple[pin.GeometryModel, pin.GeometryModel]] | None,
     required: Sequence[str],
+    end: str | None = None,
 ) -> tuple[Leg, dict[int, float]]:
+    """The leg of a sagittal model; ``end``: the frame at the last link's distal point
+    (see :func:`_distal_direction`)."""
     label = str(source) if source is not None else name
     for j in range(1, model.njoints):
         jm = model.joints[j]
@@ -313,7 +330,7 @@ def _make_leg(
             )
         sign = -1.0 if along > 0 else 1.0  # rotation about -y moves the distal end forward
         child = chain[n + 1] if n + 1 < len(chain) else None
-        d = _distal_direction(model, data, j, child)
+        d = _distal_direction(model, data, j, child, end)
         angle = math.atan2(d[0], -d[2]) if np.hypot(d[0], d[2]) > 1e-9 else parent_angle
         revolute.append((model.joints[j].idx_v, sign, angle - parent_angle))
         parent_angle = angle
@@ -365,7 +382,7 @@ def with_knee_stop(leg: Leg, params: SelfImpactParameters, stop_angle: float | N
     for layer in leg.layers:
         if layer is stop:
             layers.append(new)
-        elif isinstance(layer, KneeStop) and layer.params == stop.params:
+        elif isinstance(layer, LimitStop) and layer.params == stop.params:
             layers.append(dataclasses.replace(layer, params=params))
         else:
             layers.append(layer)
@@ -435,7 +452,7 @@ def _limit_stops(
                     f"load_leg option limit_stops[{name!r}] must be SelfImpactParameters, "
                     f"got {params!r}"
                 )
-            stops.append(KneeStop(i, direction, position, params, name))
+            stops.append(LimitStop(i, direction, position, params, name))
     if chosen:
         raise InvalidParameterError(
             f"load_leg option limit_stops names no stop of leg {leg.name!r}: {sorted(chosen)}; "
@@ -647,6 +664,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
                     xml = source.read_text()
             name = key
             required = ("ankle", "hip") if key == "inverted" else ("hip", "knee")
+            end = "ankle" if key == "anthropometric" else None
         else:
             source = Path(key)
             if not source.exists():
@@ -663,6 +681,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
                 raise ModelFileError(str(exc)) from None
             name = source.stem
             required = ("hip", "knee")
+            end = None
         label = str(source) if source is not None else f"generated {key}"
         base_dir = source.parent if source is not None else None
         reduce = (
@@ -680,7 +699,7 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             package_dirs = (str(source.parent),) if source is not None else ()
             urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
             roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
-            leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required)
+            leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required, end)
     _check_inertia(leg)
     _install_layers(leg, signs, options, default_limit_stops=reduced)
     friction = [
@@ -857,7 +876,12 @@ def _reduced_leg(
         _reduced_geometry, str(source), chain, q_lock, up, forward, movable, package_dirs
     )
     roles: dict[str, str | None] = dict(zip(("hip", "knee", "ankle"), chain, strict=False))
-    leg, signs = _make_leg(model, name, source, roles, geometry, ("hip", "knee"))
+    # the last link ends at the next joint of the full model (a locked ankle), if any
+    last = full.getJointId(chain[-1])
+    below = [full.names[j] for j in range(1, full.njoints) if full.parents[j] == last]
+    leg, signs = _make_leg(
+        model, name, source, roles, geometry, ("hip", "knee"), below[0] if below else None
+    )
     posture_name = lock if isinstance(lock, str) else "given values"
     leg.notes = (
         f"reduced from {source.name}: {len(mount.locked)} joints locked at {posture_name}",

@@ -47,6 +47,7 @@ import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.experiments.consensus import ConsensusSetup
+from swingleg_pin.experiments.legs import SUBJECT_OPTIONS
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.limits import MAX_SPEC_BYTES
@@ -74,9 +75,11 @@ _ALIASES: dict[str, dict[str, str]] = {
         "stop_k": "stop_stiffness",
         "stop_c": "stop_damping",
         "no_impact_compensation": "!impact_compensation",
-    },
-    "consensus": {},
-    "passive": {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"},
+    }
+    | SUBJECT_OPTIONS,
+    "consensus": dict(SUBJECT_OPTIONS),
+    "passive": {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}
+    | SUBJECT_OPTIONS,
 }
 #: Integrator options (every kind), option name -> IntegratorOptions field.
 _INTEGRATOR = {
@@ -107,6 +110,8 @@ FIELD_UNITS = {
     "theta0": "rad",
     "thetadot0": "rad/s",
     "integrator.output_dt": "s",
+    "subject_height": "m",
+    "subject_mass": "kg",
 }
 
 
@@ -338,8 +343,9 @@ def read_spec(path: str | Path) -> SweepSpec:
     base = {field_of("base", k): _plain(v) for k, v in base_doc.items()}
     try:
         _build(kind, base, {})
-    except SwingLegError as exc:
-        raise _fail(path, f"[base]: {exc}") from None
+        base_error = None
+    except SwingLegError as exc:  # perhaps it needs an axis (a subject's height): see below
+        base_error = exc
 
     axes: list[Axis] = []
     for group in ("grid", "zip"):
@@ -363,11 +369,18 @@ def read_spec(path: str | Path) -> SweepSpec:
         if a.field in fields_seen:
             raise _fail(path, f"axes {fields_seen[a.field]!r} and {a.name!r} set the same field")
         fields_seen[a.field] = a.name
-    # every value alone on the base: a refusal names its axis and value
+    # the base with every axis at its first value; then each value on that: a refusal
+    # names its axis and value
+    first = {a.field: a.values[0] for a in axes if a.values}
+    if base_error is not None:
+        try:
+            _build(kind, base, first)
+        except SwingLegError:
+            raise _fail(path, f"[base]: {base_error}") from None
     for a in axes:
         for value in a.values:
             try:
-                _build(kind, base, {a.field: value})
+                _build(kind, base, first | {a.field: value})
             except SwingLegError as exc:
                 raise _fail(path, f"[{a.group}] {a.name} = {value!r}: {exc}") from None
 
