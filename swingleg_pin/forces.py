@@ -459,6 +459,10 @@ class KneeStopBatch(LayerBatch):
         self.any_exact = bool(self.exact.any())
         # one knee coordinate for every member (the usual case): a column, not a gather
         self.column = int(self.index[0]) if np.all(self.index == self.index[0]) else None
+        # the per-member parameters as one table: a step gathers its rows at once
+        self._table = np.column_stack(
+            (self.direction, self.position, self.k, self.c, self.r, self.rf, self.cutoff)
+        )
         self._gathered: tuple[np.ndarray, ...] | None = None
 
     def parameters(self, members: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -469,19 +473,8 @@ class KneeStopBatch(LayerBatch):
         """
         cached = self._gathered
         if cached is None or cached[0] is not members:
-            cached = (members,) + tuple(
-                a[members]
-                for a in (
-                    self.direction,
-                    self.position,
-                    self.k,
-                    self.c,
-                    self.r,
-                    self.rf,
-                    self.cutoff,
-                    self.index,
-                )
-            )
+            rows = self._table[members].T
+            cached = (members, *rows, self.index[members])
             self._gathered = cached
         return cached[1:]
 

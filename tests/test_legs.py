@@ -526,3 +526,26 @@ def test_a_sweep_over_subjects_and_robot_legs(tmp_path):
     cells = read_spec(robots).cells()
     rows = run_chunk("track", [(c.key, c.params, c.setup) for c in cells])
     assert [r["status"] for r in rows] == ["ok", "ok"]
+
+
+def test_the_generic_reduction_of_human_urdf_is_the_human_leg():
+    """Two implementations, one answer: human.urdf (a Y-up file) reduced by the generic
+    route with up='y' has the dynamics of the built-in human leg."""
+    from swingleg_pin.models.human import human_urdf_path
+
+    path, _ = human_urdf_path()
+    generic = sl.load_leg(path, hip="right_hip_Z", knee="right_knee_Z", up="y", limit_stops=False)
+    builtin = sl.load_leg("human")
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q, v = rng.uniform(-1, 1, 2), rng.uniform(-2, 2, 2)
+        np.testing.assert_allclose(generic.mass_matrix(q), builtin.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(generic.gravity(q), builtin.gravity(q), atol=1e-12)
+        np.testing.assert_allclose(
+            generic.coriolis_matrix(q, v), builtin.coriolis_matrix(q, v), atol=1e-12
+        )
+    np.testing.assert_array_equal(generic.absolute_map.matrix, builtin.absolute_map.matrix)
+    assert generic.stop.stop_position == builtin.stop.stop_position
+    assert generic.stop.direction == builtin.stop.direction
+    with pytest.raises(ModelFileError, match="up='y'"):
+        sl.load_leg(path, hip="right_hip_Z", knee="right_knee_Z")  # Z-up assumed: refused

@@ -132,4 +132,4 @@ class ReferenceBatch:
         phase = kw * t[:, None]
         basis = np.concatenate((np.cos(phase), np.sin(phase)), axis=1)
         # one small matrix-vector product per member (independent of the others)
-        return np.matmul(coef, basis[:, :, None])[:, :, 0] + mean
+        return np.einsum("mij,mj->mi", coef, basis) + mean

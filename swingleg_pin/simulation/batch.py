@@ -289,6 +289,9 @@ class _Lockstep:
         self.n = 2 * nv
         self.threads = threads
         self.plant_layers = LayerStack([m.plant.layers for m in members])
+        self._stop_only = all(
+            len(m.plant.layers) == 1 and m.plant.layers[0] is m.plant.stop for m in members
+        )
         self.err_refs = ReferenceBatch(
             [
                 m.reference if p.error_coordinates else None
@@ -1061,10 +1064,10 @@ class _Lockstep:
                     wanted = (qd[row], vd[row], ad[row]) if ref is not None else None
                     tau[row] = other(float(t[row]), q[row], v[row], wanted)
         tau_layers = np.zeros((total, nv))
-        self.plant_layers.add_torque(rows, q, v, tau_layers)
         pen = np.full(total, np.nan)
         engaged = np.zeros(total, dtype=bool)
         stop_torque = np.zeros(total)
+        stop_only = False  # every member's layers are its knee stop alone: its law once
         if self.stops is not None:
             sel = np.flatnonzero(self.stop_local[rows] >= 0)
             everyone = sel.size == total
@@ -1072,10 +1075,15 @@ class _Lockstep:
             qs, vs = (q, v) if everyone else (q[sel], v[sel])
             delta, delta_dot = self.stops.penetration(local, qs, vs)
             pen[sel] = delta
-            engaged[sel] = (delta > 0.0) & (
-                self.stops.k[local] * delta + self.stops.c[local] * delta_dot > 0.0
-            )
+            direction, _, k, c, *_ = self.stops.parameters(local)
+            engaged[sel] = (delta > 0.0) & (k * delta + c * delta_dot > 0.0)
             stop_torque[sel] = self.stops.force(local, qs, vs, (delta, delta_dot))
+            column = self.stops.column
+            stop_only = everyone and column is not None and self._stop_only
+            if stop_only:  # as KneeStopBatch.add_torque: out[:, knee] -= direction F
+                tau_layers[:, column] -= direction * stop_torque
+        if not stop_only:
+            self.plant_layers.add_torque(rows, q, v, tau_layers)
         share = wall / self.N
         for i, j in enumerate(done.tolist()):
             a, b = bounds[i], bounds[i + 1]
