@@ -1075,8 +1075,8 @@ class _Lockstep:
             qs, vs = (q, v) if everyone else (q[sel], v[sel])
             delta, delta_dot = self.stops.penetration(local, qs, vs)
             pen[sel] = delta
-            direction, _, k, c, *_ = self.stops.parameters(local)
-            engaged[sel] = (delta > 0.0) & (k * delta + c * delta_dot > 0.0)
+            direction, _, stiffness, damping, *_ = self.stops.parameters(local)
+            engaged[sel] = (delta > 0.0) & (stiffness * delta + damping * delta_dot > 0.0)
             stop_torque[sel] = self.stops.force(local, qs, vs, (delta, delta_dot))
             column = self.stops.column
             stop_only = everyone and column is not None and self._stop_only
