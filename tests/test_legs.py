@@ -8,6 +8,7 @@ and finite differences.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -549,3 +550,21 @@ def test_the_generic_reduction_of_human_urdf_is_the_human_leg():
     assert generic.stop.direction == builtin.stop.direction
     with pytest.raises(ModelFileError, match="up='y'"):
         sl.load_leg(path, hip="right_hip_Z", knee="right_knee_Z")  # Z-up assumed: refused
+
+
+def test_cli_study_and_view_take_the_new_legs(tmp_path, capsys):
+    from swingleg_pin.cli import main
+
+    out = tmp_path / "study"
+    assert main(["study", "--leg", "anthropometric", "--height", "1.7", "--mass", "60",
+                 "--out", str(out)]) == 0  # fmt: skip
+    doc = json.loads((out / "studies.json").read_text())
+    assert {"case_A_anthropometric", "case_B_anthropometric"} <= set(doc)
+    html = tmp_path / "solo.html"
+    assert main(["view", "--leg", "solo12:HR", "--html", str(html)]) == 0
+    assert html.stat().st_size > 1e6  # the robot's meshes
+    html2 = tmp_path / "subject.html"
+    assert main(["view", "--leg", "anthropometric", "--height", "1.9", "--mass", "90",
+                 "--html", str(html2)]) == 0  # fmt: skip
+    assert main(["view", "--leg", "talos", "--height", "1.9", "--html", str(html2)]) != 0
+    assert "--height describes a subject" in capsys.readouterr().err
