@@ -188,6 +188,11 @@ def test_a_urdf_file_is_reduced_like_the_named_robot():
         by_file.coriolis_matrix(q, v), by_name.coriolis_matrix(q, v), rtol=1e-12, atol=1e-15
     )
     assert by_file.mount.tilt == 0.0 and by_name.mount.tilt == 0.0  # HAA locked at zero
+    # the robot's own file finds its SRDF: its reference posture, as by name
+    posed = sl.load_leg(path, hip="FL_HFE", knee="FL_KFE", lock="reference")
+    named = sl.load_leg("solo12")
+    assert posed.mount.locked == named.mount.locked and posed.mount.tilt == 0.1
+    np.testing.assert_allclose(posed.gravity(q), named.gravity(q), rtol=1e-12)
 
 
 def test_lock_values_and_their_errors():

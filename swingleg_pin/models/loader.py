@@ -584,7 +584,8 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             ``base`` (``"fixed"``, or ``"movable"`` for Case B's hip origin): robots.
             A URDF file is reduced when ``lock``, ``base`` or ``up`` is given or it
             has joints besides the named hip and knee (and ankle): ``lock``
-            (default ``"zero"``, posture names with ``srdf=PATH``), ``base``,
+            (default ``"zero"``; posture names from ``srdf=PATH`` or the SRDF found
+            next to the file, docs/legs.md), ``base``,
             ``up`` (the file's up axis, default ``"z"``), ``forward`` (default ``"x"``).
 
     Raises:
@@ -782,21 +783,45 @@ def _load_reduced_file(
             f"{source}: to reduce a URDF to one leg, name its hip and knee joints "
             "(load_leg(path, hip='<joint>', knee='<joint>'))"
         )
-    srdf = _optional_str(options, "srdf")
+    given = _optional_str(options, "srdf")
+    srdf, posture = (Path(given), None) if given else _srdf_of(source)
     return _reduced_leg(
         full,
         (hip, knee, ankle) if ankle else (hip, knee),
         source.stem,
         source,
         options.get("lock", "zero"),
-        Path(srdf) if srdf else None,
-        None,
+        srdf,
+        posture,
         axis_vector(str(options.get("up", "z")), "load_leg option up"),
         axis_vector(str(options.get("forward", "x")), "load_leg option forward"),
         _base_movable(options),
         (str(source.parent),),
         str(source),
     )
+
+
+def _srdf_of(urdf: Path) -> tuple[Path | None, str | None]:
+    """``(SRDF, its reference posture)`` that go with a URDF file, if it can be told.
+
+    An example-robot-data robot's own file: its SRDF and posture (``ROBOT_LEGS``);
+    otherwise a ``../srdf/<stem>.srdf`` next to the file, or the only ``.srdf`` there,
+    without a default posture (``lock="reference"`` then needs its only posture).
+    """
+    resolved = urdf.resolve()
+    for name, entry in ROBOT_LEGS.items():
+        try:
+            files = robot_files(name)
+        except ModelFileError:  # pragma: no cover - depends on the installed package
+            continue
+        if files.urdf == resolved:
+            return files.srdf, entry.posture
+    folder = resolved.parent.parent / "srdf"
+    candidates = sorted(folder.glob("*.srdf")) if folder.is_dir() else []
+    named = [c for c in candidates if c.stem == resolved.stem]
+    if named or len(candidates) == 1:
+        return (named or candidates)[0], None
+    return None, None
 
 
 def _leg_links(xml: str, hip: str) -> set[str]:
@@ -851,6 +876,8 @@ def _postures(full: pin.Model, srdf: Path | None, default: str | None, label: st
     postures = {item.key(): np.array(item.data()) for item in full.referenceConfigurations}
     if default is not None and default in postures:
         postures["reference"] = postures[default]
+    elif len(postures) == 1:
+        postures["reference"] = next(iter(postures.values()))
     return postures
 
 
