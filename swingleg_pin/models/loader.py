@@ -407,10 +407,11 @@ def _stop_parameters(options: dict[str, object]) -> SelfImpactParameters:
     return SelfImpactParameters(**kw)  # type: ignore[arg-type]
 
 
-#: Revolute limits at or beyond a full turn from zero (rad) are no mechanical stop (Solo's
-#: and ANYmal's +-10 rad, Pinocchio's default 1.8e308): the knee stop then engages at a
-#: straight knee and no limit stop is installed there.
-NO_LIMIT_RAD = 2.0 * math.pi
+#: Limits this far from zero (rad) or farther mean "no limit" (Pinocchio's default for a
+#: joint without one is 1.8e308): no stop is installed there, and a knee without a limit
+#: gets its stop at the straight knee. Every other URDF limit is a stop, however wide
+#: (Solo's and ANYmal's +-10 rad are, as their files say).
+NO_LIMIT_RAD = 1e10
 
 
 def _limit_stops(
