@@ -188,6 +188,11 @@ def test_a_urdf_file_is_reduced_like_the_named_robot():
         by_file.coriolis_matrix(q, v), by_name.coriolis_matrix(q, v), rtol=1e-12, atol=1e-15
     )
     assert by_file.mount.tilt == 0.0 and by_name.mount.tilt == 0.0  # HAA locked at zero
+    # a robot by name with a chain of one's own: the table's leg when it is the same chain
+    own = sl.load_leg("solo12", hip="FL_HFE", knee="FL_KFE")
+    np.testing.assert_array_equal(own.mass_matrix(q), sl.load_leg("solo12").mass_matrix(q))
+    with pytest.raises(InvalidParameterError, match="name both hip= and knee="):
+        sl.load_leg("solo12", hip="FL_HFE")
     # the robot's own file finds its SRDF: its reference posture, as by name
     posed = sl.load_leg(path, hip="FL_HFE", knee="FL_KFE", lock="reference")
     named = sl.load_leg("solo12")

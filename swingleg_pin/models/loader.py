@@ -65,7 +65,7 @@ _ROLE_KEYS = ("hip", "knee", "ankle", "hip_x", "hip_z")
 _HUMAN_KEYS = ("side", "leg", "ankle_joint", "movable")
 _ANTHROPOMETRIC_KEYS = ("height", "mass", "sex", "table", "ankle_joint", "movable")
 _REDUCTION_KEYS = ("lock", "base", "up", "forward", "srdf")
-_ROBOT_KEYS = ("leg", "ankle_joint", "lock", "base")
+_ROBOT_KEYS = ("leg", "ankle_joint", "lock", "base", "hip", "knee", "ankle")
 _COMMON_KEYS = ("knee_stop", "stop_angle", "joint_damping", "limit_stops") + _STOP_KEYS
 
 
@@ -582,7 +582,8 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             ``leg`` (which leg), ``ankle_joint`` (keep an ankle, Talos), ``lock``
             (``"reference"``: the robot's SRDF posture, default; ``"zero"``; another
             posture name; or ``{joint: value}`` in rad or m, the others at zero),
-            ``base`` (``"fixed"``, or ``"movable"`` for Case B's hip origin): robots.
+            ``base`` (``"fixed"``, or ``"movable"`` for Case B's hip origin), or
+            ``hip, knee`` (and ``ankle``) for a chain of one's own: robots.
             A URDF file is reduced when ``lock``, ``base`` or ``up`` is given or it
             has joints besides the named hip and knee (and ankle): ``lock``
             (default ``"zero"``; posture names from ``srdf=PATH`` or the SRDF found
@@ -750,10 +751,29 @@ def _needs_reduction(xml: str, label: str, options: dict[str, object]) -> bool:
 
 def _load_robot(name: str, options: dict[str, object]) -> tuple[Leg, dict[int, float]]:
     entry = ROBOT_LEGS[name]
-    leg_name, (hip, knee, ankle) = robot_leg_joints(name, _optional_str(options, "leg"))
-    with_ankle = flag(options.get("ankle_joint", False), "load_leg option ankle_joint")
-    if with_ankle and ankle is None:
-        raise InvalidParameterError(f"robot {name!r} leg {leg_name!r} has no ankle in our table")
+    given = {r: _optional_str(options, r) for r in ("hip", "knee", "ankle")}
+    if given["hip"] or given["knee"]:  # the user's own chain instead of the table's
+        if not (given["hip"] and given["knee"]) or "leg" in options:
+            raise InvalidParameterError(
+                f"load_leg({name!r}): name both hip= and knee= (and optionally ankle=) for a "
+                "chain of your own, or a leg= of the table, not both"
+            )
+        hip, knee, ankle = given["hip"], given["knee"], given["ankle"]
+        leg_name = f"{hip}-{knee}"
+        with_ankle = ankle is not None
+    else:
+        if given["ankle"]:
+            raise InvalidParameterError(
+                f"load_leg({name!r}): ankle= goes with hip= and knee=; for the table's ankle "
+                "pass ankle_joint=True"
+            )
+        leg_name, (hip, knee, ankle) = robot_leg_joints(name, _optional_str(options, "leg"))
+        with_ankle = flag(options.get("ankle_joint", False), "load_leg option ankle_joint")
+        if with_ankle and ankle is None:
+            raise InvalidParameterError(
+                f"robot {name!r} leg {leg_name!r} has no ankle in our table"
+            )
+    assert hip is not None and knee is not None
     files = robot_files(name)
     label = f"{name} ({files.urdf})"
     xml = read_text_file(files.urdf, "URDF file", MAX_URDF_BYTES)
