@@ -506,11 +506,10 @@ class KneeStopBatch(LayerBatch):
         f = np.zeros_like(lin)
         near = np.flatnonzero(delta >= cutoff)  # the law only where the stop can push
         if near.size:
+            # tanh saturates without overflow; finite states give finite products (the
+            # batched simulator runs with numpy's errors ignored, a run's outputs are finite)
             x, y = delta[near], lin[near]
-            with np.errstate(over="ignore", invalid="ignore"):
-                f[near] = (
-                    y * (0.5 + 0.5 * np.tanh(r[near] * x)) * (0.5 + 0.5 * np.tanh(rf[near] * y))
-                )
+            f[near] = y * (0.5 + 0.5 * np.tanh(r[near] * x)) * (0.5 + 0.5 * np.tanh(rf[near] * y))
         if self.any_exact:
             exact = self.exact[members]
             f = np.where(exact, np.where((delta > 0.0) & (lin > 0.0), lin, 0.0), f)

@@ -84,6 +84,10 @@ class ReferenceBatch:
                 self.coef[j, rows, harmonics : harmonics + h] = s[pick]
             self.mean[j, :width] = series.mean[pick]
             self.kw[j, :h] = series._kw
+        # [kw, kw] and [0, -pi/2]: cos and sin from one np.cos, as FourierSeries.evaluate
+        self.any_drift = bool(np.any(self.drift != 0.0))  # a periodic cycle has none
+        self.kw2 = np.concatenate((self.kw, self.kw), axis=1)
+        self.shift = np.concatenate((np.zeros(harmonics), np.full(harmonics, -0.5 * np.pi)))
         self._gathered: tuple[np.ndarray, ...] | None = None
 
     def evaluate(
@@ -116,6 +120,8 @@ class ReferenceBatch:
                 # the drift is added back below, with the others'
                 out[r, :width] -= self.drift[j] * t[r]
                 out[r, width : 2 * width] -= self.drift[j]
+        if not self.any_drift:
+            return out[:, :width], out[:, width : 2 * width], out[:, 2 * width :]
         drift = self.drift[members]
         return (
             out[:, :width] + drift * t[:, None],
@@ -126,10 +132,9 @@ class ReferenceBatch:
     def _fourier(self, members: np.ndarray, t: np.ndarray) -> np.ndarray:
         cached = self._gathered
         if cached is None or cached[0] is not members:
-            cached = (members, self.coef[members], self.kw[members], self.mean[members])
+            cached = (members, self.coef[members], self.kw2[members], self.mean[members])
             self._gathered = cached
-        _, coef, kw, mean = cached
-        phase = kw * t[:, None]
-        basis = np.concatenate((np.cos(phase), np.sin(phase)), axis=1)
+        _, coef, kw2, mean = cached
+        basis = np.cos(kw2 * t[:, None] + self.shift)
         # one small matrix-vector product per member (independent of the others)
         return np.einsum("mij,mj->mi", coef, basis) + mean
