@@ -246,22 +246,27 @@ def drawn_pixels(img: np.ndarray) -> np.ndarray:
     return np.sum(np.abs(body - 255), axis=2) > 60
 
 
-@browser
-@needs_chromium
-def test_offline_html_draws_and_animates(run_b, tmp_path):
-    run, _ = run_b
+def replay_screenshots(run, tmp_path: Path, later_ms: int) -> tuple[np.ndarray, np.ndarray]:
+    """A run's offline replay, shot early (300 ms) and later; asserts that it moved."""
     res = run.result
     html = tmp_path / "replay.html"
     html.write_text(animation_html(run.plant, Frames(res.t, res.q, res.q_des, res.stop_engaged)))
     early = screenshot(html.as_uri(), tmp_path / "a.png", 300)
-    later = screenshot(html.as_uri(), tmp_path / "b.png", 1500)
-    for img in (early, later):
+    later = screenshot(html.as_uri(), tmp_path / "b.png", later_ms)
+    moved = np.sum(np.abs(early - later), axis=2) > 60
+    assert moved.sum() > 100  # the animation advanced
+    return early, later
+
+
+@browser
+@needs_chromium
+def test_offline_html_draws_and_animates(run_b, tmp_path):
+    run, _ = run_b
+    for img in replay_screenshots(run, tmp_path, 1500):
         mask = drawn_pixels(img)
         assert mask.sum() > 300  # the leg is drawn
         rows, cols = np.nonzero(mask)
         assert 40 < cols.mean() < 600 and 40 < rows.mean() < 440  # inside the view
-    moved = np.sum(np.abs(early - later), axis=2) > 60
-    assert moved.sum() > 100  # the animation advanced
 
 
 @browser
@@ -275,15 +280,8 @@ def test_a_robot_leg_replays_in_the_browser(tmp_path):
 
     _, stride = dynamically_similar_stride(sl.load_leg("talos"))
     run = run_setup(TrackingSetup(leg="talos", stride_s=round(stride, 3)))
-    res = run.result
-    html = tmp_path / "talos.html"
-    html.write_text(animation_html(run.plant, Frames(res.t, res.q, res.q_des, res.stop_engaged)))
-    early = screenshot(html.as_uri(), tmp_path / "a.png", 300)
-    later = screenshot(html.as_uri(), tmp_path / "b.png", 1200)
-    for img in (early, later):
+    for img in replay_screenshots(run, tmp_path, 1200):
         assert drawn_pixels(img).sum() > 2000  # a robot, not a stick
-    moved = np.sum(np.abs(early - later), axis=2) > 60
-    assert moved.sum() > 100  # the swing leg moved
 
 
 @browser

@@ -234,33 +234,22 @@ def build_urdf(spec: LegSpec) -> yourdfpy.URDF:
                 )
             )
         links.append(y.Link(name=link.name, inertial=inertial, visuals=visuals))
-        if joint.fixed:
-            joints.append(
-                y.Joint(
-                    name=joint.name,
-                    type="fixed",
-                    parent=parent,
-                    child=link.name,
-                    origin=_origin(offset),
-                )
+        moving: dict[str, Any] = {}
+        if not joint.fixed:
+            limit = y.Limit(
+                effort=joint.effort, velocity=joint.velocity, lower=joint.lower, upper=joint.upper
             )
-        else:
-            joints.append(
-                y.Joint(
-                    name=joint.name,
-                    type="revolute",
-                    parent=parent,
-                    child=link.name,
-                    origin=_origin(offset),
-                    axis=axis_y,
-                    limit=y.Limit(
-                        effort=joint.effort,
-                        velocity=joint.velocity,
-                        lower=joint.lower,
-                        upper=joint.upper,
-                    ),
-                )
+            moving = {"axis": axis_y, "limit": limit}
+        joints.append(
+            y.Joint(
+                name=joint.name,
+                type="fixed" if joint.fixed else "revolute",
+                parent=parent,
+                child=link.name,
+                origin=_origin(offset),
+                **moving,
             )
+        )
         parent = link.name
         offset = link.length * d
     links.append(y.Link(name=spec.tip))

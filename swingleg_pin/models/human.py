@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from swingleg_pin.errors import InvalidParameterError, ModelFileError
+from swingleg_pin.models.mounting import mount_leg
 
 #: Rotation taking the file's Y-up segment frames to the world's Z-up frame.
 MOUNT_ROTATION = pin.utils.rotate("x", np.pi / 2)
@@ -52,32 +53,6 @@ def human_joint_names(side: str, with_ankle: bool) -> list[str]:
     return names
 
 
-def carrier_model(
-    movable: bool, name: str = "human_leg"
-) -> tuple[pin.Model, pin.GeometryModel, int]:
-    """Empty model, or two massless prismatic joints (hip_x, hip_z), with the mount frame."""
-    model = pin.Model()
-    model.name = name
-    parent = 0
-    if movable:
-        for name, joint in (("hip_x", pin.JointModelPX()), ("hip_z", pin.JointModelPZ())):
-            one = np.ones(1)
-            parent = model.addJoint(
-                parent,
-                joint,
-                pin.SE3.Identity(),
-                name,
-                1000.0 * one,
-                20.0 * one,
-                -100.0 * one,
-                100.0 * one,
-            )
-    frame = model.addFrame(
-        pin.Frame("hip_mount", parent, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
-    )
-    return model, pin.GeometryModel(), frame
-
-
 def build_human_leg(
     side: str = "right", with_ankle: bool = False, movable: bool = False, geometry: bool = False
 ) -> tuple[pin.Model, list[pin.GeometryModel], Path, list[str]]:
@@ -104,19 +79,7 @@ def build_human_leg(
         geoms = list(geoms)
     else:
         reduced = pin.buildReducedModel(full, lock, q_ref)
-    # The locked upper body is not part of the swing leg.
-    reduced.inertias[0] = pin.Inertia.Zero()
-    carrier, carrier_geom, frame = carrier_model(movable)
-    mount = pin.SE3(MOUNT_ROTATION, np.zeros(3))
-    if geometry:
-        out = []
-        model = None
-        for g in geoms:
-            model, merged = pin.appendModel(carrier, reduced, carrier_geom.copy(), g, frame, mount)
-            out.append(merged)
-        geoms = out
-    else:
-        model = pin.appendModel(carrier, reduced, frame, mount)
-    assert model is not None  # geometry=True had visual and collision models to merge
-    model.name = f"human_{side}_leg"
+    model, geoms = mount_leg(
+        reduced, geoms, movable, pin.SE3(MOUNT_ROTATION, np.zeros(3)), f"human_{side}_leg"
+    )
     return model, geoms, urdf, keep

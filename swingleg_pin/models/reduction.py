@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from swingleg_pin.errors import InvalidParameterError, MissingJointError, ModelFileError
-from swingleg_pin.models.human import carrier_model
+from swingleg_pin.models.mounting import mount_leg
 
 #: Largest angle (rad) between two chain axes that still counts as parallel.
 PARALLEL_TOLERANCE_RAD = 1e-6
@@ -233,18 +233,8 @@ def reduce_to_leg(
             reduced, geoms = pin.buildReducedModel(full, lock_ids, q_lock), []
     except (ValueError, RuntimeError) as exc:
         raise ModelFileError(f"{source}: Pinocchio cannot reduce the model: {exc}") from None
-    reduced.inertias[0] = pin.Inertia.Zero()  # the locked upper body is not the swing leg
-    carrier, carrier_geom, frame = carrier_model(movable, reduced.name or "leg")
-    mount = pin.SE3(rotation, -rotation @ hip)
-    if geoms:
-        merged = []
-        model = carrier
-        for g in geoms:
-            model, m = pin.appendModel(carrier, reduced, carrier_geom.copy(), g, frame, mount)
-            merged.append(m)
-        geoms = merged
-    else:
-        model = pin.appendModel(carrier, reduced, frame, mount)
+    placement = pin.SE3(rotation, -rotation @ hip)
+    model, geoms = mount_leg(reduced, geoms, movable, placement, reduced.name or "leg")
     gravity = g_norm * (rotation @ down)
     model.gravity = pin.Motion(gravity, np.zeros(3))
     return model, geoms, Mount(rotation, hip, tilt, gravity, locked)
