@@ -578,3 +578,20 @@ def test_cli_study_and_view_take_the_new_legs(tmp_path, capsys):
                  "--html", str(html2)]) == 0  # fmt: skip
     assert main(["view", "--leg", "talos", "--height", "1.9", "--html", str(html2)]) != 0
     assert "--height describes a subject" in capsys.readouterr().err
+
+
+def test_sagittal_files_with_named_joints_are_not_reduced(tmp_path):
+    """Naming the hip and knee of a file that already is a sagittal leg keeps its hip-origin
+    joints and its ankle, as before: only other joints make a file a full model to reduce."""
+    from swingleg_pin.models import generator
+    from swingleg_pin.models.anthropometry import Subject, anthropometric_spec
+    from swingleg_pin.models.loader import urdf_directory
+
+    movable = sl.load_leg(urdf_directory() / "movable.urdf", hip="hip", knee="knee")
+    assert movable.joints.names == ("hip_x", "hip_z", "hip", "knee") and movable.mount is None
+    path = tmp_path / "subject.urdf"
+    spec = anthropometric_spec(Subject(1.7, 60.0), ankle_joint=True, movable=True)
+    path.write_text(generator.urdf_string(spec))
+    leg = sl.load_leg(path, hip="hip", knee="knee")
+    assert leg.joints.names == ("hip_x", "hip_z", "hip", "knee", "ankle") and leg.mount is None
+    assert [la.name for la in leg.layers] == ["knee_stop"]  # no limit stops unless reduced

@@ -734,19 +734,30 @@ def _subject(options: dict[str, object]) -> Subject:
 
 
 def _needs_reduction(xml: str, label: str, options: dict[str, object]) -> bool:
-    """A user URDF is reduced when asked (lock, base, up) or when it has other joints."""
+    """A user URDF is reduced when asked (lock, base, up) or, with its hip and knee named,
+    when it has joints a sagittal leg file does not: anything but those, prismatic
+    hip-origin joints and an ankle (named, or found by name as before)."""
     if any(k in options for k in _REDUCTION_KEYS):
         return True
     named = [options.get(r) for r in ("hip", "knee")]
     if not all(isinstance(n, str) for n in named):
         return False
-    chain = set(named) | {options.get(r) for r in ("ankle", "hip_x", "hip_z")}
+    ankle = options.get("ankle")
     try:
         root = etree.fromstring(xml.encode())
     except etree.XMLSyntaxError as exc:
         raise ModelFileError(f"{label}: malformed URDF (XML error: {exc})") from None
-    moving = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
-    return any(name not in chain for name in moving)
+    others = [
+        name
+        for j in root.findall("joint")
+        if j.get("type") not in ("fixed", "prismatic")
+        and (name := j.get("name", "")) not in (*named, ankle)
+    ]
+    if ankle is None:  # the sagittal route finds a unique joint named like an ankle itself
+        ankles = [n for n in others if "ankle" in n.lower()]
+        if len(ankles) == 1:
+            others.remove(ankles[0])
+    return bool(others)
 
 
 def _load_robot(name: str, options: dict[str, object]) -> tuple[Leg, dict[int, float]]:
