@@ -595,3 +595,26 @@ def test_sagittal_files_with_named_joints_are_not_reduced(tmp_path):
     leg = sl.load_leg(path, hip="hip", knee="knee")
     assert leg.joints.names == ("hip_x", "hip_z", "hip", "knee", "ankle") and leg.mount is None
     assert [la.name for la in leg.layers] == ["knee_stop"]  # no limit stops unless reduced
+
+
+def test_cli_names_the_chain_of_a_urdf_file(tmp_path, capsys):
+    """`--leg FILE --hip J --knee J` on a whole robot's URDF: reduced, run, and replayed from
+    its result (the meshes resolved through the file's package:// paths)."""
+    from swingleg_pin.cli import main
+
+    urdf = str(robot_files("solo12").urdf)
+    out = tmp_path / "run"
+    argv = ["track", "--leg", urdf, "--hip", "FL_HFE", "--knee", "FL_KFE", "--stride-s", "0.6",
+            "--quiet", "--no-figures", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    run = sl.visualization.load_run(out / "result.npz")
+    assert run.leg.joints.names == ("FL_HFE", "FL_KFE")
+    html = tmp_path / "replay.html"
+    assert main(["view", "--result", str(out / "result.npz"), "--html", str(html)]) == 0
+    assert html.stat().st_size > 1e6
+    assert main(["info", "--leg", urdf, "--hip", "HR_HFE", "--knee", "HR_KFE"]) == 0
+    assert "HR_KFE" in capsys.readouterr().out
+    assert main(["track", "--leg", "fixed", "--hip", "hip", "--knee", "knee"]) != 0
+    assert "name the joints of a URDF file" in capsys.readouterr().err
+    with pytest.raises(InvalidParameterError, match="go together"):
+        TrackingSetup(leg=urdf, hip_joint="FL_HFE")

@@ -23,7 +23,7 @@ from typing import Any, NoReturn
 
 from swingleg_pin import limits
 from swingleg_pin.experiments.consensus import ConsensusSetup
-from swingleg_pin.experiments.legs import SUBJECT_OPTIONS
+from swingleg_pin.experiments.legs import CHAIN_OPTIONS, SUBJECT_OPTIONS
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.reference.files import GaitColumns
@@ -32,34 +32,38 @@ from swingleg_pin.simulation.simulate import IntegratorOptions
 SUPPRESS = argparse.SUPPRESS
 
 #: Options that set a TrackingSetup field: option dest -> field.
-TRACKING_FIELDS = {
-    "leg": "leg",
-    "gait": "gait",
-    "strides": "strides",
-    "stride_s": "stride_s",
-    "speed": "speed",
-    "stop_deg": "stop_deg",
-    "mismatch": "mismatch",
-    "omega": "natural_frequency",
-    "zeta": "damping_ratio",
-    "torque_limit": "torque_limit",
-    "r": "sharpness",
-    "stop_k": "stop_stiffness",
-    "stop_c": "stop_damping",
-    "switch": "switch",
-    "ankle": "ankle",
-    "follow": "follow",
-    "stride_starts": "stride_starts",
-    "accept_poor_fit": "accept_poor_fit",
-    "smoothing_hz": "smoothing_hz",
-    "gait_format": "gait_format",
-} | SUBJECT_OPTIONS
+TRACKING_FIELDS = (
+    {
+        "leg": "leg",
+        "gait": "gait",
+        "strides": "strides",
+        "stride_s": "stride_s",
+        "speed": "speed",
+        "stop_deg": "stop_deg",
+        "mismatch": "mismatch",
+        "omega": "natural_frequency",
+        "zeta": "damping_ratio",
+        "torque_limit": "torque_limit",
+        "r": "sharpness",
+        "stop_k": "stop_stiffness",
+        "stop_c": "stop_damping",
+        "switch": "switch",
+        "ankle": "ankle",
+        "follow": "follow",
+        "stride_starts": "stride_starts",
+        "accept_poor_fit": "accept_poor_fit",
+        "smoothing_hz": "smoothing_hz",
+        "gait_format": "gait_format",
+    }
+    | SUBJECT_OPTIONS
+    | CHAIN_OPTIONS
+)
 #: Options that set a PassiveSetup field.
 PASSIVE_FIELDS = {
     name: name
     for name in ("leg", "theta0", "thetadot0", "duration", "stop_deg", "switch")
 } | {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}  # fmt: skip
-PASSIVE_FIELDS |= SUBJECT_OPTIONS
+PASSIVE_FIELDS |= SUBJECT_OPTIONS | CHAIN_OPTIONS
 #: Options that set an IntegratorOptions field.
 INTEGRATOR_FIELDS = {
     "rtol": "rtol",
@@ -89,7 +93,7 @@ CONSENSUS_FIELDS = {
         "leg", "graph", "alpha", "beta", "scenario", "mode", "duration", "initial", "agents",
         "control_period", "torque_limit", "ankle", "stop_deg", "max_samples",
     )
-} | {"max_rhs": "max_rhs_evaluations"} | SUBJECT_OPTIONS  # fmt: skip
+} | {"max_rhs": "max_rhs_evaluations"} | SUBJECT_OPTIONS | CHAIN_OPTIONS  # fmt: skip
 
 
 def default(cls: type, name: str) -> Any:
@@ -188,7 +192,8 @@ class Parser(argparse.ArgumentParser):
 
 # ------------------------------------------------------------ option groups
 def add_subject_options(p: argparse.ArgumentParser) -> None:
-    """The subject of ``--leg anthropometric``: height, mass, sex and table."""
+    """The subject of ``--leg anthropometric`` (height, mass, sex and table), and the hip
+    and knee joints of a ``--leg`` URDF file or robot (``--hip``, ``--knee``)."""
     from swingleg_pin.models.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG, SEXES, TABLES
 
     g = p.add_argument_group("subject (--leg anthropometric)")
@@ -208,12 +213,17 @@ def add_subject_options(p: argparse.ArgumentParser) -> None:
         default=SUPPRESS,
         help="anthropometric table: de_leva (1996, default) or winter (2009)",
     )
+    c = p.add_argument_group("leg joints (--leg URDF or robot)")
+    c.add_argument(
+        "--hip", metavar="JOINT", default=SUPPRESS, help="the hip joint (reduces a full model)"
+    )
+    c.add_argument("--knee", metavar="JOINT", default=SUPPRESS, help="the knee joint")
 
 
 def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
     """``load_leg`` options of leg ``leg`` from the subject options given (``info``, ``view``);
     refused for a leg that is not ``anthropometric``."""
-    from swingleg_pin.experiments.legs import subject_options
+    from swingleg_pin.experiments.legs import chain_options, subject_options
 
     return subject_options(
         leg,
@@ -221,14 +231,13 @@ def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
         getattr(args, "mass", None),
         getattr(args, "sex", "male"),
         getattr(args, "table", "de_leva"),
-    )
+    ) | chain_options(leg, getattr(args, "hip", None), getattr(args, "knee", None))
 
 
 def subject_fields(args: argparse.Namespace) -> dict[str, Any]:
-    """The setup fields of the subject options given."""
-    return {
-        field: getattr(args, opt) for opt, field in SUBJECT_OPTIONS.items() if hasattr(args, opt)
-    }
+    """The setup fields of the subject and leg-joint options given."""
+    table = SUBJECT_OPTIONS | CHAIN_OPTIONS
+    return {field: getattr(args, opt) for opt, field in table.items() if hasattr(args, opt)}
 
 
 def add_gait_file_options(p: argparse.ArgumentParser) -> None:

@@ -48,7 +48,7 @@ from swingleg_pin.errors import (
     SimulationError,
     SwingLegError,
 )
-from swingleg_pin.experiments.legs import has_optional_ankle, subject_options
+from swingleg_pin.experiments.legs import chain_options, has_optional_ankle, subject_options
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -97,6 +97,7 @@ class ConsensusSetup:
         stop_deg: knee stop at this flexion (deg) for the gait scenario.
         max_samples, max_rhs_evaluations: the run's limits (see
             :class:`~swingleg_pin.simulation.IntegratorOptions`).
+        hip_joint, knee_joint: the chain of a URDF file or robot leg (``--hip``, ``--knee``).
         subject_height, subject_mass, subject_sex, subject_table: the subject of
             ``leg="anthropometric"`` (:mod:`swingleg_pin.experiments.legs`).
     """
@@ -120,6 +121,8 @@ class ConsensusSetup:
     subject_mass: float | None = None
     subject_sex: str = "male"
     subject_table: str = "de_leva"
+    hip_joint: str | None = None
+    knee_joint: str | None = None
 
     def __post_init__(self) -> None:
         in_range(self.alpha, CONSENSUS_ALPHA_RANGE, "alpha")
@@ -147,6 +150,11 @@ class ConsensusSetup:
                 f"leg {self.leg!r} has its own joints"
             )
         self.subject_options()
+        self.chain_options()
+
+    def chain_options(self) -> dict[str, Any]:
+        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
+        return chain_options(self.leg, self.hip_joint, self.knee_joint)
 
     def subject_options(self) -> dict[str, Any]:
         """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
@@ -187,7 +195,7 @@ def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np
 
 
 def leg_options(setup: ConsensusSetup) -> dict[str, Any]:
-    options: dict[str, Any] = setup.subject_options()
+    options: dict[str, Any] = setup.subject_options() | setup.chain_options()
     if setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":

@@ -64,6 +64,25 @@ def subject_options(
     return {}
 
 
+#: Setup fields naming the chain of a URDF file or robot, and their command-line options.
+CHAIN_OPTIONS = {"hip": "hip_joint", "knee": "knee_joint"}
+
+
+def chain_options(leg: str, hip: str | None, knee: str | None) -> dict[str, Any]:
+    """``load_leg``'s ``hip=``, ``knee=`` for a URDF file or a robot (refused for our legs)."""
+    if hip is None and knee is None:
+        return {}
+    base, sub = split_leg_name(leg)
+    if base in ("fixed", "movable", "inverted", "human", "anthropometric") or sub is not None:
+        raise InvalidParameterError(
+            f"--hip and --knee (hip_joint, knee_joint) name the joints of a URDF file or of a "
+            f"robot by name; leg {leg!r} has its own"
+        )
+    if hip is None or knee is None:
+        raise InvalidParameterError("--hip and --knee (hip_joint, knee_joint) go together")
+    return {"hip": hip, "knee": knee}
+
+
 def has_optional_ankle(leg: str) -> bool:
     """Whether ``ankle=True`` (``--ankle``) can keep an ankle joint of this leg."""
     base, sub = split_leg_name(leg)

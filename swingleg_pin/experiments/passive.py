@@ -19,7 +19,7 @@ import numpy as np
 
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import subject_options
+from swingleg_pin.experiments.legs import chain_options, subject_options
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -54,6 +54,7 @@ class PassiveSetup:
         sharpness, stop_stiffness, stop_damping, switch: the stop's r (1/rad),
             k (N m/rad), c (N m s/rad) and switch.
         integrator: integration settings.
+        hip_joint, knee_joint: the chain of a URDF file or robot leg (``--hip``, ``--knee``).
         subject_height, subject_mass, subject_sex, subject_table: the subject of
             ``leg="anthropometric"`` (:mod:`swingleg_pin.experiments.legs`).
     """
@@ -72,6 +73,8 @@ class PassiveSetup:
     subject_mass: float | None = None
     subject_sex: str = "male"
     subject_table: str = "de_leva"
+    hip_joint: str | None = None
+    knee_joint: str | None = None
 
     def __post_init__(self) -> None:
         theta0 = tuple(finite(x, "initial angle theta0 (rad)") for x in self.theta0)
@@ -92,6 +95,11 @@ class PassiveSetup:
         if self.switch not in ("smooth", "exact"):
             raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
         self.subject_options()
+        self.chain_options()
+
+    def chain_options(self) -> dict[str, Any]:
+        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
+        return chain_options(self.leg, self.hip_joint, self.knee_joint)
 
     def subject_options(self) -> dict[str, Any]:
         """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
@@ -125,7 +133,7 @@ def leg_options(setup: PassiveSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    return options | setup.subject_options()
+    return options | setup.subject_options() | setup.chain_options()
 
 
 @dataclass

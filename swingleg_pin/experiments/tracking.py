@@ -33,7 +33,12 @@ from swingleg_pin.control.computed_torque import (
 )
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import case_b_options, has_optional_ankle, subject_options
+from swingleg_pin.experiments.legs import (
+    case_b_options,
+    chain_options,
+    has_optional_ankle,
+    subject_options,
+)
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -113,6 +118,7 @@ class TrackingSetup:
             more than ``RESIDUAL_REFUSE_DEG`` RMS.
         smoothing_hz: cutoff of the smoothing spline for ``follow="trial"`` (Hz).
         gait_format: ``"csv"`` or ``"mot"`` for a gait file of another extension.
+        hip_joint, knee_joint: the chain of a URDF file or robot leg (``--hip``, ``--knee``).
         subject_height, subject_mass, subject_sex, subject_table: the subject of
             ``leg="anthropometric"`` (m, kg, ``"male"``/``"female"``,
             ``"de_leva"``/``"winter"``; :mod:`swingleg_pin.experiments.legs`).
@@ -146,6 +152,8 @@ class TrackingSetup:
     subject_mass: float | None = None
     subject_sex: str = "male"
     subject_table: str = "de_leva"
+    hip_joint: str | None = None
+    knee_joint: str | None = None
 
     def __post_init__(self) -> None:
         if self.case not in ("A", "B"):
@@ -188,6 +196,11 @@ class TrackingSetup:
                 f"leg {self.leg_name!r} has its own joints"
             )
         self.subject_options()  # a bad subject is refused with the setup
+        self.chain_options()
+
+    def chain_options(self) -> dict[str, Any]:
+        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
+        return chain_options(self.leg_name, self.hip_joint, self.knee_joint)
 
     def subject_options(self) -> dict[str, Any]:
         """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
@@ -232,7 +245,7 @@ def leg_options(setup: TrackingSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    options |= setup.subject_options()
+    options |= setup.subject_options() | setup.chain_options()
     if setup.case == "B":
         options |= case_b_options(setup.leg_name)
     if setup.ankle:
@@ -365,7 +378,7 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
     ref_args = (stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
     # the reference maps the gait through the leg's geometry (its absolute map): keyed by
     # everything that shapes the leg
-    shape = tuple(sorted(setup.subject_options().items()))
+    shape = tuple(sorted((setup.subject_options() | setup.chain_options()).items()))
     ref_key = ("reference", setup.leg_name, shape, setup.case, setup.ankle, gait_key, ref_args)
     if memo is not None and ref_key in memo:
         reference = memo[ref_key]

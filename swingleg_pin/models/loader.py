@@ -535,14 +535,25 @@ def _human_geometry(
     return geoms[0], geoms[1]
 
 
+def _package_dirs(source: Path) -> tuple[str, ...]:
+    """Where a URDF's ``package://`` meshes may be, as :func:`_check_meshes` looks for them:
+    the file's folder and every folder above it, then ``ROS_PACKAGE_PATH``."""
+    folder = source.resolve().parent
+    ros = [p for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    return tuple(str(d) for d in (folder, *folder.parents)) + tuple(ros)
+
+
 def _urdf_geometry(
     model: pin.Model, xml: str, package_dirs: tuple[str, ...]
 ) -> tuple[pin.GeometryModel, pin.GeometryModel]:
     """Visual and collision geometry of a URDF leg (module level: picklable)."""
-    return tuple(
-        pin.buildGeomFromUrdfString(model, xml, t, package_dirs=list(package_dirs))
-        for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
-    )
+    try:
+        return tuple(
+            pin.buildGeomFromUrdfString(model, xml, t, package_dirs=list(package_dirs))
+            for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
+        )
+    except (ValueError, RuntimeError) as exc:
+        raise ModelFileError(f"{model.name}: Pinocchio cannot build its geometry: {exc}") from None
 
 
 def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
@@ -699,8 +710,8 @@ def load_leg(name_or_path: str | Path, **overrides: object) -> Leg:
             leg, signs = _load_reduced_file(model, source, xml, options)
             reduced = True
         else:
-            package_dirs = (str(source.parent),) if source is not None else ()
-            urdf_geometry = partial(_urdf_geometry, model, xml, package_dirs)
+            dirs = _package_dirs(source) if source is not None else ()
+            urdf_geometry = partial(_urdf_geometry, model, xml, dirs)
             roles = {r: options.get(r) for r in _ROLE_KEYS}  # type: ignore[misc]
             leg, signs = _make_leg(model, name, source, roles, urdf_geometry, required, end)
     _check_inertia(leg)
@@ -828,7 +839,7 @@ def _load_reduced_file(
         axis_vector(str(options.get("up", "z")), "load_leg option up"),
         axis_vector(str(options.get("forward", "x")), "load_leg option forward"),
         _base_movable(options),
-        (str(source.parent),),
+        _package_dirs(source),
         str(source),
     )
 
@@ -962,10 +973,13 @@ def _reduced_geometry(
 ) -> tuple[pin.GeometryModel, pin.GeometryModel]:
     """Visual and collision geometry of a reduced leg (module level: picklable)."""
     full = pin.buildModelFromUrdf(urdf)
-    geoms = [
-        pin.buildGeomFromUrdf(full, urdf, t, package_dirs=list(package_dirs))
-        for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
-    ]
+    try:
+        geoms = [
+            pin.buildGeomFromUrdf(full, urdf, t, package_dirs=list(package_dirs))
+            for t in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
+        ]
+    except (ValueError, RuntimeError) as exc:
+        raise ModelFileError(f"{urdf}: Pinocchio cannot build its geometry: {exc}") from None
     _, merged, _ = reduce_to_leg(full, chain, q_lock, urdf, up, forward, movable, geoms)
     return merged[0], merged[1]
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.experiments.consensus import ConsensusSetup
-from swingleg_pin.experiments.legs import SUBJECT_OPTIONS
+from swingleg_pin.experiments.legs import CHAIN_OPTIONS, SUBJECT_OPTIONS
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.limits import MAX_SPEC_BYTES
@@ -76,10 +76,12 @@ _ALIASES: dict[str, dict[str, str]] = {
         "stop_c": "stop_damping",
         "no_impact_compensation": "!impact_compensation",
     }
-    | SUBJECT_OPTIONS,
-    "consensus": dict(SUBJECT_OPTIONS),
+    | SUBJECT_OPTIONS
+    | CHAIN_OPTIONS,
+    "consensus": SUBJECT_OPTIONS | CHAIN_OPTIONS,
     "passive": {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}
-    | SUBJECT_OPTIONS,
+    | SUBJECT_OPTIONS
+    | CHAIN_OPTIONS,
 }
 #: Integrator options (every kind), option name -> IntegratorOptions field.
 _INTEGRATOR = {
