@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from lxml import etree
 
 import swingleg_pin as sl
@@ -618,3 +620,29 @@ def test_cli_names_the_chain_of_a_urdf_file(tmp_path, capsys):
     assert "name the joints of a URDF file" in capsys.readouterr().err
     with pytest.raises(InvalidParameterError, match="go together"):
         TrackingSetup(leg=urdf, hip_joint="FL_HFE")
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    haa=st.floats(-0.4, 0.4),
+    other=st.floats(-1.0, 1.0),
+    q=st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)),
+)
+def test_any_lock_posture_reduces_exactly(haa, other, q):
+    """Whatever the locked joints' values (here Solo's abduction, which tilts the leg's plane,
+    and another leg's knee), the reduced leg's M and G are the locked full model's."""
+    lock = {"FL_HAA": haa, "FR_KFE": other}
+    leg = sl.load_leg("solo12", lock=lock)
+    assert leg.mount.tilt == pytest.approx(abs(haa), abs=1e-12)
+    full, _, _ = _full("solo12")
+    q_ref = pin.neutral(full)
+    for name, value in lock.items():
+        q_ref[full.joints[full.getJointId(name)].idx_q] = value
+    q = np.array(q)
+    qf, _, rows = _full_state(full, q_ref, leg, q, np.zeros(2))
+    data = full.createData()
+    m_full = pin.crba(full, data, qf)
+    m_full = np.triu(m_full) + np.triu(m_full, 1).T
+    np.testing.assert_allclose(leg.mass_matrix(q), m_full[np.ix_(rows, rows)], atol=1e-14)
+    g_full = pin.computeGeneralizedGravity(full, data, qf)[rows]
+    np.testing.assert_allclose(leg.gravity(q), g_full, atol=1e-12)
