@@ -27,7 +27,6 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -38,8 +37,8 @@ from swingleg_pin.experiments.consensus import (
     run_consensus,
     run_consensus_batch,
 )
-from swingleg_pin.forces import KneeStop, SelfImpactParameters
-from swingleg_pin.models.loader import load_leg
+from swingleg_pin.forces import SelfImpactParameters
+from swingleg_pin.models.loader import load_leg, with_knee_stop
 from swingleg_pin.reference import gait_reference
 from swingleg_pin.simulation import BatchMember, simulate, simulate_batch
 
@@ -48,22 +47,19 @@ SAMPLE_EVERY = 10
 WINDOW = 20
 
 
+def random_stop(rng: np.random.Generator) -> SelfImpactParameters:
+    """A stop with k in 20-80 N m/rad and c in 1.2-3.6 N m s/rad."""
+    return SelfImpactParameters(
+        stiffness=float(rng.uniform(20, 80)), damping=float(rng.uniform(1.2, 3.6))
+    )
+
+
 def tracking_members(n: int, compensate: bool, rng: np.random.Generator) -> list[BatchMember]:
     leg = load_leg("fixed")
-    base_stop = leg.stop
-    assert base_stop is not None
     members = []
     for _ in range(n):
-        params = SelfImpactParameters(
-            stiffness=float(rng.uniform(20, 80)), damping=float(rng.uniform(1.2, 3.6))
-        )
-        stop = KneeStop(
-            base_stop.index,
-            base_stop.direction,
-            stop_angle_from_flexion_deg(float(rng.uniform(0.0, 6.0))),
-            params,
-        )
-        plant = replace(leg, layers=[stop])
+        params = random_stop(rng)
+        plant = with_knee_stop(leg, params, stop_angle_from_flexion_deg(float(rng.uniform(0, 6))))
         stride = float(rng.uniform(1.0, 1.2))
         ref = gait_reference(plant, stride_s=stride)
         gains = TrackingGains.from_frequency(2, float(rng.uniform(20.0, 40.0)))
@@ -74,15 +70,9 @@ def tracking_members(n: int, compensate: bool, rng: np.random.Generator) -> list
 
 def passive_members(n: int, rng: np.random.Generator) -> list[BatchMember]:
     leg = load_leg("fixed")
-    base_stop = leg.stop
-    assert base_stop is not None
     members = []
     for _ in range(n):
-        params = SelfImpactParameters(
-            stiffness=float(rng.uniform(20, 80)), damping=float(rng.uniform(1.2, 3.6))
-        )
-        stop = KneeStop(base_stop.index, base_stop.direction, 0.0, params)
-        plant = replace(leg, layers=[stop])
+        plant = with_knee_stop(leg, random_stop(rng), 0.0)
         theta0 = np.array([0.3, -0.6]) + rng.uniform(-0.1, 0.1, 2)
         members.append(BatchMember(plant, None, 2.0, q0=leg.from_absolute(theta0), v0=np.zeros(2)))
     return members

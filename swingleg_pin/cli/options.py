@@ -223,15 +223,9 @@ def add_subject_options(p: argparse.ArgumentParser) -> None:
 def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
     """``load_leg`` options of leg ``leg`` from the subject options given (``info``, ``view``);
     refused for a leg that is not ``anthropometric``."""
-    from swingleg_pin.experiments.legs import chain_options, subject_options
+    from swingleg_pin.experiments.legs import leg_shape_options
 
-    return subject_options(
-        leg,
-        getattr(args, "height", None),
-        getattr(args, "mass", None),
-        getattr(args, "sex", "male"),
-        getattr(args, "table", "de_leva"),
-    ) | chain_options(leg, getattr(args, "hip", None), getattr(args, "knee", None))
+    return leg_shape_options(leg, subject_fields(args))
 
 
 def subject_fields(args: argparse.Namespace) -> dict[str, Any]:

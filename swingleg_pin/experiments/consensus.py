@@ -48,7 +48,7 @@ from swingleg_pin.errors import (
     SimulationError,
     SwingLegError,
 )
-from swingleg_pin.experiments.legs import chain_options, has_optional_ankle, subject_options
+from swingleg_pin.experiments.legs import check_ankle, leg_shape_options
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -144,23 +144,12 @@ class ConsensusSetup:
             positive(self.duration, "duration (s)")
         if self.torque_limit is not None:
             positive(self.torque_limit, "torque limit (N m)")
-        if self.ankle and not has_optional_ankle(self.leg):
-            raise InvalidParameterError(
-                "ankle=True keeps the human leg's ankle (or an anthropometric or Talos leg's); "
-                f"leg {self.leg!r} has its own joints"
-            )
-        self.subject_options()
-        self.chain_options()
+        check_ankle(self.ankle, self.leg)
+        self.shape_options()
 
-    def chain_options(self) -> dict[str, Any]:
-        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
-        return chain_options(self.leg, self.hip_joint, self.knee_joint)
-
-    def subject_options(self) -> dict[str, Any]:
-        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
-        return subject_options(
-            self.leg, self.subject_height, self.subject_mass, self.subject_sex, self.subject_table
-        )
+    def shape_options(self) -> dict[str, Any]:
+        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
+        return leg_shape_options(self.leg, vars(self))
 
 
 @dataclass
@@ -195,7 +184,7 @@ def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np
 
 
 def leg_options(setup: ConsensusSetup) -> dict[str, Any]:
-    options: dict[str, Any] = setup.subject_options() | setup.chain_options()
+    options: dict[str, Any] = setup.shape_options()
     if setup.ankle:
         options["ankle_joint"] = True
     if setup.scenario == "gait" and setup.leg != "inverted":

@@ -12,6 +12,7 @@ kg, ``subject_sex``, ``subject_table``; ``--height``, ``--mass``, ``--sex``,
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -81,6 +82,27 @@ def chain_options(leg: str, hip: str | None, knee: str | None) -> dict[str, Any]
     if hip is None or knee is None:
         raise InvalidParameterError("--hip and --knee (hip_joint, knee_joint) go together")
     return {"hip": hip, "knee": knee}
+
+
+def leg_shape_options(leg: str, fields: Mapping[str, Any]) -> dict[str, Any]:
+    """``load_leg`` options of the ``subject_*``, ``hip_joint`` and ``knee_joint`` entries of
+    ``fields`` (a setup's attributes, or the command-line options given), checked."""
+    return subject_options(
+        leg,
+        fields.get("subject_height"),
+        fields.get("subject_mass"),
+        fields.get("subject_sex", "male"),
+        fields.get("subject_table", "de_leva"),
+    ) | chain_options(leg, fields.get("hip_joint"), fields.get("knee_joint"))
+
+
+def check_ankle(ankle: bool, leg: str) -> None:
+    """Refuse ``ankle=True`` (``--ankle``) for a leg without an ankle to keep."""
+    if ankle and not has_optional_ankle(leg):
+        raise InvalidParameterError(
+            "ankle=True keeps the human leg's ankle (or an anthropometric or Talos leg's); "
+            f"leg {leg!r} has its own joints"
+        )
 
 
 def has_optional_ankle(leg: str) -> bool:

@@ -19,7 +19,7 @@ import numpy as np
 
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import chain_options, subject_options
+from swingleg_pin.experiments.legs import leg_shape_options
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -94,18 +94,11 @@ class PassiveSetup:
         in_range(self.stop_damping, STOP_DAMPING_RANGE, "stop damping c (N m s/rad)")
         if self.switch not in ("smooth", "exact"):
             raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
-        self.subject_options()
-        self.chain_options()
+        self.shape_options()
 
-    def chain_options(self) -> dict[str, Any]:
-        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
-        return chain_options(self.leg, self.hip_joint, self.knee_joint)
-
-    def subject_options(self) -> dict[str, Any]:
-        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
-        return subject_options(
-            self.leg, self.subject_height, self.subject_mass, self.subject_sex, self.subject_table
-        )
+    def shape_options(self) -> dict[str, Any]:
+        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
+        return leg_shape_options(self.leg, vars(self))
 
     @property
     def stop_parameters(self) -> SelfImpactParameters:
@@ -133,7 +126,7 @@ def leg_options(setup: PassiveSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    return options | setup.subject_options() | setup.chain_options()
+    return options | setup.shape_options()
 
 
 @dataclass

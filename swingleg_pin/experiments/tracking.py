@@ -33,12 +33,7 @@ from swingleg_pin.control.computed_torque import (
 )
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import (
-    case_b_options,
-    chain_options,
-    has_optional_ankle,
-    subject_options,
-)
+from swingleg_pin.experiments.legs import case_b_options, check_ankle, leg_shape_options
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -190,27 +185,12 @@ class TrackingSetup:
             raise InvalidParameterError(
                 f"torque_limit must be a number, 'urdf' or None, got {self.torque_limit!r}"
             )
-        if self.ankle and not has_optional_ankle(self.leg_name):
-            raise InvalidParameterError(
-                "ankle=True keeps the human leg's ankle (or an anthropometric or Talos leg's); "
-                f"leg {self.leg_name!r} has its own joints"
-            )
-        self.subject_options()  # a bad subject is refused with the setup
-        self.chain_options()
+        check_ankle(self.ankle, self.leg_name)
+        self.shape_options()  # a bad subject or chain is refused with the setup
 
-    def chain_options(self) -> dict[str, Any]:
-        """``load_leg``'s ``hip=``, ``knee=`` of ``hip_joint``, ``knee_joint`` (else empty)."""
-        return chain_options(self.leg_name, self.hip_joint, self.knee_joint)
-
-    def subject_options(self) -> dict[str, Any]:
-        """The ``load_leg`` options of ``leg="anthropometric"``'s subject (else empty)."""
-        return subject_options(
-            self.leg_name,
-            self.subject_height,
-            self.subject_mass,
-            self.subject_sex,
-            self.subject_table,
-        )
+    def shape_options(self) -> dict[str, Any]:
+        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
+        return leg_shape_options(self.leg_name, vars(self))
 
     @property
     def stop_parameters(self) -> SelfImpactParameters:
@@ -245,7 +225,7 @@ def leg_options(setup: TrackingSetup) -> dict[str, Any]:
     options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
     if setup.stop_deg is not None:
         options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    options |= setup.subject_options() | setup.chain_options()
+    options |= setup.shape_options()
     if setup.case == "B":
         options |= case_b_options(setup.leg_name)
     if setup.ankle:
@@ -378,7 +358,7 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
     ref_args = (stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
     # the reference maps the gait through the leg's geometry (its absolute map): keyed by
     # everything that shapes the leg
-    shape = tuple(sorted((setup.subject_options() | setup.chain_options()).items()))
+    shape = tuple(sorted(setup.shape_options().items()))
     ref_key = ("reference", setup.leg_name, shape, setup.case, setup.ankle, gait_key, ref_args)
     if memo is not None and ref_key in memo:
         reference = memo[ref_key]
