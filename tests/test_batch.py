@@ -28,7 +28,7 @@ from swingleg_pin.forces import (
     ViscousDamping,
 )
 from swingleg_pin.pools import ModelPools
-from swingleg_pin.reference import gait_reference
+from swingleg_pin.reference import FourierSeries, gait_reference
 from swingleg_pin.reference.batch import ReferenceBatch
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.reference.spline import smooth_channels
@@ -269,23 +269,29 @@ def test_stop_batch_matches_the_scalar_law(rng):
     )
 
 
-def test_reference_batch_matches_each_reference():
+def test_reference_batch_matches_each_reference(rng):
     leg = load_leg("movable")
     refs: list[JointReference | None] = [gait_reference(leg, stride_s=s) for s in (0.9, 1.3)]
     t = np.linspace(0.0, 2.0, 60)
     spline = smooth_channels(t, np.vstack([np.sin(t + i) for i in range(4)]))
     refs.append(JointReference(spline, np.array([1.1, 0.0, 0.0, 0.0]), refs[0].names, 2.0))
     refs.append(None)
+    # a series longer than the polynomial route takes: evaluated member by member
+    long = FourierSeries(
+        1.2, rng.normal(size=4), rng.normal(size=(4, 20)), rng.normal(size=(4, 20))
+    )
+    refs.append(JointReference(long, np.zeros(4), refs[0].names, 1.2))
     batch = ReferenceBatch(refs, 4)
-    members = np.array([0, 1, 2, 3, 2, 0])
-    times = np.array([0.1, 0.77, 0.5, 0.3, 1.9, 1.4])
+    assert batch.kind.tolist() == [1, 1, 2, 0, 2]
+    members = np.array([0, 1, 2, 3, 2, 0, 4])
+    times = np.array([0.1, 0.77, 0.5, 0.3, 1.9, 1.4, 0.8])
     q, v, a = batch.evaluate(members, times)
     for r, j in enumerate(members.tolist()):
         ref = refs[j]
         want = ref.evaluate(times[r]) if ref is not None else (np.zeros(4),) * 3
         for got, exp in zip((q[r], v[r], a[r]), want, strict=True):
             assert np.allclose(got, exp, rtol=1e-12, atol=1e-12)
-    knee = ReferenceBatch(refs, 4, coordinate=np.array([3, 3, 3, 3]))
+    knee = ReferenceBatch(refs, 4, coordinate=np.array([3, 3, 3, 3, 3]))
     qk, vk, _ = knee.evaluate(members, times)
     assert np.allclose(qk[:, 0], q[:, 3], atol=1e-12) and np.allclose(vk[:, 0], v[:, 3], atol=1e-12)
 

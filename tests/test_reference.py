@@ -26,6 +26,7 @@ from swingleg_pin.reference import (
     normal_gait,
     read_gait_file,
 )
+from swingleg_pin.reference.fourier import POLYNOMIAL_HARMONICS, harmonic_polynomials
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
@@ -60,6 +61,48 @@ def test_series_is_periodic_and_matches_its_formula(rng):
     by_hand = s.mean[0] + s.cos[0] @ np.cos(k * w * t) + s.sin[0] @ np.sin(k * w * t)
     assert s.evaluate(t)[0][0] == pytest.approx(by_hand, abs=1e-14)
     np.testing.assert_allclose(s.evaluate(t + 0.7 * 5)[0], s.evaluate(t)[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("harmonics", [0, 1, 2, 7, 10, 12, 13, 20])
+def test_many_times_at_once_equal_the_direct_sum(rng, harmonics):
+    # sample_all evaluates up to POLYNOMIAL_HARMONICS as polynomials in cos(w t)
+    # (Chebyshev); longer series directly: both equal the formula, derivatives too
+    s = FourierSeries(
+        1.3,
+        rng.normal(size=2),
+        rng.normal(size=(2, harmonics)),
+        rng.normal(size=(2, harmonics)),
+    )
+    assert (s._poly is not None) == (harmonics <= POLYNOMIAL_HARMONICS)
+    t = np.concatenate((rng.uniform(-3, 12, 400), [0.0, 1.3, 2.6]))
+    k = np.arange(1, harmonics + 1)
+    phase = np.multiply.outer(k * (2 * math.pi / 1.3), t)
+    c, sn = np.cos(phase), np.sin(phase)
+    w = k * 2 * math.pi / 1.3
+    by_hand = (
+        s.mean[:, None] + s.cos @ c + s.sin @ sn,
+        (s.sin * w) @ c - (s.cos * w) @ sn,
+        -(s.cos * w**2) @ c - (s.sin * w**2) @ sn,
+    )
+    for got, want, order in zip(s.sample_all(t), by_hand, range(3), strict=True):
+        scale = (np.abs(s.cos).sum() + np.abs(s.sin).sum() + 1.0) * max([1.0, *w]) ** order
+        assert np.abs(got - want).max() <= 1e-13 * scale
+
+
+def test_chebyshev_tables_are_the_multiple_angle_formulas():
+    T, U = harmonic_polynomials(6)
+    a = np.linspace(-4, 4, 101)
+    x = np.cos(a)
+    for k in range(1, 7):
+        np.testing.assert_allclose(
+            np.polynomial.polynomial.polyval(x, T[k - 1]), np.cos(k * a), atol=1e-13
+        )
+        np.testing.assert_allclose(
+            np.sin(a) * np.polynomial.polynomial.polyval(x, U[k - 1]), np.sin(k * a), atol=1e-13
+        )
+    assert T[2].tolist() == [0, -3, 0, 4, 0, 0, 0]  # cos 3a = 4 cos^3 a - 3 cos a
+    assert U[2].tolist() == [-1, 0, 4, 0, 0, 0, 0]  # sin 3a = sin a (4 cos^2 a - 1)
+    assert not T.flags.writeable
 
 
 def test_shift_stretch_and_linear_map(rng):

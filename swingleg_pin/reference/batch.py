@@ -2,10 +2,14 @@
 
 A :class:`ReferenceBatch` holds one :class:`~swingleg_pin.reference.JointReference`
 (or none) per member. References on Fourier series, the usual case, are stacked
-into one coefficient table, padded with zero harmonics, and evaluated for
-many members at their own times in a few array operations; other references
-(a measured trial's spline) are evaluated member by member. Each member's
-values are computed from its own coefficients and time alone.
+into one table of polynomial coefficients in ``cos(w t)`` (see
+:mod:`swingleg_pin.reference.fourier`), padded with zeros, and evaluated for
+many members at their own times in a few array operations: one cosine and one
+sine per member, whatever the number of harmonics. Other references (a
+measured trial's spline, a series longer than
+:data:`~swingleg_pin.reference.fourier.POLYNOMIAL_HARMONICS`) are evaluated
+member by member. Each member's values are computed from its own coefficients
+and time alone.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from swingleg_pin.reference.fourier import FourierSeries
+from swingleg_pin.reference.fourier import FourierSeries, power_basis
 from swingleg_pin.reference.gait import JointReference
 
 
@@ -42,7 +46,9 @@ class ReferenceBatch:
         fourier = [
             j
             for j, ref in enumerate(references)
-            if ref is not None and isinstance(ref.series, FourierSeries)
+            if ref is not None
+            and isinstance(ref.series, FourierSeries)
+            and ref.series._poly is not None
         ]
         is_fourier = set(fourier)
         self.other = np.array(
@@ -58,11 +64,16 @@ class ReferenceBatch:
             (references[j].series.harmonics for j in fourier),  # type: ignore[union-attr]
             default=0,
         )
+        self.harmonics = harmonics
         width = self.nv
-        # coefficients of [cos 1..H, sin 1..H] for position, velocity, acceleration rows
-        self.coef = np.zeros((n, 3 * width, 2 * harmonics))
-        self.mean = np.zeros((n, 3 * width))
-        self.kw = np.zeros((n, harmonics))
+        # coefficients of [x^0..x^H, s x^0..s x^H] (x = cos w t, s = sin w t) for the
+        # position, velocity and acceleration rows
+        powers = harmonics + 1
+        # stored member-last, (2 (H + 1), 3 width, n): a member's column of the
+        # basis times its own block, summed over the basis rows (one einsum)
+        coef = np.zeros((n, 3 * width, 2 * powers))
+        mean = np.zeros((n, 3 * width))
+        self.omega = np.zeros(n)
         self.drift = np.zeros((n, width))
         for j, ref in enumerate(references):
             if ref is None:
@@ -70,24 +81,20 @@ class ReferenceBatch:
             pick = slice(None) if self.coordinate is None else [int(self.coordinate[j])]
             self.drift[j] = ref._drift[pick]
             series = ref.series
-            if not isinstance(series, FourierSeries):
+            if self.kind[j] != 1:
                 continue
-            h = series.harmonics
-            blocks = (
-                (series.cos, series.sin),
-                (series._vel_cos, series._vel_sin),
-                (series._acc_cos, series._acc_sin),
-            )
-            for b, (c, s) in enumerate(blocks):
-                rows = slice(b * width, (b + 1) * width)
-                self.coef[j, rows, :h] = c[pick]
-                self.coef[j, rows, harmonics : harmonics + h] = s[pick]
-            self.mean[j, :width] = series.mean[pick]
-            self.kw[j, :h] = series._kw
-        # [kw, kw] and [0, -pi/2]: cos and sin from one np.cos, as FourierSeries.evaluate
+            assert isinstance(series, FourierSeries) and series._poly is not None
+            h, c = series.harmonics, series.channels
+            poly = series._poly
+            for b in range(3):
+                rows = np.arange(c)[pick] + b * c
+                coef[j, b * width : (b + 1) * width, : h + 1] = poly[rows, : h + 1]
+                coef[j, b * width : (b + 1) * width, powers : powers + h + 1] = poly[rows, h + 1 :]
+            mean[j, :width] = series.mean[pick]
+            self.omega[j] = 2.0 * np.pi / series.period
+        self.coef = np.ascontiguousarray(coef.transpose(2, 1, 0))
+        self.mean = np.ascontiguousarray(mean.T)
         self.any_drift = bool(np.any(self.drift != 0.0))  # a periodic cycle has none
-        self.kw2 = np.concatenate((self.kw, self.kw), axis=1)
-        self.shift = np.concatenate((np.zeros(harmonics), np.full(harmonics, -0.5 * np.pi)))
         self._gathered: tuple[np.ndarray, ...] | None = None
 
     def evaluate(
@@ -130,11 +137,14 @@ class ReferenceBatch:
         )
 
     def _fourier(self, members: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Rows ``(q_d, v_d, a_d)`` of Fourier members, (m, 3 nv) (a transposed view)."""
         cached = self._gathered
         if cached is None or cached[0] is not members:
-            cached = (members, self.coef[members], self.kw2[members], self.mean[members])
+            coef = np.take(self.coef, members, axis=2)  # contiguous, member-last
+            cached = (members, coef, self.omega[members], np.take(self.mean, members, axis=1))
             self._gathered = cached
-        _, coef, kw2, mean = cached
-        basis = np.cos(kw2 * t[:, None] + self.shift)
-        # one small matrix-vector product per member (independent of the others)
-        return np.einsum("mij,mj->mi", coef, basis) + mean
+        _, coef, omega, mean = cached
+        phase = omega * t
+        basis = power_basis(np.cos(phase), np.sin(phase), self.harmonics)
+        # per member: its block times its basis column (independent of the others)
+        return (np.einsum("jim,jm->im", coef, basis) + mean).T

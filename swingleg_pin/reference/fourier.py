@@ -5,17 +5,98 @@ A :class:`FourierSeries` holds ``n`` channels sharing one period ``T``:
     y(t) = mean + sum_{k=1..N} cos_k cos(k w t) + sin_k sin(k w t),  w = 2 pi / T,
 
 so positions, velocities and accelerations are smooth and exact for any time.
+
+Many times at once (:meth:`FourierSeries.sample_all`, and the batched
+simulator's :class:`~swingleg_pin.reference.batch.ReferenceBatch`) are evaluated
+with one cosine and one sine per time instead of ``2 N``: with ``x = cos(w t)``,
+
+    cos(k w t) = T_k(x),    sin(k w t) = sin(w t) U_{k-1}(x)
+
+(Chebyshev polynomials of the first and second kind), so each channel is a
+polynomial in ``x`` plus ``sin(w t)`` times another, whose monomial
+coefficients are computed once (:func:`harmonic_polynomials`). The powers of
+``x`` come from one cumulative product. Monomial coefficients of ``T_k`` grow
+like ``(1 + sqrt 2)^k``, so this is used up to :data:`POLYNOMIAL_HARMONICS`
+harmonics (evaluation error below 1e-12 of the coefficients there, tested
+against the direct sum); longer series are summed directly.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from swingleg_pin.errors import GaitDataError
 from swingleg_pin.validation import positive
+
+#: Series with at most this many harmonics are evaluated as polynomials in cos(w t).
+POLYNOMIAL_HARMONICS = 12
+
+
+@lru_cache(maxsize=None)
+def harmonic_polynomials(harmonics: int) -> tuple[np.ndarray, np.ndarray]:
+    """Monomial coefficients of ``T_k`` and ``U_{k-1}``, ``k = 1..N``.
+
+    Returns:
+        ``(T, U)``, each (N, N + 1): ``cos(k a) = sum_i T[k-1, i] cos(a)^i`` and
+        ``sin(k a) = sin(a) sum_i U[k-1, i] cos(a)^i``. Read-only.
+    """
+    n = harmonics
+    # rows k = 0..n of T_k and U_k; T_{k+1} = 2 x T_k - T_{k-1}, the same for U
+    # (T_0 = 1, T_1 = x; U_0 = 1, U_1 = 2 x): integers, exact in floating point
+    T = np.zeros((n + 1, n + 1))
+    U = np.zeros((n + 1, n + 1))
+    T[0, 0] = U[0, 0] = 1.0
+    for k in range(n):
+        for P, first in ((T, 1.0), (U, 2.0)):
+            if k == 0:
+                P[1, 1] = first
+            else:
+                P[k + 1, 1:] = 2.0 * P[k, :-1]
+                P[k + 1] -= P[k - 1]
+    T_out, U_out = T[1:].copy(), U[:n].copy()
+    T_out.flags.writeable = False
+    U_out.flags.writeable = False
+    return T_out, U_out
+
+
+def polynomial_coefficients(blocks: np.ndarray) -> np.ndarray:
+    """Rows ``[cos_1..N, sin_1..N]`` of harmonic coefficients as polynomial coefficients.
+
+    Args:
+        blocks: (r, 2 N) coefficients of ``[cos(k w t)], [sin(k w t)]``.
+
+    Returns:
+        (r, 2 (N + 1)) coefficients of the rows of :func:`power_basis`,
+        ``[x^0..x^N, s x^0..s x^N]`` with ``x = cos(w t)``, ``s = sin(w t)``.
+    """
+    n = blocks.shape[1] // 2
+    T, U = harmonic_polynomials(n)
+    return np.hstack((blocks[:, :n] @ T, blocks[:, n:] @ U))
+
+
+def power_basis(x: np.ndarray, s: np.ndarray, harmonics: int) -> np.ndarray:
+    """Rows ``[x^0..x^N, s x^0..s x^N]`` for ``x``, ``s`` (m,): shape (2 (N + 1), m).
+
+    The powers by doubling (``x^{k+j} = x^k x^j`` for a block of ``j`` at a time):
+    a few array products whatever ``N``, each element from its own ``x`` alone.
+    """
+    n = harmonics + 1
+    out = np.empty((2 * n, x.size))
+    out[0] = 1.0
+    if n > 1:
+        out[1] = x
+    k, power = 2, x  # out[:k] holds x^0..x^(k-1); power = x^(k/2) until squared
+    while k < n:
+        power = power * power if k > 2 else x * x  # x^k
+        j = min(k, n - k)
+        np.multiply(out[:j], power, out=out[k : k + j])
+        k += j
+    np.multiply(out[:n], s, out=out[n:])
+    return out
 
 
 @dataclass(frozen=True)
@@ -43,6 +124,7 @@ class FourierSeries:
     _shift: np.ndarray = field(init=False, repr=False, compare=False)
     _stacked: np.ndarray = field(init=False, repr=False, compare=False)
     _mean3: np.ndarray = field(init=False, repr=False, compare=False)
+    _poly: np.ndarray | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         positive(self.period, "Fourier series period")
@@ -85,6 +167,8 @@ class FourierSeries:
             ),
         )
         object.__setattr__(self, "_mean3", np.concatenate((mean, np.zeros(2 * mean.size))))
+        poly = polynomial_coefficients(self._stacked) if n <= POLYNOMIAL_HARMONICS else None
+        object.__setattr__(self, "_poly", poly)
 
     @property
     def channels(self) -> int:
@@ -106,9 +190,14 @@ class FourierSeries:
     def sample_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(y, dy/dt, d2y/dt2)`` at times ``t``, each (n, len(t)), in one pass."""
         t = np.asarray(t, dtype=float)
+        n = self.mean.shape[0]
+        if self._poly is not None and t.ndim == 1 and self.harmonics:
+            phase = (2.0 * math.pi / self.period) * t
+            basis = power_basis(np.cos(phase), np.sin(phase), self.harmonics)
+            out = self._poly @ basis + self._mean3[:, None]
+            return out[:n], out[n : 2 * n], out[2 * n :]
         basis = np.cos(np.multiply.outer(self._kw2, t) + self._shift[:, None])
         out = self._stacked @ basis + self._mean3[:, None]
-        n = self.mean.shape[0]
         return out[:n], out[n : 2 * n], out[2 * n :]
 
     def sample(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
