@@ -14,7 +14,7 @@ from swingleg_pin.control import ComputedTorque, TrackingGains, perturbed_leg
 from swingleg_pin.errors import InvalidParameterError, SimulationError
 from swingleg_pin.reference import gait_reference
 from swingleg_pin.simulation import IntegratorOptions, simulate
-from swingleg_pin.simulation.integrator import integrate
+from swingleg_pin.simulation.integrator import _root, integrate
 from swingleg_pin.tracking import TrackingSetup, run_tracking
 
 STOP_DEG = 3.0
@@ -121,6 +121,15 @@ def test_integrator_lands_on_events():
     assert res.y[0] == pytest.approx(0.0, abs=1e-12)
     assert res.y[1] == pytest.approx(-g * t_hit, abs=1e-10)
     assert res.filled == int(np.sum(t_out <= t_hit))
+
+
+def test_a_bracket_ending_on_the_surface_is_the_crossing():
+    # a step landed on its event: sampled, g > 0 at the end; re-evaluated, exactly 0 there.
+    # The crossing is the bracket's end, not its start (the start is 1e-6 s earlier here)
+    assert _root(lambda x: x - 1.0, 0.0, 1.0, 1e-6) == 1.0
+    assert _root(lambda x: 0.0 if x == 0.0 else x, 0.0, 1.0, 1e-6) == 0.0  # start on it
+    assert _root(lambda x: x + 1.0, 0.0, 1.0, 1e-6) == 0.0  # already past at the start
+    assert _root(lambda x: x - 0.25, 0.0, 1.0, 1.0) == pytest.approx(0.25, abs=1e-12)
 
 
 # ---------------------------------------------------------------- simulation

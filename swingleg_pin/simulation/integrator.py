@@ -478,9 +478,13 @@ def _root(g_at: Callable[[float], float], lo: float, hi: float, h: float) -> flo
     """Step fraction of the crossing in ``[lo, hi]`` (``lo`` if, re-evaluated, it is already past).
 
     ``g`` at the bracket's start came from the previous step's interpolant; re-evaluated on
-    this one it may already lie on the far side: the crossing is then at the start.
+    this one it may already lie on the far side: the crossing is then at the start. A
+    bracket's end that, re-evaluated, is exactly on the surface is the crossing (a step
+    landed on its event: the sampled and the re-evaluated ``g`` may round apart there).
     """
     g_lo, g_hi = g_at(lo), g_at(hi)
+    if g_hi == 0.0 and g_lo != 0.0:  # re-evaluated, the bracket's end is on the surface
+        return hi
     if g_lo == 0.0 or (g_lo > 0.0) == (g_hi > 0.0):
         return lo
     # 1e-13 s in time is far below any event time accuracy that matters here
