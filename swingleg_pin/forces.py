@@ -459,8 +459,9 @@ class KneeStopBatch(LayerBatch):
         self.any_exact = bool(self.exact.any())
         # one knee coordinate for every member (the usual case): a column, not a gather
         self.column = int(self.index[0]) if np.all(self.index == self.index[0]) else None
-        # the per-member parameters as one table: a step gathers its rows at once
-        self._table = np.column_stack(
+        # the per-member parameters as one table, a row each: a step gathers its
+        # members' columns at once (each parameter then contiguous)
+        self._table = np.vstack(
             (self.direction, self.position, self.k, self.c, self.r, self.rf, self.cutoff)
         )
         self._gathered: tuple[np.ndarray, ...] | None = None
@@ -473,7 +474,7 @@ class KneeStopBatch(LayerBatch):
         """
         cached = self._gathered
         if cached is None or cached[0] is not members:
-            rows = self._table[members].T
+            rows = np.take(self._table, members, axis=1)
             cached = (members, *rows, self.index[members])
             self._gathered = cached
         return cached[1:]

@@ -222,27 +222,18 @@ def _rms_rows(x: np.ndarray) -> np.ndarray:
     return np.sqrt(total / x.shape[1])
 
 
-def _combine(y: np.ndarray, h: np.ndarray, weights: np.ndarray, K: list[np.ndarray]) -> np.ndarray:
-    """``y + h sum_j w_j K_j`` row by row (zero weights skipped, order fixed)."""
-    acc = None
-    for w, k in zip(weights.tolist(), K, strict=False):
-        if w != 0.0:
-            acc = w * k if acc is None else acc + w * k
-    if acc is None:
-        return y.copy()
-    return y + h[:, None] * acc
+def _weighted(weights: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """``sum_j w_j K_j`` of stacked stages (j, m, n), each element summed in stage order."""
+    return np.einsum("j,jmn->mn", weights, K)
 
 
 def _interpolate(y: np.ndarray, h: np.ndarray, Q: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """The dense output ``y + h Q [x, x^2, x^3, x^4]`` of rows, (m, n)."""
-    x2 = x * x
-    poly = (
-        Q[:, :, 0] * x[:, None]
-        + Q[:, :, 1] * x2[:, None]
-        + Q[:, :, 2] * (x2 * x)[:, None]
-        + Q[:, :, 3] * (x2 * x2)[:, None]
-    )
-    return y + h[:, None] * poly
+    """The dense output ``y + h x (Q_0 + x (Q_1 + x (Q_2 + x Q_3)))`` of rows, (m, n).
+
+    ``Q`` is (4, m, n); ``x`` (m,) the rows' step fractions.
+    """
+    xc = x[:, None]
+    return y + (h * x)[:, None] * (Q[0] + xc * (Q[1] + xc * (Q[2] + xc * Q[3])))
 
 
 class _Lockstep:
@@ -464,22 +455,28 @@ class _Lockstep:
             desired = refs.evaluate(local, t)
         return self.ct.torque(local, q, v, desired, count)  # type: ignore[arg-type]
 
-    def _rhs(self, rows: np.ndarray, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        """``y'`` of the rows (members ``rows``) at their times ``t``, (m, n)."""
+    def _rhs(
+        self, rows: np.ndarray, t: np.ndarray, Y: np.ndarray, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``y'`` of the rows (members ``rows``) at their times ``t``, (m, n) (into ``out``)."""
         nv = self.nv
         q, v = Y[:, :nv], Y[:, nv:]
         desired = None
         if self.err_refs.any:
             desired = self.err_refs.evaluate(rows, t)
             q, v = desired[0] + q, desired[1] + v
-        tau = self._torque(rows, t, q, v, desired)
+        tau = self._torque(rows, t, q, v, desired)  # a new array: the layers add to it
         if self.plant_layers:
-            tau = tau.copy()
             self.plant_layers.add_torque(rows, q, v, tau)
         a = self.plant_pools.aba(rows, q, v, tau)
+        if out is None:
+            out = np.empty_like(Y)
+        out[:, :nv] = Y[:, nv:]
         if desired is not None:
-            a = a - desired[2]
-        return np.concatenate((Y[:, nv:], a), axis=1)
+            np.subtract(a, desired[2], out=out[:, nv:])
+        else:
+            out[:, nv:] = a
+        return out
 
     def _switching(self, rows: np.ndarray, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
         """The stop's switching function ``g`` of the rows (all with a stop), (m,).
@@ -572,7 +569,7 @@ class _Lockstep:
             values = y_stop[rep]
         else:
             x = (gt - t0[rep]) / h[rep]
-            values = _interpolate(y0[rep], h[rep], Q[rep], x)
+            values = _interpolate(y0[rep], h[rep], Q[:, rep], x)
             at_end = gt == t_stop[rep]
             if at_end.any():
                 values[at_end] = y_stop[rep[at_end]]
@@ -735,13 +732,15 @@ class _Lockstep:
             if not rows.size:
                 return
         y = self.y[rows]
-        K = [self.K0[rows]]
+        K = np.empty((7, rows.size, self.n))  # the stages, stacked: one product a sum
+        K[0] = self.K0[rows]
+        hc = h[:, None]
         for s in range(1, 6):
-            K.append(self._rhs(rows, t + _C[s] * h, _combine(y, h, _A[s, :s], K)))
-        y_new = _combine(y, h, _B, K)
-        K.append(self._rhs(rows, t + h, y_new))
+            self._rhs(rows, t + _C[s] * h, y + hc * _weighted(_A[s, :s], K[:s]), K[s])
+        y_new = y + hc * _weighted(_B[:6], K[:6])
+        self._rhs(rows, t + h, y_new, K[6])
         self.rhs_count[rows] += 6
-        err = h[:, None] * _combine(np.zeros_like(y), np.ones_like(h), _E, K)
+        err = hc * _weighted(_E, K)
         # a non-finite stage reaches y_new or the error estimate (every stage feeds a
         # later one or both with non-zero weights), so two checks see it
         finite = np.all(np.isfinite(y_new), axis=1) & np.all(np.isfinite(err), axis=1)
@@ -764,21 +763,23 @@ class _Lockstep:
         ok = np.flatnonzero(finite & (en <= 1.0))
         if not ok.size:
             return
-        rows, t, te, h, h_wanted, lands, y, y_new, en = (
-            a[ok] for a in (rows, t, te, h, h_wanted, lands, y, y_new, en)
-        )
-        K = [k[ok] for k in K]
+        if ok.size < rows.size:  # (most passes accept every step: no gathers)
+            rows, t, te, h, h_wanted, lands, y, y_new, en = (
+                a[ok] for a in (rows, t, te, h, h_wanted, lands, y, y_new, en)
+            )
+            K = K[:, ok]
         t_new = np.where(lands, te, t + h)
-        Q = K[0][:, :, None] * _P[0]
-        for j in range(1, 7):
-            Q = Q + K[j][:, :, None] * _P[j]
+        Q = np.einsum("jmn,jp->pmn", K, _P)  # the dense output's coefficients, (4, m, n)
         g_end = np.zeros(rows.size)
         special = np.zeros(rows.size, dtype=bool)  # handled member by member below
         ev = np.flatnonzero(self.has_event[rows])
         if ev.size:
-            g_end[ev], owner, x_root, rising = self._locate_events(
-                rows[ev], t[ev], y[ev], h[ev], Q[ev]
-            )
+            if ev.size == rows.size:
+                g_end, owner, x_root, rising = self._locate_events(rows, t, y, h, Q, y_new)
+            else:
+                g_end[ev], owner, x_root, rising = self._locate_events(
+                    rows[ev], t[ev], y[ev], h[ev], Q[:, ev], y_new[ev]
+                )
             owner = ev[owner]  # crossings' rows in this pass's arrays
             for r in np.unique(owner).tolist():
                 j = int(rows[r])
@@ -789,18 +790,22 @@ class _Lockstep:
                     continue
                 special[r] = True
                 hit = float(t[r] + x_root[mine][0] * h[r])
-                self._step_to_event(j, t[r], y[r], h[r], Q[r], t_new[r], y_new[r], hit)
-        normal = np.flatnonzero(~special)
-        if not normal.size:
-            return
-        rows, t, h, h_wanted, y, y_new, en, t_new = (
-            a[normal] for a in (rows, t, h, h_wanted, y, y_new, en, t_new)
-        )
+                self._step_to_event(j, t[r], y[r], h[r], Q[:, r], t_new[r], y_new[r], hit)
+        if special.any():
+            normal = np.flatnonzero(~special)
+            if not normal.size:
+                return
+            rows, t, h, h_wanted, y, y_new, en, t_new, K6, g_end = (
+                a[normal] for a in (rows, t, h, h_wanted, y, y_new, en, t_new, K[6], g_end)
+            )
+            Q = Q[:, normal]
+        else:
+            K6 = K[6]
         self.accepted[rows] += 1
-        self._fill(rows, t, y, h, Q[normal], t_new, y_new)
+        self._fill(rows, t, y, h, Q, t_new, y_new)
         self.t[rows], self.y[rows] = t_new, y_new
-        self.K0[rows] = K[6][normal]
-        self.g_old[rows] = g_end[normal]
+        self.K0[rows] = K6
+        self.g_old[rows] = g_end
         self.landings[rows] = 0
         factor = np.where(en == 0.0, _MAX_FACTOR, np.minimum(_MAX_FACTOR, _SAFETY * en**_ORDER_EXP))
         # no growth right after a rejection (as integrate)
@@ -818,12 +823,20 @@ class _Lockstep:
             self._segment_end(int(rows[r]))
 
     def _locate_events(
-        self, rows: np.ndarray, t: np.ndarray, y: np.ndarray, h: np.ndarray, Q: np.ndarray
+        self,
+        rows: np.ndarray,
+        t: np.ndarray,
+        y: np.ndarray,
+        h: np.ndarray,
+        Q: np.ndarray,
+        y_new: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The stop's switching function on the rows' steps: its crossings, located.
 
         ``g`` is sampled on each row's interpolant at least ``event_spacing``
-        apart (as :func:`~swingleg_pin.simulation.integrator.integrate` does); a
+        apart (as :func:`~swingleg_pin.simulation.integrator.integrate` does; at
+        the step's end on the new state ``y_new``, which the interpolant meets
+        there to rounding); a
         sign change that matters (out of the current side; either way for
         crossings only located) is then bracketed and solved on the interpolant.
 
@@ -833,11 +846,20 @@ class _Lockstep:
             crossing of a row whose events restart the integration).
         """
         m = np.maximum(1, np.ceil(h / self.spacing[rows] - 1e-9)).astype(np.intp)
-        rep = np.repeat(np.arange(rows.size), m)
-        first = np.cumsum(m) - m
-        k = np.arange(rep.size) - first[rep] + 1
-        x = k / m[rep]
-        g = self._switching(rows[rep], t[rep] + x * h[rep], _interpolate(y[rep], h[rep], Q[rep], x))
+        if m.max() == 1:  # one sample a step, at its end: the new state itself
+            rep = first = np.arange(rows.size)
+            k = x = np.ones(rows.size)
+            g = self._switching(rows, t + h, y_new)
+        else:
+            rep = np.repeat(np.arange(rows.size), m)
+            first = np.cumsum(m) - m
+            k = np.arange(rep.size) - first[rep] + 1
+            x = k / m[rep]
+            states = y_new[rep]  # each step's end; its inner samples on the interpolant
+            inner = np.flatnonzero(k < m[rep])
+            ri = rep[inner]
+            states[inner] = _interpolate(y[ri], h[ri], Q[:, ri], x[inner])
+            g = self._switching(rows[rep], t[rep] + x * h[rep], states)
         g_prev = np.empty_like(g)
         g_prev[1:] = g[:-1]
         g_prev[first] = self.g_old[rows]
@@ -856,7 +878,7 @@ class _Lockstep:
         idx = idx[keep]
         owner = rep[idx]
         roots = self._roots(
-            rows[owner], t[owner], y[owner], h[owner], Q[owner], x_prev[idx], x[idx]
+            rows[owner], t[owner], y[owner], h[owner], Q[:, owner], x_prev[idx], x[idx]
         )
         return g_end, owner, roots, rising[idx]
 
@@ -876,7 +898,7 @@ class _Lockstep:
         not halve in two iterations, to ``min(1e-13 s / h, 1e-3)`` (as the
         scalar ``brentq``); each bracket iterates on its own. A bracket whose
         start, re-evaluated on this step, is already past the surface gives
-        ``lo`` (the crossing is at the start).
+        ``lo`` (the crossing is at the start); one whose end is exactly on it, ``hi``.
         """
 
         def g_all(x: np.ndarray) -> np.ndarray:
@@ -886,8 +908,8 @@ class _Lockstep:
 
         a, b = lo.copy(), hi.copy()
         fa, fb = g_all(a), g_all(b)
-        root = a.copy()
-        open_ = ~((fa == 0.0) | ((fa > 0.0) == (fb > 0.0)))
+        root = np.where((fb == 0.0) & (fa != 0.0), b, a)  # as the scalar _root
+        open_ = ~((fa == 0.0) | (fb == 0.0) | ((fa > 0.0) == (fb > 0.0)))
         xtol = np.minimum(1e-13 / h, 1e-3)
         width = b - a
         stale = np.zeros(lo.size, dtype=np.int8)  # iterations since the bracket last halved
@@ -952,11 +974,11 @@ class _Lockstep:
         self.accepted[j] += 1
         one, t1, h1 = np.array([j]), np.array([t]), np.array([h])
         if t_new - hit > tolerance:  # landing did not converge: interpolate
-            y_hit = _interpolate(y[None], h1, Q[None], np.array([(hit - t) / h]))
-            self._fill(one, t1, y[None], h1, Q[None], np.array([hit]), y_hit)
+            y_hit = _interpolate(y[None], h1, Q[:, None], np.array([(hit - t) / h]))
+            self._fill(one, t1, y[None], h1, Q[:, None], np.array([hit]), y_hit)
             self._event(j, hit, y_hit[0], float(self.h_free[j]))
             return
-        self._fill(one, t1, y[None], h1, Q[None], np.array([hit]), y_new[None])
+        self._fill(one, t1, y[None], h1, Q[:, None], np.array([hit]), y_new[None])
         last = float(self.h_free[j]) if self.landings[j] else h
         self._event(j, float(t_new), y_new.copy(), last)
 
@@ -997,9 +1019,12 @@ class _Lockstep:
         total = int(counts.sum())
         bounds = np.concatenate(([0], np.cumsum(counts)))
         rows = np.repeat(done, counts)
-        where = np.repeat(self.offset[done] - bounds[:-1], counts) + np.arange(total)
-        t = self.grid[where]
-        ys = self.ys[where]
+        if done.size == self.N:  # every member: the output arrays as they are
+            t, ys = self.grid, self.ys
+        else:
+            where = np.repeat(self.offset[done] - bounds[:-1], counts) + np.arange(total)
+            t = self.grid[where]
+            ys = self.ys[where]
         # the references sampled member by member (one small matrix product each); members
         # without one share a read-only NaN block
         if any(self.members[j].reference is not None for j in done.tolist()):
