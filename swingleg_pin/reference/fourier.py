@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -36,7 +36,7 @@ from swingleg_pin.validation import positive
 POLYNOMIAL_HARMONICS = 12
 
 
-@lru_cache(maxsize=None)
+@cache
 def harmonic_polynomials(harmonics: int) -> tuple[np.ndarray, np.ndarray]:
     """Monomial coefficients of ``T_k`` and ``U_{k-1}``, ``k = 1..N``.
 
