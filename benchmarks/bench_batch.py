@@ -15,6 +15,11 @@ compared, the best window of the loop against the best of ``--repeat`` batch
 runs, side by side in one run. Each sampled member's batch result is checked
 against its scalar run (largest angle difference). Target: batch >= 10x the
 loop's runs per second on one thread; the gain from two threads is reported.
+Each set also reports its floor: the time per member of Pinocchio's batched
+calls alone (``abaInParallel``, and ``rneaInParallel`` for a computed-torque
+controller, at every right-hand side the member needed; one RNEA per output
+sample for the motor torque), measured on 1000 columns at a time, against the
+time per member a 10x ratio allows.
 A set of consensus runs (per-step gains computed member by member, see
 docs/batch.md) is measured too, without a target.
 
@@ -39,6 +44,7 @@ from swingleg_pin.experiments.consensus import (
 )
 from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.models.loader import load_leg, with_knee_stop
+from swingleg_pin.pools import ModelPools
 from swingleg_pin.reference import gait_reference
 from swingleg_pin.simulation import BatchMember, simulate, simulate_batch
 
@@ -92,6 +98,40 @@ def scalar(member: BatchMember):
     )
 
 
+def per_column_us(members: list[BatchMember], samples: int) -> tuple[float, float]:
+    """Best-of-5 cost per column (us) of ``abaInParallel`` and ``rneaInParallel``
+    (one thread) on ``samples`` columns of random states of the first member's model."""
+    pools = ModelPools([members[0].plant.model])
+    rng = np.random.default_rng(0)
+    q, v, x = (rng.uniform(-1, 1, (samples, pools.nv)) for _ in range(3))
+    rows = np.arange(samples)
+    costs = []
+    for call in (pools.aba, pools.rnea):
+        best = math.inf
+        for _ in range(5):
+            start = time.perf_counter()
+            call(rows, q, v, x)
+            best = min(best, time.perf_counter() - start)
+        costs.append(1e6 * best / samples)
+    return costs[0], costs[1]
+
+
+def pinocchio_floor(members: list[BatchMember], batch) -> tuple[float, str]:
+    """Milliseconds per member that Pinocchio's batched calls alone take in this set."""
+    aba, rnea = per_column_us(members, 1000)
+    _, rnea_outputs = per_column_us(members, 100_000)
+    results = [r for r in batch.outcomes if hasattr(r, "stats")]
+    rhs = float(np.mean([r.stats["rhs_evaluations"] for r in results]))
+    samples = float(np.mean([r.t.size for r in results]))
+    controlled = members[0].controller is not None
+    stage = aba + (rnea if controlled else 0.0)
+    floor = 1e-3 * (rhs * stage + (samples * rnea_outputs if controlled else 0.0))
+    parts = f"{rhs:.0f} right-hand sides x {stage:.2f} us"
+    if controlled:
+        parts += f" + {samples:.0f} output torques x {rnea_outputs:.2f} us"
+    return floor, parts
+
+
 def measure(name: str, members: list[BatchMember], repeat: int) -> tuple[float, str]:
     sample = members[::SAMPLE_EVERY]
     # scalar loop, in windows
@@ -117,6 +157,8 @@ def measure(name: str, members: list[BatchMember], repeat: int) -> tuple[float, 
         for j, s in enumerate(scalar_results)
     )
     ratio = batch_rate / loop_rate
+    floor, parts = pinocchio_floor(members, batch)
+    allowed = 1e3 / (TARGET * loop_rate)
     engaged = sum(bool(r.activations) for r in batch.outcomes if hasattr(r, "activations"))
     report = (
         f"{name}: {len(members)} members ({engaged} engage the stop, {len(failed)} failed)\n"
@@ -124,7 +166,10 @@ def measure(name: str, members: list[BatchMember], repeat: int) -> tuple[float, 
         f"{len(sample)} sampled members)\n"
         f"  batch, 1 thread: {batch_rate:.1f} runs/s ({ratio:.1f}x); "
         f"2 threads: {two:.1f} runs/s ({two / batch_rate:.2f}x the 1-thread batch)\n"
-        f"  largest |q_batch - q_scalar| over the sampled members: {worst:.1e} rad"
+        f"  largest |q_batch - q_scalar| over the sampled members: {worst:.1e} rad\n"
+        f"  floor: Pinocchio's batched calls alone {floor:.3f} ms a member ({parts}); "
+        f"{TARGET:g}x the loop allows {allowed:.3f} ms a member, the batch takes "
+        f"{1e3 / batch_rate:.3f} ms"
     )
     return ratio, report
 
