@@ -345,3 +345,29 @@ def test_dry_run_prints_the_cells_and_an_estimate_and_writes_nothing(tmp_path):
         "estimate:" in proc.stdout and "0: stop_k = 20, impact_compensation = True" in proc.stdout
     )
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_auto_chunks_split_each_cost_class_evenly_over_the_workers(tmp_path, workers):
+    from swingleg_pin.sweep.execute import MAX_AUTO_CHUNK, _auto_chunks, _cost_class
+
+    spec = read_spec(
+        _spec(
+            tmp_path,
+            'kind = "track"\n[base]\ncase = "A"\n[grid]\n'
+            "stop_c = [0.0, 1.0, 2.0, 3.0, 4.0]\nstop_deg = { linspace = [0.0, 6.0, 25] }\n"
+            "impact_compensation = [true, false]\n",
+        )
+    )
+    cells = sorted(spec.cells(), key=_cost_class, reverse=True)
+    chunks = _auto_chunks(cells, workers)
+    assert [c.key for part in chunks for c in part] == [c.key for c in cells]  # all, once, in order
+    by_class: dict[tuple, list[int]] = {}
+    for part in chunks:
+        classes = {_cost_class(c) for c in part}
+        assert len(classes) == 1  # a chunk never mixes costs
+        by_class.setdefault(classes.pop(), []).append(len(part))
+    assert len(by_class) == 4  # (uncancelled or cancelled) x (undamped or damped)
+    for sizes in by_class.values():
+        assert len(sizes) % workers == 0 and max(sizes) - min(sizes) <= 1
+        assert max(sizes) <= MAX_AUTO_CHUNK

@@ -106,6 +106,31 @@ def _chunks(cells: list[Cell], size: int) -> list[list[Cell]]:
     return [cells[i : i + size] for i in range(0, len(cells), size)]
 
 
+def _auto_chunks(cells: list[Cell], workers: int) -> list[list[Cell]]:
+    """Chunks of about ``len(cells) / (4 workers)`` cells, at most :data:`MAX_AUTO_CHUNK`,
+    cut within each cost class (``cells`` sorted by :func:`_cost_class`) into a multiple of
+    ``workers`` equal chunks: the workers finish a class together instead of one of them
+    running its last costly chunk alone."""
+    base = max(1, min(MAX_AUTO_CHUNK, -(-len(cells) // (4 * workers))))
+    chunks: list[list[Cell]] = []
+    start = 0
+    while start < len(cells):
+        cls = _cost_class(cells[start])
+        end = start
+        while end < len(cells) and _cost_class(cells[end]) == cls:
+            end += 1
+        size = end - start
+        count = -(-size // base)
+        count = min(size, -(-count // workers) * workers)
+        # count parts whose sizes differ by at most one
+        small, extra = divmod(size, count)
+        for i in range(count):
+            length = small + (i < extra)
+            chunks.append(cells[start : start + length])
+            start += length
+    return chunks
+
+
 def _task(kind: str, cells: list[Cell], keep: str | None) -> list[dict[str, Any]]:
     return run_chunk(kind, [(c.key, c.params, c.setup) for c in cells], keep)
 
@@ -180,7 +205,8 @@ def run_sweep(
     Args:
         workers: local worker processes (default: the machine's cores).
         scheduler: address of a running Dask scheduler (then ``workers`` is unused).
-        chunk: cells per task (default: the cells to run / (4 workers), at most 1000).
+        chunk: cells per task (default: about the cells to run / (4 workers), at most
+            1000, each cost class in a multiple of ``workers`` equal chunks).
         extend: allow a spec other than the one ``out_dir`` was started with (its
             new cells are added).
         csv: also write ``results.csv``; keep_runs: save each cell's run under ``runs/``.
@@ -207,19 +233,16 @@ def run_sweep(
     bar.update(len(cells) - len(todo), 0)
     ran = failed = 0
     keep = str(out / "runs") if keep_runs else None
-    if chunk is None:
-        chunk = max(1, min(MAX_AUTO_CHUNK, -(-len(todo) // (4 * int(n_workers)))))
+    plan = _auto_chunks(todo, int(n_workers)) if chunk is None else _chunks(todo, int(chunk))
     if todo:
         cluster = None if scheduler else local_cluster(int(n_workers))
         client = connect(scheduler) if scheduler else Client(cluster)
         try:
             futures = [
                 client.submit(_task, spec.kind, part, keep, pure=False, retries=RETRIES)
-                for part in _chunks(todo, int(chunk))
+                for part in plan
             ]
-            parts = {
-                f.key: part for f, part in zip(futures, _chunks(todo, int(chunk)), strict=True)
-            }
+            parts = {f.key: part for f, part in zip(futures, plan, strict=True)}
             for future in as_completed(futures):
                 rows = future.result()
                 path = write_chunk(out, chunk_id(parts[future.key]), rows)
