@@ -780,17 +780,9 @@ class _Lockstep:
                 g_end[ev], owner, x_root, rising = self._locate_events(
                     rows[ev], t[ev], y[ev], h[ev], Q[:, ev], y_new[ev]
                 )
-            owner = ev[owner]  # crossings' rows in this pass's arrays
-            for r in np.unique(owner).tolist():
-                j = int(rows[r])
-                mine = owner == r
-                if self.passive[j]:  # located only: the closed loop does not switch there
-                    for x, up in zip(x_root[mine].tolist(), rising[mine].tolist(), strict=True):
-                        self.crossings[j].append((float(t[r] + x * h[r]), 1.0 if up else -1.0))
-                    continue
-                special[r] = True
-                hit = float(t[r] + x_root[mine][0] * h[r])
-                self._step_to_event(j, t[r], y[r], h[r], Q[:, r], t_new[r], y_new[r], hit)
+            owner = ev[owner]  # crossings' rows in this pass's arrays (nondecreasing)
+            if owner.size:
+                self._crossed(rows, t, y, h, Q, t_new, y_new, owner, x_root, rising, special)
         if special.any():
             normal = np.flatnonzero(~special)
             if not normal.size:
@@ -821,6 +813,58 @@ class _Lockstep:
             self._fail(j, DivergenceError(float(t_new[r]), y_new[r], float(self.bound[j])))
         for r in np.flatnonzero(~big & (t_new >= self.t_end[rows])).tolist():
             self._segment_end(int(rows[r]))
+
+    def _crossed(
+        self,
+        rows: np.ndarray,
+        t: np.ndarray,
+        y: np.ndarray,
+        h: np.ndarray,
+        Q: np.ndarray,
+        t_new: np.ndarray,
+        y_new: np.ndarray,
+        owner: np.ndarray,
+        x_root: np.ndarray,
+        rising: np.ndarray,
+        special: np.ndarray,
+    ) -> None:
+        """The rows ``owner`` (this pass's indices) crossed the surface in their accepted steps.
+
+        Crossings that are only located are logged; a row whose closed loop switches
+        there is ``special`` (not accepted as is): it redoes its step to end on its
+        first crossing (the usual case, as arrays), or is handled by
+        :meth:`_step_to_event` (crossing at the step's start, landing done).
+        """
+        uniq, first = np.unique(owner, return_index=True)
+        located = self.passive[rows[uniq]]
+        for r in uniq[located].tolist():  # the closed loop does not switch there
+            j, mine = int(rows[r]), owner == r
+            for x, up in zip(x_root[mine].tolist(), rising[mine].tolist(), strict=True):
+                self.crossings[j].append((float(t[r] + x * h[r]), 1.0 if up else -1.0))
+        R = uniq[~located]
+        if not R.size:
+            return
+        special[R] = True
+        J, tR, hR = rows[R], t[R], h[R]
+        hit = tR + x_root[first[~located]] * hR
+        # as _step_to_event: a crossing after the step's start, the step's end past it by
+        # more than the tolerance, landings left: redo the step to end on the crossing
+        redo = (
+            (hit - tR > 1e-12 * np.maximum(1.0, np.abs(tR)))
+            & (t_new[R] - hit > 1e-12 + 1e-9 * hR)
+            & (self.landings[J] < _MAX_LANDINGS)
+        )
+        if redo.any():
+            Jr = J[redo]
+            fresh = self.landings[Jr] == 0
+            self.h_free[Jr[fresh]] = hR[redo][fresh]
+            self.landings[Jr] += 1
+            self.h[Jr] = (hit - tR)[redo]
+        for k in np.flatnonzero(~redo).tolist():
+            r = int(R[k])
+            self._step_to_event(
+                int(J[k]), t[r], y[r], h[r], Q[:, r], t_new[r], y_new[r], float(hit[k])
+            )
 
     def _locate_events(
         self,
@@ -894,55 +938,95 @@ class _Lockstep:
     ) -> np.ndarray:
         """Step fractions of ``g = 0`` in brackets ``[lo, hi]`` of interpolants, vectorized.
 
-        Illinois-modified false position with a bisection whenever a bracket did
-        not halve in two iterations, to ``min(1e-13 s / h, 1e-3)`` (as the
-        scalar ``brentq``); each bracket iterates on its own. A bracket whose
-        start, re-evaluated on this step, is already past the surface gives
-        ``lo`` (the crossing is at the start); one whose end is exactly on it, ``hi``.
+        Newton's method on ``g`` along each interpolant (its slope from the
+        interpolant's derivative and the reference's velocity and acceleration),
+        kept inside the bracket: a step that leaves it, or a bracket that did not
+        halve in two iterations, bisects; converged when a step is below
+        ``min(1e-13 s / h, 1e-3)`` (the scalar ``brentq``'s tolerance). Each
+        bracket iterates on its own. A bracket whose start, re-evaluated on this
+        step, is already past the surface gives ``lo`` (the crossing is at the
+        start); one whose end is exactly on it, ``hi``.
         """
-
-        def g_all(x: np.ndarray) -> np.ndarray:
-            # every bracket each time (the converged ones too): the same arrays, so the
-            # gathered parameters and references are kept over the iterations
-            return self._switching(members, t + x * h, _interpolate(y, h, Q, x))
-
         a, b = lo.copy(), hi.copy()
-        fa, fb = g_all(a), g_all(b)
+        fa = self._switching(members, t + a * h, _interpolate(y, h, Q, a))
+        fb = self._switching(members, t + b * h, _interpolate(y, h, Q, b))
         root = np.where((fb == 0.0) & (fa != 0.0), b, a)  # as the scalar _root
         open_ = ~((fa == 0.0) | (fb == 0.0) | ((fa > 0.0) == (fb > 0.0)))
         xtol = np.minimum(1e-13 / h, 1e-3)
+        # start from the secant through the bracket's ends
+        x = np.where(open_, b - fb * (b - a) / np.where(open_, fb - fa, 1.0), a)
+        x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
         width = b - a
         stale = np.zeros(lo.size, dtype=np.int8)  # iterations since the bracket last halved
-        side = np.zeros(lo.size, dtype=np.int8)  # which end moved last (+1 b, -1 a)
-        for _ in range(200):
-            sel = np.flatnonzero(open_ & (b - a > xtol))
-            if not sel.size:
+        for _ in range(100):
+            if not open_.any():
                 break
-            sa, sb, sfa, sfb = a[sel], b[sel], fa[sel], fb[sel]
-            x = sb - sfb * (sb - sa) / (sfb - sfa)
-            bisect = (stale[sel] >= 2) | ~((x > sa) & (x < sb))
-            x = np.where(bisect, 0.5 * (sa + sb), x)
-            trial = a.copy()
-            trial[sel] = x
-            fx = g_all(trial)[sel]
-            done = fx == 0.0
-            same_as_a = (fx > 0.0) == (sfa > 0.0)
-            # x replaces the end whose sign it shares; Illinois: halve the other
-            # end's value when the same end moves twice in a row
-            new_a = np.where(same_as_a, x, sa)
-            new_b = np.where(same_as_a, sb, x)
-            new_fa = np.where(same_as_a, fx, np.where(side[sel] == 1, 0.5 * sfa, sfa))
-            new_fb = np.where(same_as_a, np.where(side[sel] == -1, 0.5 * sfb, sfb), fx)
-            a[sel], b[sel], fa[sel], fb[sel] = new_a, new_b, new_fa, new_fb
-            side[sel] = np.where(same_as_a, -1, 1)
-            halved = (new_b - new_a) <= 0.5 * width[sel]
-            width[sel] = np.where(halved, new_b - new_a, width[sel])
-            stale[sel] = np.where(halved | bisect, 0, stale[sel] + 1)
-            root[sel[done]] = x[done]
-            open_[sel[done]] = False
-        rest = np.flatnonzero(open_)
-        root[rest] = b[rest]  # the side past the surface
-        return root
+            # every bracket each time (the converged ones too): the same arrays, so the
+            # gathered parameters and references are kept over the iterations
+            fx, slope = self._switching_slope(members, t, y, h, Q, x)
+            done = open_ & (fx == 0.0)
+            root = np.where(done, x, root)
+            open_ = open_ & ~done
+            near = (fx > 0.0) == (fa > 0.0)  # x replaces the end whose sign it shares
+            a = np.where(open_ & near, x, a)
+            fa = np.where(open_ & near, fx, fa)
+            b = np.where(open_ & ~near, x, b)
+            halved = b - a <= 0.5 * width
+            width = np.where(halved, b - a, width)
+            stale = np.where(halved, 0, stale + 1).astype(np.int8)
+            step = fx / slope
+            newton = x - step
+            inside = (newton > a) & (newton < b) & (stale < 2)
+            x_next = np.where(inside, newton, 0.5 * (a + b))
+            converged = open_ & ((np.abs(x_next - x) <= xtol) | (b - a <= xtol))
+            root = np.where(converged, x_next, root)
+            open_ = open_ & ~converged
+            stale = np.where(inside, stale, 0).astype(np.int8)
+            x = x_next
+        return np.where(open_, b, root)
+
+    def _switching_slope(
+        self,
+        rows: np.ndarray,
+        t0: np.ndarray,
+        y: np.ndarray,
+        h: np.ndarray,
+        Q: np.ndarray,
+        x: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``g`` and ``dg/dx`` at step fractions ``x`` of the rows' interpolants, each (m,).
+
+        ``g`` as :meth:`_switching` on the interpolated state; the slope of the
+        branch of ``min(k delta, k delta + c delta_dot)`` that ``g`` takes, from the
+        interpolant's derivative in ``x`` and, in error coordinates, the knee's
+        desired velocity and acceleration.
+        """
+        assert self.stops is not None
+        local = self.stop_local[rows]
+        stops = self.stops
+        i = stops.index[local]
+        s, position, k, c = (p[local] for p in (stops.direction, stops.position, stops.k, stops.c))
+        r = np.arange(rows.size)
+        nv = self.nv
+        qi, vi = (y[r, i], y[r, nv + i])
+        Qq, Qv = Q[:, r, i], Q[:, r, nv + i]  # (4, m) each
+        hx = h * x
+        qi = qi + hx * (Qq[0] + x * (Qq[1] + x * (Qq[2] + x * Qq[3])))
+        vi = vi + hx * (Qv[0] + x * (Qv[1] + x * (Qv[2] + x * Qv[3])))
+        dq = h * (Qq[0] + x * (2.0 * Qq[1] + x * (3.0 * Qq[2] + x * 4.0 * Qq[3])))
+        dv = h * (Qv[0] + x * (2.0 * Qv[1] + x * (3.0 * Qv[2] + x * 4.0 * Qv[3])))
+        if self.knee_refs.any:
+            qk, vk, ak = self.knee_refs.evaluate(rows, t0 + hx)
+            qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
+            dq, dv = dq + h * vk[:, 0], dv + h * ak[:, 0]
+        delta, delta_dot = s * (qi - position), s * vi
+        spring = k * delta
+        both = spring + c * delta_dot
+        g = np.where(k == 0.0, delta, np.minimum(spring, both))
+        slope = np.where(
+            k == 0.0, s * dq, np.where(spring <= both, k * s * dq, s * (k * dq + c * dv))
+        )
+        return g, slope
 
     def _step_to_event(
         self,
