@@ -569,7 +569,7 @@ class _Lockstep:
             values = y_stop[rep]
         else:
             x = (gt - t0[rep]) / h[rep]
-            values = _interpolate(y0[rep], h[rep], Q[:, rep], x)
+            values = _interpolate(y0[rep], h[rep], np.take(Q, rep, axis=1), x)
             at_end = gt == t_stop[rep]
             if at_end.any():
                 values[at_end] = y_stop[rep[at_end]]
@@ -767,7 +767,7 @@ class _Lockstep:
             rows, t, te, h, h_wanted, lands, y, y_new, en = (
                 a[ok] for a in (rows, t, te, h, h_wanted, lands, y, y_new, en)
             )
-            K = K[:, ok]
+            K = np.take(K, ok, axis=1)  # (contiguous: K[:, ok] is not)
         t_new = np.where(lands, te, t + h)
         Q = np.einsum("jmn,jp->pmn", K, _P)  # the dense output's coefficients, (4, m, n)
         g_end = np.zeros(rows.size)
@@ -778,7 +778,7 @@ class _Lockstep:
                 g_end, owner, x_root, rising = self._locate_events(rows, t, y, h, Q, y_new)
             else:
                 g_end[ev], owner, x_root, rising = self._locate_events(
-                    rows[ev], t[ev], y[ev], h[ev], Q[:, ev], y_new[ev]
+                    rows[ev], t[ev], y[ev], h[ev], np.take(Q, ev, axis=1), y_new[ev]
                 )
             owner = ev[owner]  # crossings' rows in this pass's arrays (nondecreasing)
             if owner.size:
@@ -790,7 +790,7 @@ class _Lockstep:
             rows, t, h, h_wanted, y, y_new, en, t_new, K6, g_end = (
                 a[normal] for a in (rows, t, h, h_wanted, y, y_new, en, t_new, K[6], g_end)
             )
-            Q = Q[:, normal]
+            Q = np.take(Q, normal, axis=1)
         else:
             K6 = K[6]
         self.accepted[rows] += 1
@@ -902,7 +902,7 @@ class _Lockstep:
             states = y_new[rep]  # each step's end; its inner samples on the interpolant
             inner = np.flatnonzero(k < m[rep])
             ri = rep[inner]
-            states[inner] = _interpolate(y[ri], h[ri], Q[:, ri], x[inner])
+            states[inner] = _interpolate(y[ri], h[ri], np.take(Q, ri, axis=1), x[inner])
             g = self._switching(rows[rep], t[rep] + x * h[rep], states)
         g_prev = np.empty_like(g)
         g_prev[1:] = g[:-1]
@@ -922,7 +922,13 @@ class _Lockstep:
         idx = idx[keep]
         owner = rep[idx]
         roots = self._roots(
-            rows[owner], t[owner], y[owner], h[owner], Q[:, owner], x_prev[idx], x[idx]
+            rows[owner],
+            t[owner],
+            y[owner],
+            h[owner],
+            np.take(Q, owner, axis=1),
+            x_prev[idx],
+            x[idx],
         )
         return g_end, owner, roots, rising[idx]
 
