@@ -269,6 +269,7 @@ def integrate(
     passive_events: list[tuple[float, float]] | None = None,
     max_rhs: int | None = None,
     method: Method = DOPRI5,
+    work: StageWork | None = None,
 ) -> Outcome:
     """Integrate ``y' = rhs(t, y)`` from ``t0`` to ``t_end`` or the first event.
 
@@ -290,13 +291,16 @@ def integrate(
         max_rhs: budget of right-hand-side evaluations, counted in ``stats``
             (so shared by the calls that share it); past it :class:`WorkBudgetError`.
         method: the Runge-Kutta pair (:data:`DOPRI5` or :data:`DOP853_METHOD`).
+        work: ``method.work(n)``, to reuse over many calls (a run of many control
+            periods); made here if not given.
     Returns:
         an :class:`Outcome`. Raises :class:`StepSizeUnderflowError` if the step
         collapses (divergence or a singular right-hand side).
     """
     st = stats if stats is not None else IntegrationStats()
     n = y0.size
-    work = method.work(n)
+    if work is None:
+        work = method.work(n)
     K = work.K
     last_stage, order_exp, powers = method.stages, method.order_exp, method.powers
     beta = method.beta
@@ -307,7 +311,7 @@ def integrate(
         h = _initial_step(rhs, t, y, K[0], rtol, atol, st, max_step, method.order)
     else:
         h = first_step
-    filled = int(np.searchsorted(t_out, t, side="left"))  # earlier outputs are not ours
+    filled = int(t_out.searchsorted(t, side="left"))  # earlier outputs are not ours
     g_old = float(event(np.array([t]), y[None, :])[0]) if event is not None else 0.0
     last = h
     landings = 0
@@ -316,7 +320,7 @@ def integrate(
     h_free = h  # the step size the error control wanted before landing on an event
     while t < t_end:
         if t_end - t <= 1e-12 * max(1.0, abs(t_end)):  # round-off short of the end
-            stop = int(np.searchsorted(t_out, t_end, side="right"))
+            stop = int(t_out.searchsorted(t_end, side="right"))
             out[filled:stop] = y
             filled, t = stop, t_end
             break
@@ -368,7 +372,7 @@ def integrate(
             continue
         st.accepted_steps += 1
         t_stop = t_new if hit is None else hit
-        stop = int(np.searchsorted(t_out, t_stop, side="right"))
+        stop = int(t_out.searchsorted(t_stop, side="right"))
         if stop > filled:
             if hit is None and stop == filled + 1 and t_out[filled] == t_new:
                 out[filled] = y_new  # the one output is the step's end

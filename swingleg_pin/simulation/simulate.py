@@ -383,7 +383,7 @@ class ClosedLoop:
                 f"{name}: controller failed at t = {t:.6g} s (q = "
                 f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
             ) from None
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             raise SimulationError(
                 f"{name}: controller torque is not finite at t = {t:.6g} s: {tau}"
             )
@@ -546,6 +546,7 @@ def simulate(
     n_control = 0
     passive: list[tuple[float, float]] | None = [] if plan.passive_events else None
     method = METHODS[resolve_method(opts, plan)]
+    work = method.work(y.size)  # one work space for every segment
 
     if sampled:
         loop.sample_controller(0.0, y)
@@ -577,6 +578,7 @@ def simulate(
                     passive_events=passive,
                     max_rhs=rhs_budget,
                     method=method,
+                    work=work,
                 )
         except WorkBudgetError as exc:
             raise exc.named(plant.name) from None
@@ -662,6 +664,11 @@ class _Held:
         k = int(np.searchsorted(self.times, t + 1e-12, side="right")) - 1
         return self.torques[max(k, 0)]
 
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """The held torque at every time of ``t`` (m,), (m, nv): as ``__call__``, at once."""
+        k = np.searchsorted(self.times, t + 1e-12, side="right") - 1
+        return np.asarray(self.torques, dtype=float)[np.maximum(k, 0)]
+
 
 def _output_torques(
     controller: Controller | None,
@@ -679,6 +686,8 @@ def _output_torques(
     tau = np.zeros_like(q)
     if controller is None:
         return tau
+    if isinstance(controller, _Held):
+        return controller.sample(grid)
     if isinstance(controller, ComputedTorque):
         if reference is None:
             desired = controller.reference.sample(grid)
