@@ -222,6 +222,10 @@ def _rms_rows(x: np.ndarray) -> np.ndarray:
     return np.sqrt(total / x.shape[1])
 
 
+#: x-derivative factors of the dense output's coefficients (x, x^2, x^3, x^4)
+_DERIVATIVE = np.array([1.0, 2.0, 3.0, 4.0])
+
+
 def _weighted(weights: np.ndarray, K: np.ndarray) -> np.ndarray:
     """``sum_j w_j K_j`` of stacked stages (j, m, n), each element summed in stage order."""
     return np.einsum("j,jmn->mn", weights, K)
@@ -333,6 +337,8 @@ class _Lockstep:
         knee = np.array([0 if st is None else st.index for st in stops], dtype=np.intp)
         self._switching_rows: tuple[np.ndarray, ...] | None = None
         self.knee_refs = ReferenceBatch(self.err_refs.references, nv, coordinate=knee)
+        self.knee_index = knee
+        self.knee_state: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.has_event = np.array([p.events for p in plans])
         self.passive = np.array([p.passive_events for p in plans])
         # options, per member
@@ -456,15 +462,27 @@ class _Lockstep:
         return self.ct.torque(local, q, v, desired, count)  # type: ignore[arg-type]
 
     def _rhs(
-        self, rows: np.ndarray, t: np.ndarray, Y: np.ndarray, out: np.ndarray | None = None
+        self,
+        rows: np.ndarray,
+        t: np.ndarray,
+        Y: np.ndarray,
+        out: np.ndarray | None = None,
+        keep_knee: bool = False,
     ) -> np.ndarray:
-        """``y'`` of the rows (members ``rows``) at their times ``t``, (m, n) (into ``out``)."""
+        """``y'`` of the rows (members ``rows``) at their times ``t``, (m, n) (into ``out``).
+
+        ``keep_knee``: keep the rows' knee angle and rate in :attr:`knee_state`
+        (a step's end: its stop's switching function there needs no new reference).
+        """
         nv = self.nv
         q, v = Y[:, :nv], Y[:, nv:]
         desired = None
         if self.err_refs.any:
             desired = self.err_refs.evaluate(rows, t)
             q, v = desired[0] + q, desired[1] + v
+        if keep_knee:
+            r, i = np.arange(rows.size), self.knee_index[rows]
+            self.knee_state = (q[r, i], v[r, i])
         tau = self._torque(rows, t, q, v, desired)  # a new array: the layers add to it
         if self.plant_layers:
             self.plant_layers.add_torque(rows, q, v, tau)
@@ -498,11 +516,30 @@ class _Lockstep:
                 stops.c[local],
             )
             self._switching_rows = cached
-        _, r, i, s, position, k, c = cached
+        _, r, i, *_ = cached
         qi, vi = Y[r, i], Y[r, self.nv + i]
         if self.knee_refs.any:
             qk, vk, _ = self.knee_refs.evaluate(rows, t)
             qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
+        return self._switching_of(rows, qi, vi)
+
+    def _switching_of(self, rows: np.ndarray, qi: np.ndarray, vi: np.ndarray) -> np.ndarray:
+        """``g`` of the rows from their knee's angle and rate ``qi``, ``vi`` (rad, rad/s), (m,)."""
+        cached = self._switching_rows
+        if cached is None or cached[0] is not rows:
+            assert self.stops is not None
+            stops, local = self.stops, self.stop_local[rows]
+            cached = (
+                rows,
+                np.arange(rows.size),
+                stops.index[local],
+                stops.direction[local],
+                stops.position[local],
+                stops.k[local],
+                stops.c[local],
+            )
+            self._switching_rows = cached
+        *_, s, position, k, c = cached
         delta, delta_dot = s * (qi - position), s * vi
         g = np.minimum(k * delta, k * delta + c * delta_dot)
         return np.where(k == 0.0, delta, g)
@@ -738,7 +775,8 @@ class _Lockstep:
         for s in range(1, 6):
             self._rhs(rows, t + _C[s] * h, y + hc * _weighted(_A[s, :s], K[:s]), K[s])
         y_new = y + hc * _weighted(_B[:6], K[:6])
-        self._rhs(rows, t + h, y_new, K[6])
+        self._rhs(rows, t + h, y_new, K[6], keep_knee=self.stops is not None)
+        knee_end = self.knee_state  # the knee's angle and rate at each step's end
         self.rhs_count[rows] += 6
         err = hc * _weighted(_E, K)
         # a non-finite stage reaches y_new or the error estimate (every stage feeds a
@@ -768,6 +806,8 @@ class _Lockstep:
                 a[ok] for a in (rows, t, te, h, h_wanted, lands, y, y_new, en)
             )
             K = np.take(K, ok, axis=1)  # (contiguous: K[:, ok] is not)
+            if self.stops is not None:
+                knee_end = (knee_end[0][ok], knee_end[1][ok])
         t_new = np.where(lands, te, t + h)
         Q = np.einsum("jmn,jp->pmn", K, _P)  # the dense output's coefficients, (4, m, n)
         g_end = np.zeros(rows.size)
@@ -775,10 +815,15 @@ class _Lockstep:
         ev = np.flatnonzero(self.has_event[rows])
         if ev.size:
             if ev.size == rows.size:
-                g_end, owner, x_root, rising = self._locate_events(rows, t, y, h, Q, y_new)
+                g_end, owner, x_root, rising = self._locate_events(rows, t, y, h, Q, knee_end)
             else:
                 g_end[ev], owner, x_root, rising = self._locate_events(
-                    rows[ev], t[ev], y[ev], h[ev], np.take(Q, ev, axis=1), y_new[ev]
+                    rows[ev],
+                    t[ev],
+                    y[ev],
+                    h[ev],
+                    np.take(Q, ev, axis=1),
+                    (knee_end[0][ev], knee_end[1][ev]),
                 )
             owner = ev[owner]  # crossings' rows in this pass's arrays (nondecreasing)
             if owner.size:
@@ -873,14 +918,15 @@ class _Lockstep:
         y: np.ndarray,
         h: np.ndarray,
         Q: np.ndarray,
-        y_new: np.ndarray,
+        knee_end: tuple[np.ndarray, np.ndarray],
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The stop's switching function on the rows' steps: its crossings, located.
 
         ``g`` is sampled on each row's interpolant at least ``event_spacing``
         apart (as :func:`~swingleg_pin.simulation.integrator.integrate` does; at
-        the step's end on the new state ``y_new``, which the interpolant meets
-        there to rounding); a
+        the step's end from the knee's angle and rate ``knee_end`` that the step's
+        last stage computed, on the new state, which the interpolant meets there
+        to rounding); a
         sign change that matters (out of the current side; either way for
         crossings only located) is then bracketed and solved on the interpolant.
 
@@ -890,20 +936,22 @@ class _Lockstep:
             crossing of a row whose events restart the integration).
         """
         m = np.maximum(1, np.ceil(h / self.spacing[rows] - 1e-9)).astype(np.intp)
-        if m.max() == 1:  # one sample a step, at its end: the new state itself
+        g_ends = self._switching_of(rows, *knee_end)
+        if m.max() == 1:  # one sample a step, at its end
             rep = first = np.arange(rows.size)
             k = x = np.ones(rows.size)
-            g = self._switching(rows, t + h, y_new)
+            g = g_ends
         else:
             rep = np.repeat(np.arange(rows.size), m)
             first = np.cumsum(m) - m
             k = np.arange(rep.size) - first[rep] + 1
             x = k / m[rep]
-            states = y_new[rep]  # each step's end; its inner samples on the interpolant
+            g = np.empty(rep.size)
+            g[first + m - 1] = g_ends  # each step's end; its inner samples on the interpolant
             inner = np.flatnonzero(k < m[rep])
             ri = rep[inner]
-            states[inner] = _interpolate(y[ri], h[ri], np.take(Q, ri, axis=1), x[inner])
-            g = self._switching(rows[rep], t[rep] + x * h[rep], states)
+            states = _interpolate(y[ri], h[ri], np.take(Q, ri, axis=1), x[inner])
+            g[inner] = self._switching(rows[ri], t[ri] + x[inner] * h[ri], states)
         g_prev = np.empty_like(g)
         g_prev[1:] = g[:-1]
         g_prev[first] = self.g_old[rows]
@@ -953,9 +1001,10 @@ class _Lockstep:
         step, is already past the surface gives ``lo`` (the crossing is at the
         start); one whose end is exactly on it, ``hi``.
         """
+        g_slope = self._switching_on_steps(members, t, y, h, Q)
         a, b = lo.copy(), hi.copy()
-        fa = self._switching(members, t + a * h, _interpolate(y, h, Q, a))
-        fb = self._switching(members, t + b * h, _interpolate(y, h, Q, b))
+        fa, _ = g_slope(a)
+        fb, _ = g_slope(b)
         root = np.where((fb == 0.0) & (fa != 0.0), b, a)  # as the scalar _root
         open_ = ~((fa == 0.0) | (fb == 0.0) | ((fa > 0.0) == (fb > 0.0)))
         xtol = np.minimum(1e-13 / h, 1e-3)
@@ -969,7 +1018,7 @@ class _Lockstep:
                 break
             # every bracket each time (the converged ones too): the same arrays, so the
             # gathered parameters and references are kept over the iterations
-            fx, slope = self._switching_slope(members, t, y, h, Q, x)
+            fx, slope = g_slope(x)
             done = open_ & (fx == 0.0)
             root = np.where(done, x, root)
             open_ = open_ & ~done
@@ -980,8 +1029,7 @@ class _Lockstep:
             halved = b - a <= 0.5 * width
             width = np.where(halved, b - a, width)
             stale = np.where(halved, 0, stale + 1).astype(np.int8)
-            step = fx / slope
-            newton = x - step
+            newton = x - fx / slope
             inside = (newton > a) & (newton < b) & (stale < 2)
             x_next = np.where(inside, newton, 0.5 * (a + b))
             converged = open_ & ((np.abs(x_next - x) <= xtol) | (b - a <= xtol))
@@ -991,21 +1039,16 @@ class _Lockstep:
             x = x_next
         return np.where(open_, b, root)
 
-    def _switching_slope(
-        self,
-        rows: np.ndarray,
-        t0: np.ndarray,
-        y: np.ndarray,
-        h: np.ndarray,
-        Q: np.ndarray,
-        x: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``g`` and ``dg/dx`` at step fractions ``x`` of the rows' interpolants, each (m,).
+    def _switching_on_steps(
+        self, rows: np.ndarray, t0: np.ndarray, y: np.ndarray, h: np.ndarray, Q: np.ndarray
+    ) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """``x -> (g, dg/dx)`` at step fractions ``x`` of the rows' interpolants, each (m,).
 
-        ``g`` as :meth:`_switching` on the interpolated state; the slope of the
-        branch of ``min(k delta, k delta + c delta_dot)`` that ``g`` takes, from the
+        ``g`` is :meth:`_switching` on the interpolated state (the same arithmetic,
+        on the knee's two columns only); the slope that of the branch of
+        ``min(k delta, k delta + c delta_dot)`` that ``g`` takes, from the
         interpolant's derivative in ``x`` and, in error coordinates, the knee's
-        desired velocity and acceleration.
+        desired velocity and acceleration. The rows' constants are gathered once.
         """
         assert self.stops is not None
         local = self.stop_local[rows]
@@ -1014,25 +1057,33 @@ class _Lockstep:
         s, position, k, c = (p[local] for p in (stops.direction, stops.position, stops.k, stops.c))
         r = np.arange(rows.size)
         nv = self.nv
-        qi, vi = (y[r, i], y[r, nv + i])
+        q0, v0 = y[r, i], y[r, nv + i]
         Qq, Qv = Q[:, r, i], Q[:, r, nv + i]  # (4, m) each
-        hx = h * x
-        qi = qi + hx * (Qq[0] + x * (Qq[1] + x * (Qq[2] + x * Qq[3])))
-        vi = vi + hx * (Qv[0] + x * (Qv[1] + x * (Qv[2] + x * Qv[3])))
-        dq = h * (Qq[0] + x * (2.0 * Qq[1] + x * (3.0 * Qq[2] + x * 4.0 * Qq[3])))
-        dv = h * (Qv[0] + x * (2.0 * Qv[1] + x * (3.0 * Qv[2] + x * 4.0 * Qv[3])))
-        if self.knee_refs.any:
-            qk, vk, ak = self.knee_refs.evaluate(rows, t0 + hx)
-            qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
-            dq, dv = dq + h * vk[:, 0], dv + h * ak[:, 0]
-        delta, delta_dot = s * (qi - position), s * vi
-        spring = k * delta
-        both = spring + c * delta_dot
-        g = np.where(k == 0.0, delta, np.minimum(spring, both))
-        slope = np.where(
-            k == 0.0, s * dq, np.where(spring <= both, k * s * dq, s * (k * dq + c * dv))
-        )
-        return g, slope
+        # the derivative's coefficients in x: (Q0, 2 Q1, 3 Q2, 4 Q3)
+        dQq, dQv = Qq * _DERIVATIVE[:, None], Qv * _DERIVATIVE[:, None]
+        spring_only = k == 0.0
+        refs = self.knee_refs.any
+
+        def g_slope(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            hx = h * x
+            qi = q0 + hx * (Qq[0] + x * (Qq[1] + x * (Qq[2] + x * Qq[3])))
+            vi = v0 + hx * (Qv[0] + x * (Qv[1] + x * (Qv[2] + x * Qv[3])))
+            dq = h * (dQq[0] + x * (dQq[1] + x * (dQq[2] + x * dQq[3])))
+            dv = h * (dQv[0] + x * (dQv[1] + x * (dQv[2] + x * dQv[3])))
+            if refs:
+                qk, vk, ak = self.knee_refs.evaluate(rows, t0 + hx)
+                qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
+                dq, dv = dq + h * vk[:, 0], dv + h * ak[:, 0]
+            delta, delta_dot = s * (qi - position), s * vi
+            spring = k * delta
+            both = spring + c * delta_dot
+            g = np.where(spring_only, delta, np.minimum(spring, both))
+            slope = np.where(
+                spring_only, s * dq, np.where(spring <= both, k * s * dq, s * (k * dq + c * dv))
+            )
+            return g, slope
+
+        return g_slope
 
     def _step_to_event(
         self,
