@@ -187,11 +187,18 @@ class FourierSeries:
         n = self.mean.shape[0]
         return out[:n], out[n : 2 * n], out[2 * n :]
 
-    def sample_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(y, dy/dt, d2y/dt2)`` at times ``t``, each (n, len(t)), in one pass."""
+    def sample_all(
+        self, t: np.ndarray, polynomial: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(y, dy/dt, d2y/dt2)`` at times ``t``, each (n, len(t)), in one pass.
+
+        ``polynomial=False`` sums the harmonics directly, as :meth:`evaluate` does
+        (the same rounding as :meth:`evaluate`, for a function compared with it
+        near zero, as an event's sampled and root-found values are).
+        """
         t = np.asarray(t, dtype=float)
         n = self.mean.shape[0]
-        if self._poly is not None and t.ndim == 1 and self.harmonics:
+        if polynomial and self._poly is not None and t.ndim == 1 and self.harmonics:
             phase = (2.0 * math.pi / self.period) * t
             basis = power_basis(np.cos(phase), np.sin(phase), self.harmonics)
             out = self._poly @ basis + self._mean3[:, None]

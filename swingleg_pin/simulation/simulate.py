@@ -54,6 +54,7 @@ from swingleg_pin.limits import (
     RHS_BUDGET_PER_S,
     RTOL_RANGE,
 )
+from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.results import save_npz
 from swingleg_pin.simulation.integrator import METHODS, IntegrationStats, integrate
@@ -220,12 +221,23 @@ def _stop_event(
     i, s, q0 = stop.index, stop.direction, stop.stop_position
     switching = stop.switching_function
     knee = reference.coordinate(i) if reference is not None else None
+    # sampled as the root search evaluates it (a Fourier series summed directly): the
+    # signs of the samples and of the bracket's re-evaluated ends agree to the last bit
+    direct = knee is not None and isinstance(knee.series, FourierSeries)
+
+    def knee_at(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        assert knee is not None
+        if direct:
+            qk, vk, _ = knee.series.sample_all(t, polynomial=False)  # type: ignore[call-arg]
+            return qk[0] + knee._drift[0] * t, vk[0] + knee._drift[0]
+        qk, vk, _ = knee.sample(t)
+        return qk[:, 0], vk[:, 0]
 
     def g(t: np.ndarray, y: np.ndarray) -> np.ndarray:
         qi, vi = y[:, i], y[:, nv + i]
         if knee is not None:
-            qk, vk, _ = knee.sample(t)
-            qi, vi = qi + qk[:, 0], vi + vk[:, 0]
+            qk, vk = knee_at(t)
+            qi, vi = qi + qk, vi + vk
         return np.asarray(switching(s * (qi - q0), s * vi))
 
     def scalar(t: float, y: np.ndarray) -> float:
