@@ -502,21 +502,7 @@ class _Lockstep:
         As :meth:`~swingleg_pin.forces.KneeStop.switching_function`, on the knee
         coordinate alone (its desired motion added back in error coordinates).
         """
-        assert self.stops is not None
-        cached = self._switching_rows
-        if cached is None or cached[0] is not rows:  # the same rows over a root search
-            stops, local = self.stops, self.stop_local[rows]
-            cached = (
-                rows,
-                np.arange(rows.size),
-                stops.index[local],
-                stops.direction[local],
-                stops.position[local],
-                stops.k[local],
-                stops.c[local],
-            )
-            self._switching_rows = cached
-        _, r, i, *_ = cached
+        _, r, i, *_ = self._stop_rows(rows)
         qi, vi = Y[r, i], Y[r, self.nv + i]
         if self.knee_refs.any:
             qk, vk, _ = self.knee_refs.evaluate(rows, t)
@@ -525,6 +511,17 @@ class _Lockstep:
 
     def _switching_of(self, rows: np.ndarray, qi: np.ndarray, vi: np.ndarray) -> np.ndarray:
         """``g`` of the rows from their knee's angle and rate ``qi``, ``vi`` (rad, rad/s), (m,)."""
+        *_, s, position, k, c = self._stop_rows(rows)
+        delta, delta_dot = s * (qi - position), s * vi
+        g = np.minimum(k * delta, k * delta + c * delta_dot)
+        return np.where(k == 0.0, delta, g)
+
+    def _stop_rows(self, rows: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(rows, arange, index, direction, position, k, c)`` of the rows' stops.
+
+        Those of the latest ``rows`` array (the same object) are kept: a root
+        search evaluates the same rows many times.
+        """
         cached = self._switching_rows
         if cached is None or cached[0] is not rows:
             assert self.stops is not None
@@ -539,10 +536,7 @@ class _Lockstep:
                 stops.c[local],
             )
             self._switching_rows = cached
-        *_, s, position, k, c = cached
-        delta, delta_dot = s * (qi - position), s * vi
-        g = np.minimum(k * delta, k * delta + c * delta_dot)
-        return np.where(k == 0.0, delta, g)
+        return cached
 
     # ----------------------------------------------------------- failures
     def _fail(self, j: int, exc: Exception) -> None:
