@@ -15,10 +15,11 @@ with one cosine and one sine per time instead of ``2 N``: with ``x = cos(w t)``,
 (Chebyshev polynomials of the first and second kind), so each channel is a
 polynomial in ``x`` plus ``sin(w t)`` times another, whose monomial
 coefficients are computed once (:func:`harmonic_polynomials`). The powers of
-``x`` come from one cumulative product. Monomial coefficients of ``T_k`` grow
-like ``(1 + sqrt 2)^k``, so this is used up to :data:`POLYNOMIAL_HARMONICS`
-harmonics (evaluation error below 1e-12 of the coefficients there, tested
-against the direct sum); longer series are summed directly.
+``x`` come from a few products by doubling (:func:`power_basis`). Monomial
+coefficients of ``T_k`` grow like ``(1 + sqrt 2)^k``, so this is used up to
+:data:`POLYNOMIAL_HARMONICS` harmonics (evaluation error below 1e-12 of the
+coefficients there, tested against the direct sum); longer series are summed
+directly.
 """
 
 from __future__ import annotations

@@ -226,6 +226,29 @@ def _rms_rows(x: np.ndarray) -> np.ndarray:
 _DERIVATIVE = np.array([1.0, 2.0, 3.0, 4.0])
 
 
+def _switching_law(
+    s: np.ndarray,
+    position: np.ndarray,
+    k: np.ndarray,
+    c: np.ndarray,
+    qi: np.ndarray,
+    vi: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The stop's switching function from the knee's angle and rate, elementwise.
+
+    As :meth:`~swingleg_pin.forces.KneeStop.switching_function`:
+    ``g = min(k delta, k delta + c delta_dot)`` (``delta`` where ``k = 0``), with
+    ``delta = s (q - position)``, ``delta_dot = s v``.
+
+    Returns:
+        ``(g, delta, k delta, k delta + c delta_dot)``.
+    """
+    delta = s * (qi - position)
+    spring = k * delta
+    both = spring + c * (s * vi)
+    return np.where(k == 0.0, delta, np.minimum(spring, both)), delta, spring, both
+
+
 def _weighted(weights: np.ndarray, K: np.ndarray) -> np.ndarray:
     """``sum_j w_j K_j`` of stacked stages (j, m, n), each element summed in stage order."""
     return np.einsum("j,jmn->mn", weights, K)
@@ -512,9 +535,7 @@ class _Lockstep:
     def _switching_of(self, rows: np.ndarray, qi: np.ndarray, vi: np.ndarray) -> np.ndarray:
         """``g`` of the rows from their knee's angle and rate ``qi``, ``vi`` (rad, rad/s), (m,)."""
         *_, s, position, k, c = self._stop_rows(rows)
-        delta, delta_dot = s * (qi - position), s * vi
-        g = np.minimum(k * delta, k * delta + c * delta_dot)
-        return np.where(k == 0.0, delta, g)
+        return _switching_law(s, position, k, c, qi, vi)[0]
 
     def _stop_rows(self, rows: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(rows, arange, index, direction, position, k, c)`` of the rows' stops.
@@ -1044,12 +1065,7 @@ class _Lockstep:
         interpolant's derivative in ``x`` and, in error coordinates, the knee's
         desired velocity and acceleration. The rows' constants are gathered once.
         """
-        assert self.stops is not None
-        local = self.stop_local[rows]
-        stops = self.stops
-        i = stops.index[local]
-        s, position, k, c = (p[local] for p in (stops.direction, stops.position, stops.k, stops.c))
-        r = np.arange(rows.size)
+        _, r, i, s, position, k, c = self._stop_rows(rows)
         nv = self.nv
         q0, v0 = y[r, i], y[r, nv + i]
         Qq, Qv = Q[:, r, i], Q[:, r, nv + i]  # (4, m) each
@@ -1068,10 +1084,7 @@ class _Lockstep:
                 qk, vk, ak = self.knee_refs.evaluate(rows, t0 + hx)
                 qi, vi = qk[:, 0] + qi, vk[:, 0] + vi
                 dq, dv = dq + h * vk[:, 0], dv + h * ak[:, 0]
-            delta, delta_dot = s * (qi - position), s * vi
-            spring = k * delta
-            both = spring + c * delta_dot
-            g = np.where(spring_only, delta, np.minimum(spring, both))
+            g, _, spring, both = _switching_law(s, position, k, c, qi, vi)
             slope = np.where(
                 spring_only, s * dq, np.where(spring <= both, k * s * dq, s * (k * dq + c * dv))
             )
@@ -1090,22 +1103,16 @@ class _Lockstep:
         y_new: np.ndarray,
         hit: float,
     ) -> None:
-        """Member ``j``'s accepted step crosses the switching surface at ``hit`` (s).
+        """Member ``j``'s accepted step crosses the switching surface at ``hit`` (s), and is
+        not to be redone (:meth:`_crossed` redoes the others to end on their crossing).
 
-        As ``integrate``: the event is at the step's start; or the step is redone,
-        error-controlled, to end on it (up to 12 times); or the step is taken
-        and the run restarts at the event.
+        As ``integrate``: the event is at the step's start; or the step is taken (it
+        landed on the event, or its landings are used up) and the run restarts there.
         """
         if hit - t <= 1e-12 * max(1.0, abs(t)):  # the surface is crossed where the step starts
             self._event(j, t, y.copy(), float(self.last[j]))
             return
         tolerance = 1e-12 + 1e-9 * h
-        if t_new - hit > tolerance and self.landings[j] < _MAX_LANDINGS:
-            if self.landings[j] == 0:
-                self.h_free[j] = h
-            self.landings[j] += 1
-            self.h[j] = hit - t  # redo the step to end on the event
-            return
         self.accepted[j] += 1
         one, t1, h1 = np.array([j]), np.array([t]), np.array([h])
         if t_new - hit > tolerance:  # landing did not converge: interpolate
