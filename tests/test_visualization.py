@@ -246,23 +246,36 @@ def drawn_pixels(img: np.ndarray) -> np.ndarray:
     return np.sum(np.abs(body - 255), axis=2) > 60
 
 
-def replay_screenshots(run, tmp_path: Path, later_ms: int) -> tuple[np.ndarray, np.ndarray]:
-    """A run's offline replay, shot early (300 ms) and later; asserts that it moved."""
+def replay_screenshots(run, tmp_path: Path) -> list[np.ndarray]:
+    """A run's offline replay, shot three times a third of a stride apart (from 300 ms);
+    asserts that it moved.
+
+    Each shot is a new chromium whose virtual-time budget only roughly sets the animation's
+    phase: on a loaded machine the phase at a given budget varies over the whole stride, so two
+    shots can catch one pose. Three shots catching one pose would mean a frozen replay.
+    """
     res = run.result
     html = tmp_path / "replay.html"
     html.write_text(animation_html(run.plant, Frames(res.t, res.q, res.q_des, res.stop_engaged)))
-    early = screenshot(html.as_uri(), tmp_path / "a.png", 300)
-    later = screenshot(html.as_uri(), tmp_path / "b.png", later_ms)
-    moved = np.sum(np.abs(early - later), axis=2) > 60
-    assert moved.sum() > 100  # the animation advanced
-    return early, later
+    third_ms = 1000 * run.reference.series.period / 3
+    shots = [
+        screenshot(html.as_uri(), tmp_path / f"shot{k}.png", 300 + round(k * third_ms))
+        for k in range(3)
+    ]
+    moved = max(
+        int((np.sum(np.abs(a - b), axis=2) > 60).sum())
+        for i, a in enumerate(shots)
+        for b in shots[i + 1 :]
+    )
+    assert moved > 100  # the animation advanced
+    return shots
 
 
 @browser
 @needs_chromium
 def test_offline_html_draws_and_animates(run_b, tmp_path):
     run, _ = run_b
-    for img in replay_screenshots(run, tmp_path, 1500):
+    for img in replay_screenshots(run, tmp_path):
         mask = drawn_pixels(img)
         assert mask.sum() > 300  # the leg is drawn
         rows, cols = np.nonzero(mask)
@@ -280,7 +293,7 @@ def test_a_robot_leg_replays_in_the_browser(tmp_path):
 
     _, stride = dynamically_similar_stride(sl.load_leg("talos"))
     run = run_setup(TrackingSetup(leg="talos", stride_s=round(stride, 3)))
-    for img in replay_screenshots(run, tmp_path, 1200):
+    for img in replay_screenshots(run, tmp_path):
         assert drawn_pixels(img).sum() > 2000  # a robot, not a stick
 
 
