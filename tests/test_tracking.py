@@ -283,6 +283,28 @@ def test_divergence_stops_with_time_and_state():
         simulate(leg, bad, 1.0, q0=np.zeros(2), v0=np.zeros(2))
 
 
+@pytest.mark.parametrize("held", ["overflow", "nan"])
+def test_a_sampled_controller_fault_is_one_error_without_warnings(held):
+    """A sampled controller whose arithmetic overflows, or that returns NaN, at t = 0.3 s
+    ends the run with one SimulationError naming the time, and numpy prints nothing."""
+    import warnings
+
+    leg = stop_leg()
+
+    def bad(t, q, v, desired=None):
+        if t < 0.3:
+            return np.zeros(2)
+        if held == "overflow":
+            return np.array([0.0, np.exp(1000.0 + q[1])])
+        return np.array([0.0, np.nan])
+
+    expected = "controller failed" if held == "overflow" else "torque is not finite"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(SimulationError, match=rf"{expected} at t = 0\.3 s"):
+            simulate(leg, bad, 1.0, q0=np.zeros(2), v0=np.zeros(2), control_period=0.01)
+
+
 def test_bad_setups_are_refused():
     with pytest.raises(InvalidParameterError, match="case A needs a fixed hip"):
         run_tracking(case="A", leg="movable")

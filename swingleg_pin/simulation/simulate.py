@@ -297,21 +297,22 @@ class ClosedLoop:
             accel = fd
         loop = self
 
-        if controller is None and reference is None and not sampled:
-            # a passive swing: straight to Pinocchio, the layers added inline (a NaN
-            # state makes the step fail and the run end with a SimulationError)
+        if reference is None and (sampled or controller is None):
+            # a held torque (zero in a passive swing, a sampled controller's between its
+            # samples): straight to Pinocchio, the layers added inline (a NaN state makes
+            # the step fail and the run end with a SimulationError)
             model, data, aba = plant.model, plant.data, pin.aba
             layers = tuple(plant.layers)
             if not layers:
 
                 def free(t: float, y: np.ndarray) -> np.ndarray:
                     loop.last_t, loop.last_y = t, y
-                    return np.concatenate((y[nv:], aba(model, data, y[:nv], y[nv:], zero)))
+                    return np.concatenate((y[nv:], aba(model, data, y[:nv], y[nv:], held[0])))
 
                 def free_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
                     loop.last_t, loop.last_y = t, y
                     out[:nv] = y[nv:]
-                    out[nv:] = aba(model, data, y[:nv], y[nv:], zero)
+                    out[nv:] = aba(model, data, y[:nv], y[nv:], held[0])
 
                 free.into = free_into  # type: ignore[attr-defined]
                 return free
@@ -324,10 +325,10 @@ class ClosedLoop:
 
                 def stopped_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
                     loop.last_t, loop.last_y = t, y
-                    tau = np.zeros(nv)
+                    tau = held[0].copy()
                     f = force(sign * (y.item(i) - q_stop), sign * y.item(nv + i))
                     if f != 0.0:
-                        tau[i] = -sign * f
+                        tau[i] -= sign * f
                     out[:nv] = y[nv:]
                     out[nv:] = aba(model, data, y[:nv], y[nv:], tau)
 
@@ -342,7 +343,7 @@ class ClosedLoop:
             def passive(t: float, y: np.ndarray) -> np.ndarray:
                 loop.last_t, loop.last_y = t, y
                 q, v = y[:nv], y[nv:]
-                tau = np.zeros(nv)
+                tau = held[0].copy()
                 for layer in layers:
                     layer.add_torque(q, v, tau)
                 return np.concatenate((v, aba(model, data, q, v, tau)))
@@ -351,9 +352,7 @@ class ClosedLoop:
 
         def rhs(t: float, y: np.ndarray) -> np.ndarray:
             loop.last_t, loop.last_y = t, y
-            if sampled:
-                if reference is None:
-                    return np.concatenate((y[nv:], accel(y[:nv], y[nv:], held[0])))
+            if sampled and reference is not None:  # (without a reference: above)
                 qd, vd, ad = reference.evaluate(t)
                 a = accel(qd + y[:nv], vd + y[nv:], held[0])
                 return np.concatenate((y[nv:], a - ad))
@@ -390,7 +389,7 @@ class ClosedLoop:
         name = self.plant.name
         try:
             tau = self.controller(t, q, v) if self.controller is not None else self._zero
-        except SwingLegError as exc:
+        except (SwingLegError, FloatingPointError) as exc:  # (floating-point faults raise)
             raise SimulationError(
                 f"{name}: controller failed at t = {t:.6g} s (q = "
                 f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
@@ -560,15 +559,17 @@ def simulate(
     method = METHODS[resolve_method(opts, plan)]
     work = method.work(y.size)  # one work space for every segment
 
-    if sampled:
-        loop.sample_controller(0.0, y)
-    while True:
-        segments += 1
-        t_end = duration
+    # floating-point faults raise (FloatingPointError, reported below as a divergence):
+    # one errstate for the whole run, not one a control period
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
         if sampled:
-            t_end = min(duration, (n_control + 1) * control_period)  # type: ignore[operator]
-        try:
-            with np.errstate(over="raise", divide="raise", invalid="raise"):
+            loop.sample_controller(0.0, y)
+        while True:
+            segments += 1
+            t_end = duration
+            if sampled:
+                t_end = min(duration, (n_control + 1) * control_period)  # type: ignore[operator]
+            try:
                 result = integrate(
                     rhs,
                     t,
@@ -592,40 +593,42 @@ def simulate(
                     method=method,
                     work=work,
                 )
-        except WorkBudgetError as exc:
-            raise exc.named(plant.name) from None
-        except (SwingLegError, FloatingPointError) as exc:
-            if isinstance(exc, IntegrationError):
-                t_fail, y_fail = exc.t, exc.y
+            except WorkBudgetError as exc:
+                raise exc.named(plant.name) from None
+            except (SwingLegError, FloatingPointError) as exc:
+                if isinstance(exc, IntegrationError):
+                    t_fail, y_fail = exc.t, exc.y
+                else:
+                    t_fail, y_fail = loop.last_t, loop.last_y if loop.last_y is not None else y
+                q, v = to_state(t_fail, y_fail)
+                raise SimulationError(
+                    f"{plant.name}: simulation diverged near t = {t_fail:.6g} s (state q = "
+                    f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): "
+                    f"{exc}"
+                ) from None
+            filled += result.filled
+            t, y = result.t, result.y
+            if not result.event:
+                if t >= duration:
+                    break
+                # a control instant: sample the controller, keep the step size
+                n_control += 1
+                loop.sample_controller(t, y)
+                first_step = result.last_step
+                continue
+            # the stop engaged or released: log it and restart exactly there
+            if engaged_since is None:
+                event_log.append((t, "engage"))
+                engaged_since = t
             else:
-                t_fail, y_fail = loop.last_t, loop.last_y if loop.last_y is not None else y
-            q, v = to_state(t_fail, y_fail)
-            raise SimulationError(
-                f"{plant.name}: simulation diverged near t = {t_fail:.6g} s (state q = "
-                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): "
-                f"{exc}"
-            ) from None
-        filled += result.filled
-        t, y = result.t, result.y
-        if not result.event:
-            if t >= duration:
-                break
-            # a control instant: sample the controller, keep the step size
-            n_control += 1
-            loop.sample_controller(t, y)
-            first_step = result.last_step
-            continue
-        # the stop engaged or released: log it and restart exactly there
-        if engaged_since is None:
-            event_log.append((t, "engage"))
-            engaged_since = t
-        else:
-            event_log.append((t, "release"))
-            activations.append((engaged_since, t))
-            engaged_since = None
-        first_step = (
-            result.last_step if opts.first_step_after_event is None else opts.first_step_after_event
-        )
+                event_log.append((t, "release"))
+                activations.append((engaged_since, t))
+                engaged_since = None
+            first_step = (
+                result.last_step
+                if opts.first_step_after_event is None
+                else opts.first_step_after_event
+            )
     if passive:
         for t_cross, sign in passive:
             if sign > 0 and engaged_since is None:
