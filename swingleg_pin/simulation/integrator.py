@@ -155,11 +155,13 @@ class Method:
         if into is not None:
             for i, c in self._stage_times:
                 into(t + c * h, rows[i] @ views[i], W[i + 1])
+            y_new = rows[s] @ views[s]
+            into(t + h, y_new, W[s + 1])
         else:
             for i, c in self._stage_times:
                 W[i + 1] = rhs(t + c * h, rows[i] @ views[i])
-        y_new = rows[s] @ views[s]
-        W[s + 1] = rhs(t + h, y_new)
+            y_new = rows[s] @ views[s]
+            W[s + 1] = rhs(t + h, y_new)
         st.rhs_evaluations += s
         return y_new, work.K[: s + 1]
 
@@ -305,7 +307,11 @@ def integrate(
     last_stage, order_exp, powers = method.stages, method.order_exp, method.powers
     beta = method.beta
     t, y = float(t0), np.array(y0, dtype=float)
-    K[0] = rhs(t, y)
+    into = getattr(rhs, "into", None)  # rhs.into(t, y, out) writes in place
+    if into is not None:
+        into(t, y, K[0])
+    else:
+        K[0] = rhs(t, y)
     st.rhs_evaluations += 1
     if first_step is None:
         h = _initial_step(rhs, t, y, K[0], rtol, atol, st, max_step, method.order)
