@@ -9,12 +9,12 @@
    through the foundation's derivative layer (``linearize`` + ``solve_gains``).
    Target (issue 4): the controller's path within 3x of the bare call.
 2. Seed 001's 5 s step scenario in relinearize mode with a 1 ms control
-   period: wall time and real-time factor. Target: >= 10x real time.
+   period: wall time (best of ``--runs``) and real-time factor. Target: >= 10x real time.
 
 Ours and the bare call alternate over many short timing windows, each keeping
 its best. Exits non-zero when a target is missed.
 
-    python benchmarks/bench_consensus.py [--number 2000] [--repeat 50]
+    python benchmarks/bench_consensus.py [--number 2000] [--repeat 50] [--runs 10]
 """
 
 from __future__ import annotations
@@ -121,13 +121,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--number", type=int, default=2000, help="calls per timing window")
     parser.add_argument("--repeat", type=int, default=50, help="windows; the best counts")
+    parser.add_argument("--runs", type=int, default=10, help="seed 001 runs; the best counts")
     args = parser.parse_args()
     print(f"{'leg':<9} {'state':<13} {'measurement':<36} {'us':>8} {'bare us':>8} {'ratio':>7}")
     ok = True
     for name, options in (("inverted", {}), ("fixed", {}), ("human", {"ankle_joint": True})):
         ok &= bench_leg(name, options, args.number, args.repeat)
     best = None
-    for _ in range(3):
+    for _ in range(args.runs):
         run = run_consensus(ConsensusSetup(scenario="step", mode="relinearize"))
         wall = run.summary["solver"]["wall_time_s"]
         best = wall if best is None else min(best, wall)
