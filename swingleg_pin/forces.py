@@ -162,6 +162,10 @@ class SelfImpactParameters:
         return self.sharpness if self.force_sharpness is None else self.force_sharpness
 
 
+#: seed 000's knee stop (Table 1: k, c, r): the defaults every setup quotes
+DEFAULT_STOP = SelfImpactParameters()
+
+
 def self_impact_torque(
     delta: np.ndarray | float,
     delta_dot: np.ndarray | float,

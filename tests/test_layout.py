@@ -33,6 +33,25 @@ def test_tracking_commands_default_to_the_dataclasses(command, case):
     assert setup.gait_columns == GaitColumns()  # its own defaults
 
 
+def test_setups_take_the_knee_stop_defaults_from_one_place():
+    from swingleg_pin.experiments.passive import PassiveSetup
+    from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
+
+    assert DEFAULT_STOP == SelfImpactParameters()
+    for setup in (TrackingSetup(), PassiveSetup(theta0=(0.3, -0.6))):
+        assert setup.stop_parameters == DEFAULT_STOP
+
+
+def test_demo_banner_quotes_the_stop_the_user_chose(monkeypatch, capsys):
+    from swingleg_pin.cli import tracking as tracking_commands
+
+    monkeypatch.setattr(tracking_commands, "run_cases", lambda args, cases, label: 0)
+    args = build_parser().parse_args(["demo", "--stop-k", "100", "--stop-c", "0.5", "--r", "1e5"])
+    assert tracking_commands.demo(args) == 0
+    banner = capsys.readouterr().out
+    assert "k = 100 N m/rad, c = 0.5 N m s/rad, r = 100000 1/rad" in banner
+
+
 def test_track_case_b_defaults():
     args = build_parser().parse_args(["track", "--case", "B"])
     assert tracking_setup(args, args.case) == TrackingSetup(case="B")

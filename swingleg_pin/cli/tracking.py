@@ -131,8 +131,9 @@ def demo(args: argparse.Namespace) -> int:
     stop = "the leg's own stop" if setup.stop_deg is None else f"{setup.stop_deg:g} deg of flexion"
     print("swingleg-pin demo: seed 000's swing leg tracking normal gait by computed torque,")
     print(
-        f"knee stop at {stop} (k = 42 N m/rad, c = 2.4 N m s/rad, "
-        f"r = {setup.sharpness:g} 1/rad), {setup.strides or 1:g} stride(s)\n"
+        f"knee stop at {stop} (k = {setup.stop_stiffness:g} N m/rad, "
+        f"c = {setup.stop_damping:g} N m s/rad, r = {setup.sharpness:g} 1/rad), "
+        f"{setup.strides or 1:g} stride(s)\n"
     )
     return run_cases(args, ["A", "B"], "demo")
 

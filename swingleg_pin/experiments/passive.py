@@ -20,7 +20,7 @@ import numpy as np
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.experiments.legs import leg_shape_options
-from swingleg_pin.forces import SelfImpactParameters
+from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     SHARPNESS_RANGE,
@@ -64,9 +64,9 @@ class PassiveSetup:
     thetadot0: tuple[float, ...] | None = None
     duration: float = 2.0
     stop_deg: float | None = None
-    sharpness: float = 1.0e6
-    stop_stiffness: float = 42.0
-    stop_damping: float = 2.4
+    sharpness: float = DEFAULT_STOP.sharpness
+    stop_stiffness: float = DEFAULT_STOP.stiffness
+    stop_damping: float = DEFAULT_STOP.damping
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
     subject_height: float | None = None

@@ -34,7 +34,7 @@ from swingleg_pin.control.computed_torque import (
 from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
 from swingleg_pin.experiments.legs import case_b_options, check_ankle, leg_shape_options
-from swingleg_pin.forces import SelfImpactParameters
+from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     DAMPING_RATIO_RANGE,
@@ -131,9 +131,9 @@ class TrackingSetup:
     natural_frequency: float = DEFAULT_NATURAL_FREQUENCY
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     torque_limit: float | str | None = None
-    sharpness: float = 1.0e6
-    stop_stiffness: float = 42.0
-    stop_damping: float = 2.4
+    sharpness: float = DEFAULT_STOP.sharpness
+    stop_stiffness: float = DEFAULT_STOP.stiffness
+    stop_damping: float = DEFAULT_STOP.damping
     switch: Literal["smooth", "exact"] = "smooth"
     integrator: IntegratorOptions = field(default_factory=IntegratorOptions)
     gait_columns: GaitColumns | None = field(default_factory=GaitColumns)
