@@ -37,7 +37,7 @@ def test_setups_take_the_knee_stop_defaults_from_one_place():
     from swingleg_pin.experiments.passive import PassiveSetup
     from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
 
-    assert DEFAULT_STOP == SelfImpactParameters()
+    assert SelfImpactParameters() == DEFAULT_STOP  # the default-constructed stop
     for setup in (TrackingSetup(), PassiveSetup(theta0=(0.3, -0.6))):
         assert setup.stop_parameters == DEFAULT_STOP
 
