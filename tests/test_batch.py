@@ -179,6 +179,43 @@ def test_a_failing_member_drops_out_alone():
     assert seen[-1] == 2 and batch.stats["failed"] == 2
 
 
+def test_a_sampled_controller_fault_fails_its_member_as_the_scalar_run_does():
+    """Controllers whose arithmetic overflows at the first sample (t = 0) or at t = 0.3 s, and
+    one returning NaN: each member fails alone with the scalar run's message, and numpy warns
+    of nothing."""
+    import warnings
+
+    leg = load_leg("fixed")
+
+    def overflowing(after):
+        def controller(t, q, v, desired=None):
+            return np.array([0.0, np.exp(1000.0 + q[1]) if t >= after else 0.0])
+
+        return controller
+
+    def nan_at(t, q, v, desired=None):
+        return np.array([0.0, np.nan if t >= 0.3 else 0.0])
+
+    start = dict(q0=np.zeros(2), v0=np.zeros(2), control_period=0.01)
+    members = [
+        BatchMember(leg, overflowing(0.0), 0.6, **start),
+        BatchMember(leg, overflowing(0.3), 0.6, **start),
+        BatchMember(leg, nan_at, 0.6, **start),
+        BatchMember(leg, None, 0.6, **start),
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        batch = simulate_batch(members)
+        assert batch.failed == [0, 1, 2]
+        for j, m in enumerate(members[:3]):
+            with pytest.raises(SimulationError) as scalar:
+                simulate(m.plant, m.controller, m.duration, q0=m.q0, v0=m.v0, control_period=0.01)
+            assert str(batch.outcomes[j]) == str(scalar.value)
+    assert "controller failed at t = 0 s" in str(batch.outcomes[0])
+    assert "controller failed at t = 0.3 s" in str(batch.outcomes[1])
+    assert "torque is not finite at t = 0.3 s" in str(batch.outcomes[2])
+
+
 def test_sampled_controller_and_mixed_models_match_scalar_runs():
     base = _tracking_member(1.1, False)
     sampled = replace(base, control_period=0.004)

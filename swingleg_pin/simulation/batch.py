@@ -691,8 +691,9 @@ class _Lockstep:
         q, v = self._to_state(j, t, self.y[j])
         name = m.plant.name
         try:
-            tau = m.controller(t, q, v) if m.controller is not None else np.zeros(self.nv)
-        except SwingLegError as exc:
+            with np.errstate(over="raise", divide="raise", invalid="raise"):  # as simulate's
+                tau = m.controller(t, q, v) if m.controller is not None else np.zeros(self.nv)
+        except (SwingLegError, FloatingPointError) as exc:
             self.errors[j] = SimulationError(
                 f"{name}: controller failed at t = {t:.6g} s (q = "
                 f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
