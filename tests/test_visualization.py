@@ -247,8 +247,8 @@ def drawn_pixels(img: np.ndarray) -> np.ndarray:
 
 
 def replay_screenshots(run, tmp_path: Path) -> list[np.ndarray]:
-    """A run's offline replay, shot three times a third of a stride apart (from 300 ms);
-    asserts that it moved.
+    """A run's offline replay, shot a third of a stride apart (from 300 ms) until two shots
+    differ, at most three; asserts that it moved.
 
     Each shot is a new chromium whose virtual-time budget only roughly sets the animation's
     phase: on a loaded machine the phase at a given budget varies over the whole stride, so two
@@ -258,15 +258,14 @@ def replay_screenshots(run, tmp_path: Path) -> list[np.ndarray]:
     html = tmp_path / "replay.html"
     html.write_text(animation_html(run.plant, Frames(res.t, res.q, res.q_des, res.stop_engaged)))
     third_ms = 1000 * run.reference.series.period / 3
-    shots = [
-        screenshot(html.as_uri(), tmp_path / f"shot{k}.png", 300 + round(k * third_ms))
-        for k in range(3)
-    ]
-    moved = max(
-        int((np.sum(np.abs(a - b), axis=2) > 60).sum())
-        for i, a in enumerate(shots)
-        for b in shots[i + 1 :]
-    )
+    shots: list[np.ndarray] = []
+    moved = 0
+    for k in range(3):
+        shot = screenshot(html.as_uri(), tmp_path / f"shot{k}.png", 300 + round(k * third_ms))
+        moved = max([moved] + [int((np.sum(np.abs(shot - b), axis=2) > 60).sum()) for b in shots])
+        shots.append(shot)
+        if moved > 100:
+            break
     assert moved > 100  # the animation advanced
     return shots
 
