@@ -67,6 +67,7 @@ from swingleg_pin.simulation.simulate import (
     IntegratorOptions,
     RunPlan,
     SimulationResult,
+    floating_point_traps,
     plan_run,
     resolve_method,
 )
@@ -691,7 +692,7 @@ class _Lockstep:
         q, v = self._to_state(j, t, self.y[j])
         name = m.plant.name
         try:
-            with np.errstate(over="raise", divide="raise", invalid="raise"):  # as simulate's
+            with floating_point_traps():  # as simulate's
                 tau = m.controller(t, q, v) if m.controller is not None else np.zeros(self.nv)
         except (SwingLegError, FloatingPointError) as exc:
             self.errors[j] = SimulationError(

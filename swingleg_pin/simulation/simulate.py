@@ -224,12 +224,13 @@ def _stop_event(
     # sampled as the root search evaluates it (a Fourier series summed directly): the
     # signs of the samples and of the bracket's re-evaluated ends agree to the last bit
     direct = knee is not None and isinstance(knee.series, FourierSeries)
+    drift = float(np.asarray(knee.drift)[0]) if knee is not None else 0.0
 
     def knee_at(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert knee is not None
         if direct:
             qk, vk, _ = knee.series.sample_all(t, polynomial=False)  # type: ignore[call-arg]
-            return qk[0] + knee._drift[0] * t, vk[0] + knee._drift[0]
+            return qk[0] + drift * t, vk[0] + drift
         qk, vk, _ = knee.sample(t)
         return qk[:, 0], vk[:, 0]
 
@@ -402,6 +403,12 @@ class ClosedLoop:
         self.samples.append((t, self._held[0]))
 
 
+def floating_point_traps() -> np.errstate:
+    """numpy's traps during a run: a fault raises ``FloatingPointError`` (reported as a
+    divergence, or as a sampled controller's failure), never a warning."""
+    return np.errstate(over="raise", divide="raise", invalid="raise")
+
+
 @dataclass(frozen=True)
 class RunPlan:
     """A run's setup, checked (:func:`plan_run`): what :func:`simulate` and the batch share.
@@ -559,9 +566,8 @@ def simulate(
     method = METHODS[resolve_method(opts, plan)]
     work = method.work(y.size)  # one work space for every segment
 
-    # floating-point faults raise (FloatingPointError, reported below as a divergence):
     # one errstate for the whole run, not one a control period
-    with np.errstate(over="raise", divide="raise", invalid="raise"):
+    with floating_point_traps():
         if sampled:
             loop.sample_controller(0.0, y)
         while True:
