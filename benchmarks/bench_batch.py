@@ -43,7 +43,8 @@ from swingleg_pin.experiments.consensus import (
     run_consensus_batch,
 )
 from swingleg_pin.forces import SelfImpactParameters
-from swingleg_pin.models.loader import load_leg, with_knee_stop
+from swingleg_pin.models.leg_layers import with_knee_stop
+from swingleg_pin.models.loader import load_leg
 from swingleg_pin.pools import ModelPools
 from swingleg_pin.reference import gait_reference
 from swingleg_pin.simulation import BatchMember, simulate, simulate_batch

@@ -26,9 +26,9 @@ import numpy as np
 import pinocchio as pin
 
 import swingleg_pin as sl
-from swingleg_pin.consensus_runs import ConsensusSetup, run_consensus
 from swingleg_pin.control.consensus import AgentMap, ConsensusController, linearize, solve_gains
 from swingleg_pin.control.graphs import Graph
+from swingleg_pin.experiments.consensus import ConsensusSetup, run_consensus
 
 
 def per_call(fn, number: int, repeat: int) -> float:

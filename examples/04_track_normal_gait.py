@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from swingleg_pin.tracking import metrics_table, run_tracking
+from swingleg_pin.experiments.tracking import run_tracking
+from swingleg_pin.reports.tables import metrics_table
 
 # knee stop at 3 deg of flexion: normal gait reaches 2.1 deg, so the stop engages twice
 run = run_tracking(case="A", leg="fixed", gait="normal", stop_deg=3.0)

@@ -9,10 +9,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from swingleg_pin.tracking import run_tracking, save_run
+from swingleg_pin.experiments.tracking import run_tracking, save_tracking_run
 
 out = Path(tempfile.mkdtemp())
-save_run(run_tracking(case="A", impact_compensation=False), out)  # writes out/result.npz
+save_tracking_run(run_tracking(case="A", impact_compensation=False), out)  # writes out/result.npz
 
 data = np.load(out / "result.npz")
 t, q, q_des = data["t"], data["q"], data["q_des"]

@@ -5,8 +5,9 @@ from pathlib import Path
 
 import numpy as np
 
+from swingleg_pin.experiments.tracking import run_tracking
 from swingleg_pin.reference import GaitColumns
-from swingleg_pin.tracking import metrics_table, run_tracking
+from swingleg_pin.reports.tables import metrics_table
 
 # A stand-in for an inverse-kinematics result (.mot, degrees, OpenSim's signs: knee_angle is
 # negative in flexion, ankle_angle positive in dorsiflexion, pelvis_tilt positive posterior).

@@ -55,7 +55,7 @@ _LAZY = {
     "ForwardDynamicsDerivatives": "swingleg_pin.leg",
     "Leg": "swingleg_pin.leg",
     "LegJoints": "swingleg_pin.leg",
-    "BUILTIN_LEGS": "swingleg_pin.models.loader",
+    "BUILTIN_LEGS": "swingleg_pin.models.names",
     "load_leg": "swingleg_pin.models.loader",
     "simulate": "swingleg_pin.simulation.simulate",
     "run_tracking": "swingleg_pin.experiments.tracking",
@@ -76,7 +76,8 @@ if TYPE_CHECKING:
         self_impact_torque,
     )
     from swingleg_pin.leg import ForwardDynamicsDerivatives, Leg, LegJoints
-    from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
+    from swingleg_pin.models.loader import load_leg
+    from swingleg_pin.models.names import BUILTIN_LEGS
     from swingleg_pin.simulation.simulate import simulate
     from swingleg_pin.visualization.replay import load_run
 

@@ -391,9 +391,10 @@ class KneeStop(ForceLayer):
     @classmethod
     def batch(cls, layers: Sequence[ForceLayer]) -> LayerBatch:
         """A vectorized evaluator of many members' stops (each with its own parameters)."""
-        if not all(isinstance(layer, KneeStop) for layer in layers):
+        stops = [layer for layer in layers if isinstance(layer, KneeStop)]
+        if len(stops) != len(layers):
             return LayerBatch(layers)
-        return KneeStopBatch(layers)  # type: ignore[arg-type]
+        return KneeStopBatch(stops)
 
     def dissipated_power(self, q: np.ndarray, v: np.ndarray) -> float:
         """Power the stop removes from the leg beyond its spring's storage (W), >= 0.
@@ -600,9 +601,10 @@ class ViscousDamping(ForceLayer):
     @classmethod
     def batch(cls, layers: Sequence[ForceLayer]) -> LayerBatch:
         """A vectorized evaluator of many members' damping (each its own coefficients)."""
-        if not all(isinstance(layer, ViscousDamping) for layer in layers) or not layers:
+        dampers = [layer for layer in layers if isinstance(layer, ViscousDamping)]
+        if len(dampers) != len(layers) or not layers:
             return LayerBatch(layers)
-        return ViscousDampingBatch(layers)  # type: ignore[arg-type]
+        return ViscousDampingBatch(dampers)
 
 
 class ViscousDampingBatch(LayerBatch):

@@ -59,8 +59,26 @@ _make_tuple = tuple.__new__
 _aba_derivatives = pin.computeABADerivatives
 
 
+class WorkSpacePickling:
+    """Pickling of an object that keeps views into its own buffers (``_work``): the views
+    are left out and rebuilt on unpickling by ``_bind_work_space()`` (views and
+    memoryviews neither copy nor pickle)."""
+
+    def _bind_work_space(self) -> None:
+        raise NotImplementedError
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_work", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_work_space()
+
+
 @dataclass
-class Leg:
+class Leg(WorkSpacePickling):
     """A leg model with its force layers.
 
     Attributes:
@@ -106,16 +124,6 @@ class Leg:
         object.__setattr__(self, name, value)
         if name in ("model", "data") and "data" in self.__dict__:
             self._bind_work_space()
-
-    def __getstate__(self) -> dict:
-        # memoryviews do not pickle: rebuilt from `data` on unpickling
-        state = self.__dict__.copy()
-        state.pop("_work", None)
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._bind_work_space()
 
     def _bind_work_space(self) -> None:
         """Views of Pinocchio's work space for the hot paths, in step with ``data``.

@@ -11,7 +11,6 @@ from reference import inverted_linearization
 
 import swingleg_pin as sl
 from swingleg_pin.cli import main
-from swingleg_pin.consensus_runs import ConsensusSetup, run_consensus
 from swingleg_pin.control.consensus import (
     AgentMap,
     ConsensusController,
@@ -24,6 +23,7 @@ from swingleg_pin.control.consensus import (
 from swingleg_pin.control.graphs import Graph, GraphError, make_graph
 from swingleg_pin.conventions import seed001_inputs_to_joint_torques
 from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.experiments.consensus import ConsensusSetup, run_consensus
 
 PI = math.pi
 

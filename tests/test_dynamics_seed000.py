@@ -22,21 +22,31 @@ def movable():
     return sl.load_leg("movable")
 
 
+def _assert_rigid_body_is(leg, hand_derived, q, v, a):
+    """``leg``'s M, C dth, G (in absolute angles), RNEA and ABA without the stop equal the
+    hand-derived ``hand_derived(th, dth) -> (M, C, G)``; returns the RNEA torque."""
+    amap = leg.absolute_map
+    th, dth, ddth = amap.to_absolute(q), amap.matrix @ v, amap.matrix @ a
+    M, C, G = hand_derived(th, dth)
+    Mp, Cp, Gp = leg.absolute_dynamics(q, v)
+    np.testing.assert_allclose(Mp, M, atol=TOL)
+    np.testing.assert_allclose(Cp @ dth, C @ dth, atol=TOL)
+    np.testing.assert_allclose(Gp, G, atol=TOL)
+    tau_q = leg.inverse_dynamics(q, v, a, layers=False)
+    np.testing.assert_allclose(tau_q, amap.force_to_joint(M @ ddth + C @ dth + G), atol=TOL)
+    # ABA inverts it
+    np.testing.assert_allclose(leg.forward_dynamics(q, v, tau_q, layers=False), a, atol=1e-8)
+    return tau_q
+
+
 def test_case_a_m_c_g_rnea_aba(fixed, rng):
     amap = fixed.absolute_map
     for q, v, a in random_states(rng, 2):
+        tau_q = _assert_rigid_body_is(fixed, ref.case_a, q, v, a)
+        # RNEA without the stop equals eqs. (1)-(2), written out, mapped to joint torques
         th, dth, ddth = amap.to_absolute(q), amap.matrix @ v, amap.matrix @ a
-        M, C, G = ref.case_a(th, dth)
-        Mp, Cp, Gp = fixed.absolute_dynamics(q, v)
-        np.testing.assert_allclose(Mp, M, atol=TOL)
-        np.testing.assert_allclose(Cp @ dth, C @ dth, atol=TOL)
-        np.testing.assert_allclose(Gp, G, atol=TOL)
-        # RNEA without the stop equals eqs. (1)-(2) mapped to joint torques
         tau_abs = ref.case_a_equations(th, dth, ddth)
-        tau_q = fixed.inverse_dynamics(q, v, a, layers=False)
         np.testing.assert_allclose(tau_q, amap.force_to_joint(tau_abs), atol=TOL)
-        # ABA inverts it
-        np.testing.assert_allclose(fixed.forward_dynamics(q, v, tau_q, layers=False), a, atol=1e-8)
 
 
 def test_case_a_coriolis_matrix_is_appendix_a(fixed, rng):
@@ -64,20 +74,8 @@ def test_case_a_with_stop_equals_eqs_9_10(fixed, rng):
 
 
 def test_case_b_m_c_g_rnea_aba(movable, rng):
-    amap = movable.absolute_map
     for q, v, a in random_states(rng, 4):
-        th, dth, ddth = amap.to_absolute(q), amap.matrix @ v, amap.matrix @ a
-        M, C, G = ref.case_b(th, dth)
-        Mp, Cp, Gp = movable.absolute_dynamics(q, v)
-        np.testing.assert_allclose(Mp, M, atol=TOL)
-        np.testing.assert_allclose(Cp @ dth, C @ dth, atol=TOL)
-        np.testing.assert_allclose(Gp, G, atol=TOL)
-        tau_abs = M @ ddth + C @ dth + G
-        tau_q = movable.inverse_dynamics(q, v, a, layers=False)
-        np.testing.assert_allclose(tau_q, amap.force_to_joint(tau_abs), atol=TOL)
-        np.testing.assert_allclose(
-            movable.forward_dynamics(q, v, tau_q, layers=False), a, atol=1e-8
-        )
+        _assert_rigid_body_is(movable, ref.case_b, q, v, a)
 
 
 def test_case_b_stop_acts_on_the_knee_only(movable):

@@ -25,6 +25,15 @@ def _absolute(leg, q, v):
     return leg.to_absolute(q), leg.absolute_map.matrix @ v
 
 
+def _random_inputs(leg, rng):
+    """Random states and seed 001 inputs: ``(q, v, th, dth, u, tau)``, ``tau`` the joint
+    torques of the inputs ``u = (T1, Tbar2)``."""
+    for q, v, _ in random_states(rng, 2, spread=3.0):
+        th, dth = _absolute(leg, q, v)
+        u = rng.uniform(-50, 50, 2)
+        yield q, v, th, dth, u, seed001_inputs_to_joint_torques(u, leg.absolute_map)
+
+
 def test_default_point_is_upright(leg):
     np.testing.assert_allclose(leg.to_absolute([0.0, 0.0]), [np.pi, 0.0])
     np.testing.assert_allclose(leg.from_absolute([np.pi, 0.0]), [0.0, 0.0], atol=1e-15)
@@ -47,11 +56,8 @@ def test_m_c_g_rnea_against_a8_a13(leg, rng):
 
 
 def test_aba_against_a16(leg, rng):
-    for q, v, _ in random_states(rng, 2, spread=3.0):
-        th, dth = _absolute(leg, q, v)
-        u = rng.uniform(-50, 50, 2)
+    for q, v, th, dth, u, tau in _random_inputs(leg, rng):
         ddth, _ = ref.inverted_accelerations(th, dth, *u)
-        tau = seed001_inputs_to_joint_torques(u, leg.absolute_map)
         a = leg.forward_dynamics(q, v, tau)
         np.testing.assert_allclose(leg.absolute_map.matrix @ a, ddth, atol=1e-9)
 
@@ -68,11 +74,8 @@ def test_derivatives_against_appendix_b(leg, rng):
     """Pinocchio's ABA derivatives, in seed 001's state order, equal corrected Appendix B."""
     S = leg.absolute_map.matrix
     Si = np.linalg.inv(S)
-    for q, v, _ in random_states(rng, 2, spread=3.0):
-        th, dth = _absolute(leg, q, v)
-        u = rng.uniform(-50, 50, 2)
+    for q, v, th, dth, u, tau in _random_inputs(leg, rng):
         A, B = ref.inverted_linearization(th, dth, *u)
-        tau = seed001_inputs_to_joint_torques(u, leg.absolute_map)
         d = leg.forward_dynamics_derivatives(q, v, tau)
         Aq = S @ d.da_dq @ Si
         Av = S @ d.da_dv @ Si

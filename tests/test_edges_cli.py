@@ -20,7 +20,7 @@ import swingleg_pin as sl
 from swingleg_pin.cli import main
 from swingleg_pin.control.graphs import Graph
 from swingleg_pin.errors import GaitDataError, GraphError, ResultFileError
-from swingleg_pin.models.loader import urdf_directory
+from swingleg_pin.models.urdf_files import urdf_directory
 from swingleg_pin.reference import GaitColumns, read_gait_file
 from swingleg_pin.reference.gait import load_gait
 from swingleg_pin.results import MANIFEST, RunDirectory, read_result
@@ -92,8 +92,8 @@ def test_a_run_that_cannot_finish_ends_on_its_budget(tmp_path, capsys):
 
 def test_the_rhs_budget_scales_with_the_run(tmp_path):
     from swingleg_pin.errors import WorkBudgetError
+    from swingleg_pin.experiments.tracking import run_tracking
     from swingleg_pin.simulation import IntegratorOptions
-    from swingleg_pin.tracking import run_tracking
 
     options = IntegratorOptions(max_rhs_evaluations=50)
     with pytest.raises(WorkBudgetError, match="fixed: the simulation used its budget of 50"):
@@ -116,10 +116,10 @@ def test_oversized_replays_are_refused_before_drawing(tmp_path, capsys):
 # ------------------------------------------------------------ result files
 @pytest.fixture(scope="module")
 def saved_run(tmp_path_factory):
-    from swingleg_pin.tracking import run_tracking, save_run
+    from swingleg_pin.experiments.tracking import run_tracking, save_tracking_run
 
     out = tmp_path_factory.mktemp("saved")
-    save_run(run_tracking(), out)
+    save_tracking_run(run_tracking(), out)
     return out / "result.npz"
 
 
@@ -406,7 +406,7 @@ def _python_children() -> list[int]:
 
 
 def test_atomic_write_leaves_the_old_file_on_failure(tmp_path):
-    from swingleg_pin.results import atomic_write
+    from swingleg_pin.writing import atomic_write
 
     target = tmp_path / "summary.json"
     target.write_text("old")

@@ -10,7 +10,7 @@ import pytest
 
 import swingleg_pin as sl
 from swingleg_pin.errors import InputFileError, InvalidParameterError, InvalidStateError
-from swingleg_pin.models.loader import urdf_directory
+from swingleg_pin.models.urdf_files import urdf_directory
 
 FIXED = (urdf_directory() / "fixed.urdf").read_text()
 THIGH_MASS = '<mass value="0.1"/>'

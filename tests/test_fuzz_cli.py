@@ -29,7 +29,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swingleg_pin.models.loader import urdf_directory
+from swingleg_pin.models.urdf_files import urdf_directory
 
 MEMORY_LIMIT = 3 * 2**30
 TIME_LIMIT_S = 120.0

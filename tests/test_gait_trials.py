@@ -14,6 +14,7 @@ from conftest import write_csv
 import swingleg_pin as sl
 from swingleg_pin.cli import main
 from swingleg_pin.errors import GaitDataError, GaitFitWarning
+from swingleg_pin.experiments.tracking import run_tracking
 from swingleg_pin.reference import GaitColumns, read_gait_file
 from swingleg_pin.reference.gait import (
     ClinicalGait,
@@ -24,7 +25,6 @@ from swingleg_pin.reference.gait import (
 )
 from swingleg_pin.reference.spline import smooth_channels
 from swingleg_pin.reference.strides import autocorrelation, detect_strides
-from swingleg_pin.tracking import run_tracking
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 NORMAL = normal_gait()

@@ -1,14 +1,18 @@
-"""The layout above the simulator: one home for each default, experiments without matplotlib,
-the names of earlier versions still importable."""
+"""The layout: one home for each default, experiments without matplotlib, no compatibility
+modules, no module over 800 lines, few and explained type ignores."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
+import swingleg_pin
 from swingleg_pin.cli import build_parser
 from swingleg_pin.cli.options import (
     COLUMN_FIELDS,
@@ -111,20 +115,38 @@ print(run.summary["duration_s"], loaded)
     assert float(duration) == pytest.approx(0.22) and loaded == "False"
 
 
-def test_names_of_earlier_versions_still_import():
-    from swingleg_pin import consensus_runs, plots, plots_consensus, studies, tables, tracking
-    from swingleg_pin.experiments import consensus as new_consensus
-    from swingleg_pin.experiments import tracking as new_tracking
-    from swingleg_pin.figures import tracking as new_figures
-    from swingleg_pin.results import save_tracking_run
-
-    assert tracking.run_tracking is new_tracking.run_tracking
-    assert tracking.save_run is save_tracking_run
-    assert consensus_runs.run_consensus is new_consensus.run_consensus
-    assert plots.tracking_figures is new_figures.tracking_figures
-    assert callable(plots_consensus.seed001_figures) and callable(studies.run_all)
-    assert callable(tables.format_table) and callable(consensus_runs.reproduce_seed001)
+def test_the_top_level_names_load_on_first_use():
     import swingleg_pin as sl
+    from swingleg_pin.experiments import tracking
 
-    assert sl.run_tracking is new_tracking.run_tracking and callable(sl.load_run)
+    assert sl.run_tracking is tracking.run_tracking and callable(sl.load_run)
     assert callable(sl.simulate) and callable(sl.run_consensus)
+
+
+@pytest.mark.parametrize(
+    "module", ["tracking", "plots", "plots_consensus", "tables", "studies", "consensus_runs"]
+)
+def test_no_compatibility_modules_are_left(module):
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module(f"swingleg_pin.{module}")
+
+
+PACKAGE = Path(swingleg_pin.__file__).parent
+
+
+def test_no_module_holds_more_than_800_lines():
+    sizes = {p.relative_to(PACKAGE): len(p.read_text().splitlines()) for p in PACKAGE.rglob("*.py")}
+    assert max(sizes.values()) <= 800, {p: n for p, n in sizes.items() if n > 800}
+
+
+def test_at_most_ten_type_ignores_each_with_its_reason():
+    ignores = [
+        (p.relative_to(PACKAGE), n, line)
+        for p in PACKAGE.rglob("*.py")
+        for n, line in enumerate(p.read_text().splitlines(), 1)
+        if "# type: ignore" in line
+    ]
+    assert len(ignores) <= 10, ignores
+    # a reason follows on the line: "# type: ignore[code]  # why"
+    unexplained = [i for i in ignores if not re.search(r"# type: ignore\[[\w-]+\]\s+#\s*\S", i[2])]
+    assert not unexplained, unexplained

@@ -587,7 +587,7 @@ def test_sagittal_files_with_named_joints_are_not_reduced(tmp_path):
     joints and its ankle, as before: only other joints make a file a full model to reduce."""
     from swingleg_pin.models import generator
     from swingleg_pin.models.anthropometry import Subject, anthropometric_spec
-    from swingleg_pin.models.loader import urdf_directory
+    from swingleg_pin.models.urdf_files import urdf_directory
 
     movable = sl.load_leg(urdf_directory() / "movable.urdf", hip="hip", knee="knee")
     assert movable.joints.names == ("hip_x", "hip_z", "hip", "knee") and movable.mount is None

@@ -11,7 +11,7 @@ import pytest
 
 import swingleg_pin as sl
 from swingleg_pin.models import generator
-from swingleg_pin.models.loader import urdf_directory
+from swingleg_pin.models.urdf_files import urdf_directory
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -470,6 +470,6 @@ def test_ankle_column_errors(tmp_path):
     with pytest.raises(GaitDataError, match="no column 'ankle' for the ankle angle"):
         read_gait_file(f, GaitColumns(ankle="ankle"))
     with pytest.raises(sl.InvalidParameterError, match="human leg's ankle"):
-        from swingleg_pin.tracking import TrackingSetup
+        from swingleg_pin.experiments.tracking import TrackingSetup
 
         TrackingSetup(case="A", leg="fixed", ankle=True)

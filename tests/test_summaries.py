@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 
 import swingleg_pin as sl
-from swingleg_pin.experiments.tracking import run_tracking
+from swingleg_pin.experiments.tracking import run_tracking, save_tracking_run
 from swingleg_pin.reference.gait import gait_reference, load_gait, normal_gait
-from swingleg_pin.results import save_tracking_run
 from swingleg_pin.simulation import IntegratorOptions, simulate
 from swingleg_pin.simulation.integrator import IntegrationStats, integrate
 

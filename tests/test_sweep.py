@@ -81,6 +81,13 @@ def test_cells_equal_single_runs_and_the_cluster_listens_on_loopback(tmp_path):
         assert row["stop_k"] == cell.params["stop_k"]
 
 
+def _swept_rows(spec, out, workers):
+    """Run a sweep; its rows with their cells."""
+    run_sweep(spec, out, workers=workers, progress=False)
+    df = load(out)
+    return [(df[df["key"] == cell.key].iloc[0], cell) for cell in spec.cells()]
+
+
 def test_consensus_and_passive_cells_equal_single_runs(tmp_path):
     cons = read_spec(_spec(tmp_path, """
 kind = "consensus"
@@ -89,10 +96,7 @@ duration = 0.5
 [grid]
 alpha = [2.0, 3.0]
 """, "c.toml"))  # fmt: skip
-    run_sweep(cons, tmp_path / "c", workers=2, progress=False)
-    df = load(tmp_path / "c")
-    for cell in cons.cells():
-        row = df[df["key"] == cell.key].iloc[0]
+    for row, cell in _swept_rows(cons, tmp_path / "c", workers=2):
         single = run_consensus(cell.setup)
         agent = single.summary["agents"][0]
         assert abs(row[f"{agent}_max_error"] - single.summary["max_error"][0]) <= 1e-9
@@ -104,10 +108,7 @@ duration = 0.6
 theta0 = [[0.3, -0.6], [0.2, -0.4]]
 stop_c = [2.4, 1.0]
 """, "p.toml"))  # fmt: skip
-    run_sweep(swing, tmp_path / "p", workers=1, progress=False)
-    df = load(tmp_path / "p")
-    for cell in swing.cells():
-        row = df[df["key"] == cell.key].iloc[0]
+    for row, cell in _swept_rows(swing, tmp_path / "p", workers=1):
         single = run_passive(cell.setup)
         stop = single.summary["stop"]
         assert abs(row["peak_stop_torque"] - stop["peak_stop_torque"]) <= 1e-6

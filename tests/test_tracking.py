@@ -12,10 +12,10 @@ from scipy.optimize import brentq
 import swingleg_pin as sl
 from swingleg_pin.control import ComputedTorque, TrackingGains, perturbed_leg
 from swingleg_pin.errors import InvalidParameterError, SimulationError
+from swingleg_pin.experiments.tracking import TrackingSetup, run_tracking
 from swingleg_pin.reference import gait_reference
 from swingleg_pin.simulation import IntegratorOptions, simulate
 from swingleg_pin.simulation.integrator import _root, integrate
-from swingleg_pin.tracking import TrackingSetup, run_tracking
 
 STOP_DEG = 3.0
 

@@ -18,7 +18,7 @@ from sockets import is_loopback, listening
 import swingleg_pin as sl
 from swingleg_pin.cli import main
 from swingleg_pin.errors import VisualizationError
-from swingleg_pin.tracking import run_tracking, save_run
+from swingleg_pin.experiments.tracking import run_tracking, save_tracking_run
 from swingleg_pin.visualization import (
     Frames,
     LegScene,
@@ -40,7 +40,7 @@ def run_b(tmp_path_factory):
     """A 2-stride Case B run saved to disk."""
     run = run_tracking(case="B", strides=2)
     out = tmp_path_factory.mktemp("runB")
-    save_run(run, out)
+    save_tracking_run(run, out)
     return run, out / "result.npz"
 
 

@@ -1,14 +1,14 @@
-"""Option types and option groups shared by the commands, and setups built from options.
+"""The command line's options, built from the option tables, and setups built from options.
 
-Every default lives in one place, the setup dataclasses
-(:class:`~swingleg_pin.experiments.tracking.TrackingSetup`,
-:class:`~swingleg_pin.reference.GaitColumns`,
-:class:`~swingleg_pin.simulation.IntegratorOptions`,
-:class:`~swingleg_pin.experiments.consensus.ConsensusSetup`): the options that set
-their fields have ``default=argparse.SUPPRESS`` and a setup is built from the
-options given only (:func:`tracking_setup`, :func:`consensus_setup`); the help
-texts quote the dataclasses' defaults. Every numeric option is checked when it
-is parsed (:func:`number`).
+The options that set a run's fields are declared once, in
+:mod:`swingleg_pin.experiments.options` (flag, value, range, help, field); the
+command line's own options (output, replay, viewer) are declared here the same
+way. :func:`add_options` turns a table into argparse options: a setup option
+has ``default=argparse.SUPPRESS`` and its help quotes the dataclass's default,
+and a setup is built from the options given only (:func:`tracking_setup`,
+:func:`passive_setup`, :func:`consensus_setup`), so every default lives in one
+place, the setup dataclasses. Every numeric option is checked when it is
+parsed (:func:`number`).
 """
 
 from __future__ import annotations
@@ -23,77 +23,33 @@ from typing import Any, NoReturn
 
 from swingleg_pin import limits
 from swingleg_pin.experiments.consensus import ConsensusSetup
-from swingleg_pin.experiments.legs import CHAIN_OPTIONS, SUBJECT_OPTIONS
+from swingleg_pin.experiments.legs import leg_shape_options
+from swingleg_pin.experiments.options import (
+    CONSENSUS_OPTIONS,
+    PASSIVE_OPTIONS,
+    SUBJECT_OPTIONS,
+    TRACKING_OPTIONS,
+    Option,
+    fields_of,
+    table,
+)
 from swingleg_pin.experiments.passive import PassiveSetup
-from swingleg_pin.experiments.tracking import TrackingSetup
+from swingleg_pin.experiments.tracking import Case, TrackingSetup
 from swingleg_pin.reference.files import GaitColumns
-from swingleg_pin.simulation.simulate import IntegratorOptions
+from swingleg_pin.simulation.records import IntegratorOptions
 
 SUPPRESS = argparse.SUPPRESS
 
 #: Options that set a TrackingSetup field: option dest -> field.
-TRACKING_FIELDS = (
-    {
-        "leg": "leg",
-        "gait": "gait",
-        "strides": "strides",
-        "stride_s": "stride_s",
-        "speed": "speed",
-        "stop_deg": "stop_deg",
-        "mismatch": "mismatch",
-        "omega": "natural_frequency",
-        "zeta": "damping_ratio",
-        "torque_limit": "torque_limit",
-        "r": "sharpness",
-        "stop_k": "stop_stiffness",
-        "stop_c": "stop_damping",
-        "switch": "switch",
-        "ankle": "ankle",
-        "follow": "follow",
-        "stride_starts": "stride_starts",
-        "accept_poor_fit": "accept_poor_fit",
-        "smoothing_hz": "smoothing_hz",
-        "gait_format": "gait_format",
-    }
-    | SUBJECT_OPTIONS
-    | CHAIN_OPTIONS
-)
+TRACKING_FIELDS = fields_of(TRACKING_OPTIONS)
 #: Options that set a PassiveSetup field.
-PASSIVE_FIELDS = {
-    name: name
-    for name in ("leg", "theta0", "thetadot0", "duration", "stop_deg", "switch")
-} | {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}  # fmt: skip
-PASSIVE_FIELDS |= SUBJECT_OPTIONS | CHAIN_OPTIONS
-#: Options that set an IntegratorOptions field.
-INTEGRATOR_FIELDS = {
-    "rtol": "rtol",
-    "atol": "atol",
-    "dt": "output_dt",
-    "max_samples": "max_samples",
-    "max_rhs": "max_rhs_evaluations",
-}
+PASSIVE_FIELDS = fields_of(PASSIVE_OPTIONS)
+#: Options that set an IntegratorOptions field (tracking and passive runs).
+INTEGRATOR_FIELDS = fields_of(TRACKING_OPTIONS, "integrator")
 #: Options that set a GaitColumns field.
-COLUMN_FIELDS = {
-    "hip_column": "hip_flexion",
-    "knee_column": "knee",
-    "time_column": "time",
-    "hip_sign": "hip_sign",
-    "knee_sign": "knee_sign",
-    "pelvis_tilt_column": "pelvis_tilt",
-    "pelvis_tilt_sign": "pelvis_tilt_sign",
-    "pelvis_forward_column": "pelvis_forward",
-    "pelvis_up_column": "pelvis_up",
-    "ankle_column": "ankle",
-    "ankle_sign": "ankle_sign",
-}
+COLUMN_FIELDS = fields_of(TRACKING_OPTIONS, "columns")
 #: Options that set a ConsensusSetup field.
-CONSENSUS_FIELDS = {
-    name: name
-    for name in (
-        "leg", "graph", "alpha", "beta", "scenario", "mode", "duration", "initial", "agents",
-        "control_period", "torque_limit", "ankle", "stop_deg", "max_samples",
-    )
-} | {"max_rhs": "max_rhs_evaluations"} | SUBJECT_OPTIONS | CHAIN_OPTIONS  # fmt: skip
+CONSENSUS_FIELDS = fields_of(CONSENSUS_OPTIONS)
 
 
 def default(cls: type, name: str) -> Any:
@@ -190,395 +146,6 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-# ------------------------------------------------------------ option groups
-def add_subject_options(p: argparse.ArgumentParser) -> None:
-    """The subject of ``--leg anthropometric`` (height, mass, sex and table), and the hip
-    and knee joints of a ``--leg`` URDF file or robot (``--hip``, ``--knee``)."""
-    from swingleg_pin.models.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG, SEXES, TABLES
-
-    g = p.add_argument_group("subject (--leg anthropometric)")
-    g.add_argument(
-        "--height",
-        type=number(HEIGHT_RANGE_M),
-        default=SUPPRESS,
-        help="the subject's height (m)",
-    )
-    g.add_argument(
-        "--mass", type=number(MASS_RANGE_KG), default=SUPPRESS, help="the subject's body mass (kg)"
-    )
-    g.add_argument("--sex", choices=SEXES, default=SUPPRESS, help="male (default) or female")
-    g.add_argument(
-        "--table",
-        choices=TABLES,
-        default=SUPPRESS,
-        help="anthropometric table: de_leva (1996, default) or winter (2009)",
-    )
-    c = p.add_argument_group("leg joints (--leg URDF or robot)")
-    c.add_argument(
-        "--hip", metavar="JOINT", default=SUPPRESS, help="the hip joint (reduces a full model)"
-    )
-    c.add_argument("--knee", metavar="JOINT", default=SUPPRESS, help="the knee joint")
-
-
-def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
-    """``load_leg`` options of leg ``leg`` from the subject options given (``info``, ``view``);
-    refused for a leg that is not ``anthropometric``."""
-    from swingleg_pin.experiments.legs import leg_shape_options
-
-    return leg_shape_options(leg, subject_fields(args))
-
-
-def subject_fields(args: argparse.Namespace) -> dict[str, Any]:
-    """The setup fields of the subject and leg-joint options given."""
-    table = SUBJECT_OPTIONS | CHAIN_OPTIONS
-    return {field: getattr(args, opt) for opt, field in table.items() if hasattr(args, opt)}
-
-
-def add_gait_file_options(p: argparse.ArgumentParser) -> None:
-    """Columns, units and signs of a gait file (GaitColumns), and how to follow it."""
-    col = dataclasses.fields(GaitColumns)
-    d = {f.name: f.default for f in col}
-    sign = number(nonzero=True)
-    p.add_argument(
-        "--hip-column", default=SUPPRESS, help=f"gait file: hip flexion column ({d['hip_flexion']})"
-    )
-    p.add_argument(
-        "--knee-column", default=SUPPRESS, help=f"gait file: knee angle column ({d['knee']})"
-    )
-    p.add_argument(
-        "--time-column",
-        default=SUPPRESS,
-        help="gait file: time column (default: time, time_s or %%)",
-    )
-    p.add_argument(
-        "--hip-sign",
-        type=sign,
-        default=SUPPRESS,
-        help=f"hip flexion = sign x column (default {d['hip_sign']:g})",
-    )
-    p.add_argument(
-        "--knee-sign",
-        type=sign,
-        default=SUPPRESS,
-        help=f"knee flexion = sign x column (default {d['knee_sign']:g}: OpenSim's knee_angle)",
-    )
-    p.add_argument(
-        "--angle-unit", choices=("deg", "rad"), help="gait file angles (default: from the file)"
-    )
-    p.add_argument(
-        "--pelvis-tilt-column",
-        metavar="NAME",
-        default=SUPPRESS,
-        help="gait file: pelvis tilt column, added to the thigh angle (default: pelvis upright)",
-    )
-    p.add_argument(
-        "--pelvis-tilt-sign",
-        type=sign,
-        default=SUPPRESS,
-        help=f"posterior tilt = sign x column (default {d['pelvis_tilt_sign']:g}: OpenSim's)",
-    )
-    p.add_argument(
-        "--pelvis-forward-column",
-        metavar="NAME",
-        default=SUPPRESS,
-        help="gait file: pelvis forward position (m): case B's hip speed and oscillation",
-    )
-    p.add_argument(
-        "--pelvis-up-column",
-        metavar="NAME",
-        default=SUPPRESS,
-        help="gait file: pelvis height (m), its oscillation moves the hip in case B",
-    )
-    p.add_argument(
-        "--ankle-column",
-        metavar="NAME",
-        default=SUPPRESS,
-        help="gait file: ankle angle column for a leg with an ankle (with --ankle for human)",
-    )
-    p.add_argument(
-        "--ankle-sign",
-        type=sign,
-        default=SUPPRESS,
-        help=f"dorsiflexion = sign x column (default {d['ankle_sign']:g}: OpenSim's ankle_angle)",
-    )
-    p.add_argument(
-        "--follow",
-        choices=("cycle", "trial"),
-        default=SUPPRESS,
-        help="a gait file: its mean cycle over all strides (default), or the trial itself",
-    )
-    p.add_argument(
-        "--stride-starts",
-        type=times,
-        metavar="T1,T2,...",
-        default=SUPPRESS,
-        help="a gait file: stride start times (s), instead of detecting the strides",
-    )
-    p.add_argument(
-        "--accept-poor-fit",
-        action="store_true",
-        default=SUPPRESS,
-        help=f"run even if the reference misses the file by > {limits.RESIDUAL_REFUSE_DEG:g} deg",
-    )
-    p.add_argument(
-        "--smoothing-hz",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help="--follow trial: smoothing spline cutoff "
-        f"(default {default(TrackingSetup, 'smoothing_hz'):g} Hz)",
-    )
-    p.add_argument(
-        "--format",
-        dest="gait_format",
-        choices=("csv", "mot", "sto"),
-        default=SUPPRESS,
-        help="read a gait file of another extension (.txt, .dat, ...) as this format",
-    )
-
-
-def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
-    """Every option of a tracking run (``track`` and ``demo``)."""
-
-    def d(name: str) -> Any:
-        return default(TrackingSetup, name)
-
-    p.add_argument(
-        "--leg",
-        metavar="NAME|URDF",
-        default=SUPPRESS,
-        help="leg (default: fixed for A, movable for B)",
-    )
-    p.add_argument(
-        "--gait",
-        metavar="normal|FILE",
-        default=SUPPRESS,
-        help=f"gait: normal, .mot/.sto/.csv, .json (default {d('gait')})",
-    )
-    add_gait_file_options(p)
-    p.add_argument(
-        "--ankle",
-        action="store_true",
-        default=SUPPRESS,
-        help="human, anthropometric or Talos leg: keep its ankle joint",
-    )
-    add_subject_options(p)
-    p.add_argument(
-        "--strides",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help="strides to simulate (default 1; not with --follow trial)",
-    )
-    p.add_argument(
-        "--stride-s",
-        type=number(limits.STRIDE_RANGE_S),
-        default=SUPPRESS,
-        help="stride duration in s (default: the gait's, else 1.1); refits a gait file",
-    )
-    p.add_argument(
-        "--speed",
-        type=number(limits.SPEED_RANGE),
-        default=SUPPRESS,
-        help="hip-origin speed, case B (m/s; default: the slope of --pelvis-forward-column, "
-        "else 1.3)",
-    )
-    p.add_argument(
-        "--stop-deg",
-        type=number(limits.STOP_FLEXION_RANGE_DEG),
-        default=SUPPRESS,
-        help=f"knee flexion (deg) at which the stop engages (default {d('stop_deg'):g})",
-    )
-    p.add_argument(
-        "--leg-stop", action="store_true", help="keep the leg's own stop angle (straight knee)"
-    )
-    p.add_argument(
-        "--no-impact-compensation",
-        action="store_true",
-        help="leave the knee stop out of the controller's model",
-    )
-    p.add_argument(
-        "--mismatch",
-        type=number((-0.89, 9.99)),
-        default=SUPPRESS,
-        help="controller model masses and lengths off by this fraction (e.g. 0.1)",
-    )
-    p.add_argument(
-        "--omega",
-        type=number(limits.NATURAL_FREQUENCY_RANGE),
-        default=SUPPRESS,
-        help=f"error dynamics natural frequency, rad/s (default {d('natural_frequency'):g})",
-    )
-    p.add_argument(
-        "--zeta",
-        type=number(limits.DAMPING_RATIO_RANGE),
-        default=SUPPRESS,
-        help=f"error dynamics damping ratio (default {d('damping_ratio'):g})",
-    )
-    p.add_argument(
-        "--torque-limit",
-        type=torque_limit,
-        default=SUPPRESS,
-        help="'urdf' or a limit in N m (and N)",
-    )
-    add_stop_and_integrator_options(p, TrackingSetup)
-    add_run_output_options(p, out_default)
-    p.add_argument("--svg", action="store_true", help="also write SVG figures")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def add_run_output_options(p: argparse.ArgumentParser, out_default: str) -> None:
-    """Where a run goes (``--out``, ``--no-figures``) and its replay (``--play``, ``--html``)."""
-    p.add_argument(
-        "--out", type=out_dir, default=out_default, metavar="DIR", help="output directory"
-    )
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--play", action="store_true", help="replay the run in the meshcat viewer")
-    p.add_argument(
-        "--html", type=html_path, metavar="FILE", help="also write the replay as offline HTML"
-    )
-    add_view_options(p, "--replay-speed")
-
-
-def add_limit_options(p: argparse.ArgumentParser) -> None:
-    """``--max-samples`` and ``--max-rhs`` (IntegratorOptions)."""
-    p.add_argument(
-        "--max-samples",
-        type=number(positive=True, integer=True),
-        default=SUPPRESS,
-        help=f"refuse runs with more output samples (default {limits.MAX_SAMPLES})",
-    )
-    p.add_argument(
-        "--max-rhs",
-        type=number(positive=True, integer=True),
-        default=SUPPRESS,
-        help=(
-            "end a run after this many right-hand sides (default "
-            f"{limits.RHS_BUDGET_BASE} + {limits.RHS_BUDGET_PER_S} per simulated second)"
-        ),
-    )
-
-
-def add_view_options(p: argparse.ArgumentParser, speed_flag: str = "--speed") -> None:
-    """Replay and serving options."""
-    p.add_argument(
-        speed_flag,
-        dest="replay_speed",
-        type=number(limits.REPLAY_SPEED_RANGE),
-        default=1.0,
-        help="replay speed (1 = real time)",
-    )
-    p.add_argument(
-        "--fps", type=number(limits.FPS_RANGE), default=30.0, help="animation frames per second"
-    )
-    p.add_argument(
-        "--max-frames",
-        type=number(positive=True, integer=True),
-        default=limits.MAX_FRAMES,
-        help=f"refuse replays with more frames (default {limits.MAX_FRAMES})",
-    )
-    p.add_argument(
-        "--port",
-        type=number((1, 65535), integer=True),
-        help="HTTP port of the viewer (default: first free >= 7000)",
-    )
-    p.add_argument("--keep-serving", action="store_true", help="serve until Ctrl-C")
-    p.add_argument(
-        "--serve-s",
-        type=number(limits.SERVE_RANGE_S),
-        help="seconds to serve (default: the replay + 2 s)",
-    )
-
-
-def add_consensus_options(p: argparse.ArgumentParser) -> None:
-    """Every option of a consensus run."""
-
-    def d(name: str) -> Any:
-        return default(ConsensusSetup, name)
-
-    p.add_argument("--leg", metavar="NAME|URDF", default=SUPPRESS, help=f"(default {d('leg')})")
-    p.add_argument(
-        "--graph", metavar="path|complete|FILE", default=SUPPRESS, help=f"(default {d('graph')})"
-    )
-    p.add_argument(
-        "--alpha",
-        type=number(limits.CONSENSUS_ALPHA_RANGE),
-        default=SUPPRESS,
-        help=f"velocity coupling ({d('alpha'):g})",
-    )
-    p.add_argument(
-        "--beta",
-        type=number(limits.CONSENSUS_BETA_RANGE),
-        default=SUPPRESS,
-        help=f"Laplacian scale ({d('beta'):g})",
-    )
-    p.add_argument("--scenario", choices=("step", "sine", "gait"), default=SUPPRESS)
-    p.add_argument("--mode", choices=("linear", "relinearize", "exact"), default=SUPPRESS)
-    p.add_argument(
-        "--duration",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help="s (default 5, or one stride for gait)",
-    )
-    p.add_argument(
-        "--initial",
-        choices=("rest", "offset"),
-        default=SUPPRESS,
-        help="start at the default point, or seed 001's initial condition 1",
-    )
-    p.add_argument("--agents", choices=("absolute", "joint"), default=SUPPRESS)
-    p.add_argument(
-        "--control-period",
-        type=number(limits.CONTROL_PERIOD_RANGE_S),
-        default=SUPPRESS,
-        help=f"s (default {d('control_period'):g})",
-    )
-    p.add_argument(
-        "--torque-limit", type=number(positive=True), default=SUPPRESS, help="symmetric limit, N m"
-    )
-    p.add_argument(
-        "--ankle",
-        action="store_true",
-        default=SUPPRESS,
-        help="human, anthropometric or Talos leg: keep the ankle (3 agents)",
-    )
-    p.add_argument(
-        "--stop-deg",
-        type=number(limits.STOP_FLEXION_RANGE_DEG),
-        default=SUPPRESS,
-        help=f"knee stop flexion, gait (deg; default {d('stop_deg'):g})",
-    )
-    add_subject_options(p)
-    add_limit_options(p)
-    add_run_output_options(p, "runs/consensus")
-
-
-# ------------------------------------------------------------------ setups
-def _given(args: argparse.Namespace, table: dict[str, str]) -> dict[str, Any]:
-    return {field: getattr(args, dest) for dest, field in table.items() if hasattr(args, dest)}
-
-
-def tracking_setup(args: argparse.Namespace, case: str) -> TrackingSetup:
-    """The :class:`TrackingSetup` of the options given (every other field its default)."""
-    fields = _given(args, TRACKING_FIELDS)
-    columns = _given(args, COLUMN_FIELDS)
-    if getattr(args, "angle_unit", None):
-        columns["degrees"] = args.angle_unit == "deg"
-    if columns:
-        fields["gait_columns"] = GaitColumns(**columns)
-    integrator = _given(args, INTEGRATOR_FIELDS)
-    if integrator:
-        fields["integrator"] = IntegratorOptions(**integrator)
-    if getattr(args, "leg_stop", False):
-        fields["stop_deg"] = None
-    if getattr(args, "no_impact_compensation", False):
-        fields["impact_compensation"] = False
-    return TrackingSetup(case=case, **fields)  # type: ignore[arg-type]
-
-
-def consensus_setup(args: argparse.Namespace) -> ConsensusSetup:
-    """The :class:`ConsensusSetup` of the options given (every other field its default)."""
-    return ConsensusSetup(**_given(args, CONSENSUS_FIELDS))
-
-
 def angles(text: str) -> tuple[float, ...]:
     """An argparse type: comma-separated finite numbers (angles in rad, or rates in rad/s)."""
     parse = number()
@@ -588,100 +155,169 @@ def angles(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"numbers separated by commas: {exc}") from None
 
 
+# ------------------------------------------------------- the command's own
+def run_output_options(out_default: str) -> dict[str, Option]:
+    """Where a run goes (``--out``, ``--no-figures``) and its replay (``--play``, ``--html``)."""
+    return table(
+        Option("--out", "output directory", kind="text", metavar="DIR", default=out_default),
+        Option("--no-figures", "skip the figures", kind="flag", default=False),
+        Option("--play", "replay the run in the meshcat viewer", kind="flag", default=False),
+        Option("--html", "also write the replay as offline HTML", metavar="FILE"),
+        *view_options("--replay-speed").values(),
+    )
+
+
+def view_options(speed_flag: str = "--speed") -> dict[str, Option]:
+    """Replay and serving options."""
+    return table(
+        Option(speed_flag, "replay speed (1 = real time)", kind="number", default=1.0,
+               bounds=limits.REPLAY_SPEED_RANGE, dest_name="replay_speed"),
+        Option("--fps", "animation frames per second", kind="number", bounds=limits.FPS_RANGE,
+               default=30.0),
+        Option("--max-frames", f"refuse replays with more frames (default {limits.MAX_FRAMES})",
+               kind="number", positive=True, integer=True, default=limits.MAX_FRAMES),
+        Option("--port", "HTTP port of the viewer (default: first free >= 7000)", kind="number",
+               bounds=(1, 65535), integer=True),
+        Option("--keep-serving", "serve until Ctrl-C", kind="flag", default=False),
+        Option("--serve-s", "seconds to serve (default: the replay + 2 s)", kind="number",
+               bounds=limits.SERVE_RANGE_S),
+    )  # fmt: skip
+
+
+FIGURE_OPTIONS = table(
+    Option("--svg", "also write SVG figures", kind="flag", default=False),
+)
+TRACKING_COMMAND_OPTIONS = table(
+    Option("--quiet", "no progress bar", kind="flag", default=False),
+)
+
+
+# ------------------------------------------------------------ the builder
+def _argparse_type(o: Option) -> Callable[[str], Any] | None:
+    if o.kind == "number":
+        return number(o.bounds, positive=o.positive, integer=o.integer, nonzero=o.nonzero)
+    if o.kind == "times":
+        return times
+    if o.kind == "numbers":
+        return angles
+    if o.kind == "torque_limit":
+        return torque_limit
+    if o.flag == "--out":
+        return out_dir
+    if o.flag == "--html":
+        return html_path
+    return None
+
+
+def _help(o: Option, records: dict[str, type]) -> str | None:
+    if o.field is None or "{" not in o.help:
+        return o.help or None
+    value = default(records[o.record], o.field)
+    csv = ",".join(f"{x:g}" for x in value) if isinstance(value, tuple) else ""
+    return o.help.format(default=value, default_csv=csv)
+
+
+def add_options(p: argparse.ArgumentParser, options: dict[str, Option], setup: type) -> None:
+    """Add a table's options to ``p``; help quotes the defaults of ``setup`` (and of its
+    integrator and gait columns)."""
+    records = {"setup": setup, "integrator": IntegratorOptions, "columns": GaitColumns}
+    groups: dict[str, Any] = {}
+    for o in options.values():
+        target: Any = p
+        if o.group is not None:
+            if o.group not in groups:
+                groups[o.group] = p.add_argument_group(o.group)
+            target = groups[o.group]
+        kw: dict[str, Any] = {"help": _help(o, records)}
+        kw["default"] = SUPPRESS if o.field is not None else o.default
+        if o.dest != o.flag.removeprefix("--").replace("-", "_"):
+            kw["dest"] = o.dest
+        if o.kind == "flag":
+            target.add_argument(o.flag, action="store_true", **kw)
+            continue
+        if o.choices is not None:
+            kw["choices"] = o.choices
+        if o.metavar is not None:
+            kw["metavar"] = o.metavar
+        kind = _argparse_type(o)
+        if kind is not None:
+            kw["type"] = kind
+        target.add_argument(o.flag, **kw)
+
+
+def add_subject_options(p: argparse.ArgumentParser) -> None:
+    """The subject of ``--leg anthropometric`` (height, mass, sex and table), and the hip
+    and knee joints of a ``--leg`` URDF file or robot (``--hip``, ``--knee``)."""
+    add_options(p, SUBJECT_OPTIONS, TrackingSetup)
+
+
+def add_tracking_options(p: argparse.ArgumentParser, out_default: str) -> None:
+    """Every option of a tracking run (``track`` and ``demo``)."""
+    add_options(p, TRACKING_OPTIONS, TrackingSetup)
+    add_options(p, run_output_options(out_default), TrackingSetup)
+    add_options(p, FIGURE_OPTIONS | TRACKING_COMMAND_OPTIONS, TrackingSetup)
+
+
 def add_passive_options(p: argparse.ArgumentParser) -> None:
     """Every option of a passive swing (``swing``)."""
+    add_options(p, PASSIVE_OPTIONS, PassiveSetup)
+    add_options(p, run_output_options("runs/swing") | FIGURE_OPTIONS, PassiveSetup)
 
-    def d(name: str) -> Any:
-        return default(PassiveSetup, name)
 
-    p.add_argument(
-        "--leg", metavar="NAME|URDF", default=SUPPRESS, help=f"a fixed-hip leg (default {d('leg')})"
-    )
-    p.add_argument(
-        "--theta0",
-        type=angles,
-        metavar="A,B",
-        default=SUPPRESS,
-        help="initial absolute angles, rad, from the downward vertical (seed 000's theta; "
-        f"default {','.join(f'{x:g}' for x in d('theta0'))})",
-    )
-    p.add_argument(
-        "--thetadot0",
-        type=angles,
-        metavar="A,B",
-        default=SUPPRESS,
-        help="initial absolute angular rates, rad/s (default 0)",
-    )
-    p.add_argument(
-        "--duration",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help=f"simulated time, s (default {d('duration'):g})",
-    )
-    p.add_argument(
-        "--stop-deg",
-        type=number(limits.STOP_FLEXION_RANGE_DEG),
-        default=SUPPRESS,
-        help="knee flexion (deg) at which the stop engages (default: the leg's, a straight knee)",
-    )
-    add_subject_options(p)
-    add_stop_and_integrator_options(p, PassiveSetup)
-    add_run_output_options(p, "runs/swing")
-    p.add_argument("--svg", action="store_true", help="also write SVG figures")
+def add_consensus_options(p: argparse.ArgumentParser) -> None:
+    """Every option of a consensus run."""
+    add_options(p, CONSENSUS_OPTIONS, ConsensusSetup)
+    add_options(p, run_output_options("runs/consensus"), ConsensusSetup)
+
+
+def add_view_options(p: argparse.ArgumentParser, speed_flag: str = "--speed") -> None:
+    """Replay and serving options."""
+    add_options(p, view_options(speed_flag), TrackingSetup)
+
+
+# ------------------------------------------------------------------ setups
+def _given(args: argparse.Namespace, options: dict[str, Option], record: str) -> dict[str, Any]:
+    """``field -> value`` of the options of ``record`` given on the command line."""
+    out: dict[str, Any] = {}
+    for dest, o in options.items():
+        if o.field is not None and o.record == record and hasattr(args, dest):
+            out[o.field] = o.value_of(getattr(args, dest))
+    return out
+
+
+def _with_records(args: argparse.Namespace, options: dict[str, Option]) -> dict[str, Any]:
+    """The setup fields given, with the integrator and gait columns given as records."""
+    fields = _given(args, options, "setup")
+    columns = _given(args, options, "columns")
+    if columns:
+        fields["gait_columns"] = GaitColumns(**columns)
+    integrator = _given(args, options, "integrator")
+    if integrator:
+        fields["integrator"] = IntegratorOptions(**integrator)
+    return fields
+
+
+def tracking_setup(args: argparse.Namespace, case: Case) -> TrackingSetup:
+    """The :class:`TrackingSetup` of the options given (every other field its default)."""
+    return TrackingSetup(case=case, **_with_records(args, TRACKING_OPTIONS))
 
 
 def passive_setup(args: argparse.Namespace) -> PassiveSetup:
     """The :class:`PassiveSetup` of the options given (every other field its default)."""
-    fields = _given(args, PASSIVE_FIELDS)
-    integrator = _given(args, INTEGRATOR_FIELDS)
-    if integrator:
-        fields["integrator"] = IntegratorOptions(**integrator)
-    return PassiveSetup(**fields)
+    return PassiveSetup(**_with_records(args, PASSIVE_OPTIONS))
 
 
-def add_stop_and_integrator_options(p: argparse.ArgumentParser, setup: type) -> None:
-    """The knee stop's r, k, c and switch, the integrator's tolerances and output spacing, and
-    the limits (the defaults quoted from the dataclass ``setup``)."""
+def consensus_setup(args: argparse.Namespace) -> ConsensusSetup:
+    """The :class:`ConsensusSetup` of the options given (every other field its default)."""
+    return ConsensusSetup(**_given(args, CONSENSUS_OPTIONS, "setup"))
 
-    def d(name: str) -> Any:
-        return default(setup, name)
 
-    integ = d("integrator")
-    p.add_argument(
-        "--r",
-        type=number(limits.SHARPNESS_RANGE),
-        default=SUPPRESS,
-        help=f"stop sharpness r, 1/rad (default {d('sharpness'):g})",
-    )
-    p.add_argument(
-        "--stop-k",
-        type=number(limits.STOP_STIFFNESS_RANGE),
-        default=SUPPRESS,
-        help=f"stop stiffness k, N m/rad (default {d('stop_stiffness'):g}, Table 1)",
-    )
-    p.add_argument(
-        "--stop-c",
-        type=number(limits.STOP_DAMPING_RANGE),
-        default=SUPPRESS,
-        help=f"stop damping c, N m s/rad (default {d('stop_damping'):g}, Table 1)",
-    )
-    p.add_argument("--switch", choices=("smooth", "exact"), default=SUPPRESS)
-    p.add_argument(
-        "--rtol",
-        type=number(limits.RTOL_RANGE),
-        default=SUPPRESS,
-        help=f"integrator rtol (default {integ.rtol:g})",
-    )
-    p.add_argument(
-        "--atol",
-        type=number(limits.ATOL_RANGE),
-        default=SUPPRESS,
-        help=f"integrator atol (default {integ.atol:g})",
-    )
-    p.add_argument(
-        "--dt",
-        type=number(positive=True),
-        default=SUPPRESS,
-        help=f"output sample spacing, s (default {integ.output_dt:g})",
-    )
-    add_limit_options(p)
+def subject_fields(args: argparse.Namespace) -> dict[str, Any]:
+    """The setup fields of the subject and leg-joint options given."""
+    return _given(args, SUBJECT_OPTIONS, "setup")
+
+
+def leg_load_options(args: argparse.Namespace, leg: str) -> dict[str, Any]:
+    """``load_leg`` options of leg ``leg`` from the subject options given (``info``, ``view``);
+    refused for a leg that is not ``anthropometric``."""
+    return leg_shape_options(leg, subject_fields(args))

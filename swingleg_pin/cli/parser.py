@@ -18,7 +18,7 @@ from swingleg_pin.cli.options import (
     html_path,
     out_dir,
 )
-from swingleg_pin.models.loader import BUILTIN_LEGS, LEG_NAMES
+from swingleg_pin.models.names import BUILTIN_LEGS, LEG_NAMES
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -13,7 +13,9 @@ import numpy as np
 from swingleg_pin.cli.options import tracking_setup
 from swingleg_pin.cli.viewing import check_replay, play
 from swingleg_pin.errors import GaitFitWarning
-from swingleg_pin.models.loader import BUILTIN_LEGS, load_leg
+from swingleg_pin.experiments.tracking import Case
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.models.names import BUILTIN_LEGS
 
 
 def info(args: argparse.Namespace) -> int:
@@ -74,11 +76,11 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def run_cases(args: argparse.Namespace, cases: list[str], command: str) -> int:
-    from swingleg_pin.experiments.tracking import run_tracking
+def run_cases(args: argparse.Namespace, cases: list[Case], command: str) -> int:
+    from swingleg_pin.experiments.tracking import run_tracking, save_tracking_run
     from swingleg_pin.figures.tracking import tracking_figures
     from swingleg_pin.reports.tables import metrics_table, reference_line
-    from swingleg_pin.results import RunDirectory, save_tracking_run
+    from swingleg_pin.results import RunDirectory
 
     setups = [tracking_setup(args, case) for case in cases]  # every option checked first
     check_replay(args)
@@ -153,9 +155,9 @@ def study(args: argparse.Namespace) -> int:
 def swing(args: argparse.Namespace) -> int:
     """A passive swing: zero motor torque from an initial state, onto the knee stop."""
     from swingleg_pin.cli.options import passive_setup
-    from swingleg_pin.experiments.passive import run_passive
+    from swingleg_pin.experiments.passive import run_passive, save_passive_run
     from swingleg_pin.figures.tracking import tracking_figures
-    from swingleg_pin.results import RunDirectory, save_passive_run
+    from swingleg_pin.results import RunDirectory
 
     setup = passive_setup(args)  # every option checked first
     check_replay(args)

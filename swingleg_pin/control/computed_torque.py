@@ -23,7 +23,7 @@ from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import KneeStop, LayerStack
 from swingleg_pin.leg import Leg
 from swingleg_pin.pools import ModelPools
-from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.reference.gait import Desired, JointReference
 from swingleg_pin.validation import positive
 
 #: Default closed-loop natural frequency (rad/s) and damping ratio of every coordinate.
@@ -157,7 +157,7 @@ class ComputedTorque:
         t: float,
         q: np.ndarray,
         v: np.ndarray,
-        desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        desired: Desired | None = None,
     ) -> np.ndarray:
         """The control law's torque before any limit, (nv,).
 
@@ -177,7 +177,7 @@ class ComputedTorque:
         t: float,
         q: np.ndarray,
         v: np.ndarray,
-        desired: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        desired: Desired | None = None,
     ) -> np.ndarray:
         """Motor torque at time ``t`` (s) and state ``(q, v)``, limits applied, (nv,)."""
         tau = self.unsaturated_torque(t, q, v, desired)
@@ -220,7 +220,7 @@ class ComputedTorqueBatch:
         members: np.ndarray,
         q: np.ndarray,
         v: np.ndarray,
-        desired: tuple[np.ndarray, np.ndarray, np.ndarray],
+        desired: Desired,
         count: bool = True,
     ) -> np.ndarray:
         """Motor torques of the rows (members ``members``), limits applied, (m, nv).

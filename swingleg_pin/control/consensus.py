@@ -53,7 +53,7 @@ import pinocchio as pin
 from scipy.linalg import expm
 
 from swingleg_pin.errors import InvalidParameterError, UnderactuatedError
-from swingleg_pin.leg import Leg
+from swingleg_pin.leg import Leg, WorkSpacePickling
 from swingleg_pin.validation import positive
 
 Mode = Literal["linear", "relinearize", "exact"]
@@ -196,7 +196,7 @@ def linearize(
 
 
 @dataclass
-class ConsensusController:
+class ConsensusController(WorkSpacePickling):
     """Leader-follower consensus torque for a leg (see the module docstring).
 
     Attributes:
@@ -287,16 +287,6 @@ class ConsensusController:
             dtau_views if self._m_full else None,
         )
 
-    def __getstate__(self) -> dict:
-        # views and memoryviews do not copy or pickle: rebuilt from the data
-        state = self.__dict__.copy()
-        state.pop("_work", None)
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._bind_work_space()
-
     def gain_matrix(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """``[K | W]`` at ``(q, v, tau)``, (n, 4n): the per-step gain computation.
 
@@ -352,7 +342,9 @@ class ConsensusController:
 
     def agent_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``y = [x; x_dot]`` in agent coordinates, (2n,)."""
-        return np.concatenate((self.agents.positions(q), self.agents.T @ v))  # type: ignore[union-attr]
+        agents = self.agents
+        assert agents is not None  # set in __post_init__
+        return np.concatenate((agents.positions(q), agents.T @ v))
 
     def __call__(
         self, t: float, q: np.ndarray, v: np.ndarray, desired: object = None

@@ -14,6 +14,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -191,7 +192,8 @@ class Graph:
             edges.append((node(e[0]), node(e[1])))
             ws.append(weight(e[2]) if len(e) == 3 else weights[k] if weights else 1.0)
         try:
-            return cls(n, tuple(edges), tuple(names), tuple(ws))  # type: ignore[arg-type]
+            # the weights are checked by the graph itself (finite, > 0)
+            return cls(n, tuple(edges), tuple(names), tuple(cast(list[float], ws)))
         except GraphError as exc:
             raise GraphError(f"{path}: {exc}") from None
 

@@ -24,10 +24,12 @@ Scenarios (agent coordinates, absolute angles by default):
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -48,7 +50,7 @@ from swingleg_pin.errors import (
     SimulationError,
     SwingLegError,
 )
-from swingleg_pin.experiments.legs import check_ankle, leg_shape_options
+from swingleg_pin.experiments.legs import LegShapeFields, check_ankle
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -61,15 +63,12 @@ from swingleg_pin.limits import (
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
-from swingleg_pin.results import ConsensusSummary, Summary
+from swingleg_pin.results import ConsensusSummary, Summary, leg_spec, save_run
 from swingleg_pin.simulation.batch import BatchMember, simulate_by_structure
-from swingleg_pin.simulation.simulate import (
-    IntegratorOptions,
-    SimulationResult,
-    output_samples,
-    simulate,
-)
+from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult, output_samples
+from swingleg_pin.simulation.simulate import simulate
 from swingleg_pin.validation import in_range, positive
+from swingleg_pin.writing import save_npz
 
 Scenario = Literal["step", "sine", "gait"]
 Initial = Literal["rest", "offset"]
@@ -79,7 +78,7 @@ SEED001_OFFSET_START = (1.1 * math.pi, -0.05, -0.1, -0.05)
 
 
 @dataclass(frozen=True)
-class ConsensusSetup:
+class ConsensusSetup(LegShapeFields):
     """One consensus run.
 
     Attributes:
@@ -147,10 +146,6 @@ class ConsensusSetup:
         check_ankle(self.ankle, self.leg)
         self.shape_options()
 
-    def shape_options(self) -> dict[str, Any]:
-        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
-        return leg_shape_options(self.leg, vars(self))
-
 
 @dataclass
 class ConsensusRun:
@@ -168,11 +163,36 @@ class ConsensusRun:
     activations: list[tuple[float, float]]
     summary: ConsensusSummary
 
-    def save(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``result.npz`` and ``summary.json`` (``results.save_consensus_run``)."""
-        from swingleg_pin.results import save_consensus_run
-
+    def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+        """Write ``result.npz`` and then ``summary.json`` (:func:`save_consensus_run`)."""
         return save_consensus_run(self, out_dir)
+
+
+def save_consensus_run(run: ConsensusRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a consensus run's ``result.npz`` and then its ``summary.json`` into ``out_dir``."""
+    spec = leg_spec(run.setup.leg, leg_options(run.setup), out_dir)
+
+    def write_result(path: Path) -> None:
+        save_npz(
+            path,
+            kind=np.array("consensus"),
+            leg=np.array(run.leg.name),
+            leg_spec=np.array(json.dumps(spec)),
+            q_des=np.array([run.agents.configuration(d) for d in run.delta]),
+            stop_engaged=engaged_samples(run.t, run.activations),
+            names=np.array(run.leg.joints.names),
+            agent_names=np.array(run.agents.names),
+            t=run.t,
+            x=run.x,
+            xdot=run.xdot,
+            delta=run.delta,
+            gamma=run.gamma,
+            tau=run.tau,
+            q=np.array([run.agents.configuration(x) for x in run.x]),
+            activations=np.array(run.activations, dtype=float).reshape(-1, 2),
+        )
+
+    return save_run(out_dir, write_result, run.summary, asdict(run.setup))
 
 
 def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np.ndarray:
@@ -366,9 +386,9 @@ def plan_consensus(setup: ConsensusSetup) -> ConsensusPlan:
     )
 
 
-def run_consensus(setup: ConsensusSetup | None = None, **kwargs: object) -> ConsensusRun:
+def run_consensus(setup: ConsensusSetup | None = None, **kwargs: Any) -> ConsensusRun:
     """Run one consensus experiment (keywords are :class:`ConsensusSetup` fields)."""
-    setup = setup or ConsensusSetup(**kwargs)  # type: ignore[arg-type]
+    setup = setup or ConsensusSetup(**kwargs)
     plan = plan_consensus(setup)
     if plan.controller is None:
         return finish_consensus(plan, None)

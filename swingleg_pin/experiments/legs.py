@@ -13,24 +13,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 
+from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.forces import SelfImpactParameters
 from swingleg_pin.leg import Leg
 from swingleg_pin.models.anthropometry import Subject
-from swingleg_pin.models.loader import split_leg_name
+from swingleg_pin.models.names import split_leg_name
 from swingleg_pin.models.robots import ROBOT_LEGS, robot_leg_joints
-
-#: Setup fields of the subject, and the command-line options that set them.
-SUBJECT_OPTIONS = {
-    "height": "subject_height",
-    "mass": "subject_mass",
-    "sex": "subject_sex",
-    "table": "subject_table",
-}
 
 
 def subject_options(
@@ -63,10 +57,6 @@ def subject_options(
             f"for --leg anthropometric; leg {leg!r} has its own masses and lengths"
         )
     return {}
-
-
-#: Setup fields naming the chain of a URDF file or robot, and their command-line options.
-CHAIN_OPTIONS = {"hip": "hip_joint", "knee": "knee_joint"}
 
 
 def chain_options(leg: str, hip: str | None, knee: str | None) -> dict[str, Any]:
@@ -165,3 +155,53 @@ def dynamically_similar_stride(
     Jayes 1983, J. Zool. 201:135-152): times scale with ``sqrt(L / g)``."""
     length = leg_length(leg)
     return length, stride_s * math.sqrt(length / REFERENCE_LEG_LENGTH_M)
+
+
+class LegShapeFields:
+    """What every setup does with its leg fields (a mixin of the setup dataclasses, which
+    declare the fields themselves, each in its own order).
+
+    A setup names its leg (``leg_name``) and its subject and chain
+    (``subject_height``, ``subject_mass``, ``subject_sex``, ``subject_table``,
+    ``hip_joint``, ``knee_joint``).
+    """
+
+    leg: str | None
+
+    @property
+    def leg_name(self) -> str:
+        """The leg actually loaded (this setup's ``leg``)."""
+        return str(self.leg)
+
+    def shape_options(self) -> dict[str, Any]:
+        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
+        return leg_shape_options(self.leg_name, vars(self))
+
+
+class KneeStopFields:
+    """A setup's knee stop from its fields ``stop_stiffness``, ``stop_damping``,
+    ``sharpness`` and ``switch`` (a mixin of the setup dataclasses)."""
+
+    stop_stiffness: float
+    stop_damping: float
+    sharpness: float
+    switch: Literal["smooth", "exact"]
+    stop_deg: float | None
+
+    @property
+    def stop_parameters(self) -> SelfImpactParameters:
+        """The knee stop: this setup's k, c, r and switch."""
+        return SelfImpactParameters(
+            stiffness=self.stop_stiffness,
+            damping=self.stop_damping,
+            sharpness=self.sharpness,
+            switch=self.switch,
+        )
+
+    def stop_options(self) -> dict[str, Any]:
+        """``load_leg`` options of the knee stop: its parameters and, with ``stop_deg`` (deg
+        of knee flexion), where it engages."""
+        options: dict[str, Any] = {"knee_stop": self.stop_parameters}
+        if self.stop_deg is not None:
+            options["stop_angle"] = stop_angle_from_flexion_deg(self.stop_deg)
+        return options

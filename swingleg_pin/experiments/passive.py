@@ -10,17 +10,18 @@ prismatic joints would fall).
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import leg_shape_options
-from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
+from swingleg_pin.experiments.legs import KneeStopFields, LegShapeFields
+from swingleg_pin.forces import DEFAULT_STOP
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     SHARPNESS_RANGE,
@@ -29,19 +30,15 @@ from swingleg_pin.limits import (
     STOP_STIFFNESS_RANGE,
 )
 from swingleg_pin.models.loader import load_leg
-from swingleg_pin.results import Summary
+from swingleg_pin.results import Summary, save_simulated_run
 from swingleg_pin.simulation.batch import BatchMember, simulate_by_structure
-from swingleg_pin.simulation.simulate import (
-    IntegratorOptions,
-    SimulationResult,
-    output_samples,
-    simulate,
-)
+from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult, output_samples
+from swingleg_pin.simulation.simulate import simulate
 from swingleg_pin.validation import finite, in_range, positive
 
 
 @dataclass(frozen=True)
-class PassiveSetup:
+class PassiveSetup(LegShapeFields, KneeStopFields):
     """Everything that defines a passive swing.
 
     Attributes:
@@ -96,20 +93,6 @@ class PassiveSetup:
             raise InvalidParameterError(f"switch must be 'smooth' or 'exact', got {self.switch!r}")
         self.shape_options()
 
-    def shape_options(self) -> dict[str, Any]:
-        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
-        return leg_shape_options(self.leg, vars(self))
-
-    @property
-    def stop_parameters(self) -> SelfImpactParameters:
-        """The knee stop: this setup's k, c, r and switch."""
-        return SelfImpactParameters(
-            stiffness=self.stop_stiffness,
-            damping=self.stop_damping,
-            sharpness=self.sharpness,
-            switch=self.switch,
-        )
-
 
 @dataclass
 class PassiveRun:
@@ -120,13 +103,23 @@ class PassiveRun:
     result: SimulationResult
     summary: Summary
 
+    def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+        """Write ``result.npz``, then ``summary.json`` with the setup, into ``out_dir``."""
+        options = leg_options(self.setup)
+        setup = asdict(self.setup)  # nested settings (the integrator's) as dicts
+        return save_simulated_run(
+            out_dir, self.result, self.summary, setup, self.setup.leg, options
+        )
+
+
+def save_passive_run(run: PassiveRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a passive swing's ``result.npz`` and then its ``summary.json`` (``run.save``)."""
+    return run.save(out_dir)
+
 
 def leg_options(setup: PassiveSetup) -> dict[str, Any]:
     """The :func:`load_leg` options of a setup's leg."""
-    options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
-    if setup.stop_deg is not None:
-        options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    return options | setup.shape_options()
+    return setup.stop_options() | setup.shape_options()
 
 
 @dataclass
@@ -212,7 +205,7 @@ def finish_passive(plan: PassivePlan, result: SimulationResult) -> PassiveRun:
     return PassiveRun(setup, plant, result, summary)
 
 
-def run_passive(setup: PassiveSetup | None = None, **kwargs: object) -> PassiveRun:
+def run_passive(setup: PassiveSetup | None = None, **kwargs: Any) -> PassiveRun:
     """One passive swing (keywords are :class:`PassiveSetup` fields).
 
     Example:
@@ -221,7 +214,7 @@ def run_passive(setup: PassiveSetup | None = None, **kwargs: object) -> PassiveR
         >>> run.summary["stop"]["engagements"]
         1
     """
-    setup = setup or PassiveSetup(**kwargs)  # type: ignore[arg-type]
+    setup = setup or PassiveSetup(**kwargs)
     plan = plan_passive(setup)
     result = simulate(
         plan.plant, None, setup.duration, q0=plan.q0, v0=plan.v0, options=setup.integrator

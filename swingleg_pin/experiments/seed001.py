@@ -112,4 +112,6 @@ def gait_comparison(
         if len(curves) == 1:
             shading = run.activations
         curves.append((f"consensus, {mode}", run.t, run.x - run.delta))
-    return rows, curves, shading, int(ct.plant.joints.knee)  # type: ignore[arg-type]
+    knee = ct.plant.joints.knee
+    assert knee is not None  # the fixed leg has a knee
+    return rows, curves, shading, knee

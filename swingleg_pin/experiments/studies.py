@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from swingleg_pin.experiments.tracking import TrackingRun, TrackingSetup, run_tracking
+from swingleg_pin.experiments.tracking import Case, TrackingRun, TrackingSetup, run_tracking
 from swingleg_pin.results import Summary
 
 #: Sharpness values of the convergence study (1/rad).
@@ -23,13 +23,13 @@ def max_errors(run: TrackingRun) -> dict[str, float]:
 
 
 def compensation_and_mismatch(
-    case: str, leg: str | None = None, subject: dict[str, Any] | None = None
+    case: Case, leg: str | None = None, subject: dict[str, Any] | None = None
 ) -> list[TrackingRun]:
     """Case ``case``: compensated, uncompensated, and 10 % / 20 % model mismatch.
 
     ``subject``: the setup's ``subject_*`` fields for ``leg="anthropometric"``.
     """
-    base = TrackingSetup(case=case, leg=leg, **(subject or {}))  # type: ignore[arg-type]
+    base = TrackingSetup(case=case, leg=leg, **(subject or {}))
     setups = [
         base,
         replace(base, impact_compensation=False),
@@ -40,7 +40,7 @@ def compensation_and_mismatch(
 
 
 def sharpness_convergence(
-    case: str = "A", leg: str | None = None, subject: dict[str, Any] | None = None
+    case: Case = "A", leg: str | None = None, subject: dict[str, Any] | None = None
 ) -> list[Summary]:
     """Uncompensated runs with the smooth stop for each r, against the exact switch.
 
@@ -48,7 +48,7 @@ def sharpness_convergence(
     switch's row has ``r = inf``.
     """
     base = TrackingSetup(
-        case=case,  # type: ignore[arg-type]
+        case=case,
         leg=leg,
         impact_compensation=False,
         **(subject or {}),

@@ -3,7 +3,7 @@
 :func:`run_tracking` loads the plant, builds the gait reference and the
 controller (with its own, possibly mismatched, model), simulates, and returns
 the result with a summary of the metrics. Data only: writing is
-:func:`swingleg_pin.results.save_tracking_run`, drawing :mod:`swingleg_pin.figures`.
+:func:`save_tracking_run`, drawing :mod:`swingleg_pin.figures`.
 
 Stop placement. The normal-gait cycle never straightens the knee fully (its
 least flexion is 2.1 deg, in terminal swing and in mid-stance), so a stop at a
@@ -16,10 +16,12 @@ to +1.06 deg, engages a stop at a straight knee (``stop_deg=0``).
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -31,10 +33,14 @@ from swingleg_pin.control.computed_torque import (
     TrackingGains,
     perturbed_leg,
 )
-from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import GaitDataError, GaitFitWarning, InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import case_b_options, check_ankle, leg_shape_options
-from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
+from swingleg_pin.experiments.legs import (
+    KneeStopFields,
+    LegShapeFields,
+    case_b_options,
+    check_ankle,
+)
+from swingleg_pin.forces import DEFAULT_STOP
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     DAMPING_RATIO_RANGE,
@@ -48,7 +54,8 @@ from swingleg_pin.limits import (
     STOP_STIFFNESS_RANGE,
     STRIDE_RANGE_S,
 )
-from swingleg_pin.models.loader import load_leg, with_knee_stop
+from swingleg_pin.models.leg_layers import with_knee_stop
+from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.files import GaitColumns
 from swingleg_pin.reference.gait import (
     DEFAULT_SPEED,
@@ -62,14 +69,10 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
-from swingleg_pin.results import CoordinateMetrics, Summary, TrackingSummary
+from swingleg_pin.results import CoordinateMetrics, Summary, TrackingSummary, save_simulated_run
 from swingleg_pin.simulation.batch import BatchMember, simulate_batch
-from swingleg_pin.simulation.simulate import (
-    IntegratorOptions,
-    SimulationResult,
-    output_samples,
-    simulate,
-)
+from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult, output_samples
+from swingleg_pin.simulation.simulate import simulate
 from swingleg_pin.validation import in_range, positive
 
 Case = Literal["A", "B"]
@@ -79,7 +82,7 @@ DEFAULT_STOP_DEG = 3.0
 
 
 @dataclass(frozen=True)
-class TrackingSetup:
+class TrackingSetup(LegShapeFields, KneeStopFields):
     """Everything that defines a tracking run.
 
     Attributes:
@@ -188,20 +191,6 @@ class TrackingSetup:
         check_ankle(self.ankle, self.leg_name)
         self.shape_options()  # a bad subject or chain is refused with the setup
 
-    def shape_options(self) -> dict[str, Any]:
-        """``load_leg`` options of the subject and the chain (:func:`leg_shape_options`)."""
-        return leg_shape_options(self.leg_name, vars(self))
-
-    @property
-    def stop_parameters(self) -> SelfImpactParameters:
-        """The plant's knee stop: this setup's k, c, r and switch."""
-        return SelfImpactParameters(
-            stiffness=self.stop_stiffness,
-            damping=self.stop_damping,
-            sharpness=self.sharpness,
-            switch=self.switch,
-        )
-
     @property
     def leg_name(self) -> str:
         """The leg actually loaded."""
@@ -219,13 +208,21 @@ class TrackingRun:
     result: SimulationResult
     summary: TrackingSummary
 
+    def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+        """Write ``result.npz``, then ``summary.json`` with the setup, into ``out_dir``."""
+        leg, options = self.setup.leg_name, leg_options(self.setup)
+        setup = asdict(self.setup)  # nested settings (integrator, gait columns) as dicts
+        return save_simulated_run(out_dir, self.result, self.summary, setup, leg, options)
+
+
+def save_tracking_run(run: TrackingRun, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write a tracking run's ``result.npz`` and then its ``summary.json`` (``run.save``)."""
+    return run.save(out_dir)
+
 
 def leg_options(setup: TrackingSetup) -> dict[str, Any]:
     """The :func:`load_leg` options of a setup's plant (the stop as one SelfImpactParameters)."""
-    options: dict[str, Any] = {"knee_stop": setup.stop_parameters}
-    if setup.stop_deg is not None:
-        options["stop_angle"] = stop_angle_from_flexion_deg(setup.stop_deg)
-    options |= setup.shape_options()
+    options = setup.stop_options() | setup.shape_options()
     if setup.case == "B":
         options |= case_b_options(setup.leg_name)
     if setup.ankle:
@@ -237,10 +234,13 @@ def load_plant(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> Leg:
     """The simulated leg of a setup, with its knee stop.
 
     With ``memo`` (a dict kept over many setups), each leg's URDF is loaded once
-    and the cells' stops are set on a copy (:func:`~swingleg_pin.models.loader.with_knee_stop`).
+    and the cells' stops are set on a copy (:func:`~swingleg_pin.models.leg_layers.with_knee_stop`).
     """
-    name = setup.leg_name
-    options = leg_options(setup)
+    return _plant(setup.leg_name, leg_options(setup), setup.case, memo)
+
+
+def _plant(name: str, options: dict[str, Any], case: Case, memo: dict[Any, Any] | None) -> Leg:
+    """The leg ``name`` loaded with ``options`` (resolved from a setup), checked for ``case``."""
     if memo is None:
         leg = load_leg(name, **options)
     else:
@@ -250,11 +250,11 @@ def load_plant(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> Leg:
             memo[key] = load_leg(name, **shape)
         leg = with_knee_stop(memo[key], options["knee_stop"], options.get("stop_angle"))
     has_origin = leg.joints.hip_x is not None and leg.joints.hip_z is not None
-    if setup.case == "A" and has_origin:
+    if case == "A" and has_origin:
         raise InvalidParameterError(
             f"case A needs a fixed hip, but leg {name!r} has hip-origin joints (use case B)"
         )
-    if setup.case == "B" and not has_origin:
+    if case == "B" and not has_origin:
         raise InvalidParameterError(
             f"case B needs hip-origin joints (hip_x, hip_z), leg {name!r} has none (use case A)"
         )
@@ -263,13 +263,13 @@ def load_plant(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> Leg:
     return leg
 
 
-def _torque_limit(setup: TrackingSetup, leg: Leg) -> np.ndarray | None:
-    if setup.torque_limit is None:
+def _torque_limit(limit: float | str | None, leg: Leg) -> np.ndarray | None:
+    """The per-coordinate torque limit (N m, N) of a setup's ``torque_limit``, or None."""
+    if limit is None:
         return None
-    if setup.torque_limit == "urdf":
-        lim = np.array([leg.model.effortLimit[leg.model.joints[j].idx_v] for j in _joint_ids(leg)])
-        return lim
-    return np.full(leg.nv, positive(float(setup.torque_limit), "torque limit"))
+    if limit == "urdf":
+        return np.array([leg.model.effortLimit[leg.model.joints[j].idx_v] for j in _joint_ids(leg)])
+    return np.full(leg.nv, positive(float(limit), "torque limit"))
 
 
 def _joint_ids(leg: Leg) -> list[int]:
@@ -319,7 +319,11 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
     copied per run); the plans are the same as without it.
     """
     start = time.perf_counter()
-    plant = load_plant(setup, memo)
+    # the leg: its name and load_leg options resolved once
+    name, options = setup.leg_name, leg_options(setup)
+    plant = _plant(name, options, setup.case, memo)
+    torque_limit = _torque_limit(setup.torque_limit, plant)
+    # the gait, its reference and the controller
     from_file = setup.gait != "normal" and not str(setup.gait).lower().endswith(".json")
     gait_args = (
         setup.gait,
@@ -347,7 +351,7 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
             memo[gait_key] = gait
     if gait.fit is not None:
         check_fit(gait.fit, setup.accept_poor_fit, gait.name)
-    speed, speed_source = _speed(setup, gait)
+    speed, speed_source = _speed(setup.speed, gait)
     if isinstance(gait, MeasuredGait):
         stride_s, strides, duration = None, None, gait.duration
     else:
@@ -358,8 +362,10 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
     ref_args = (stride_s or DEFAULT_STRIDE_S, strides or 1.0, speed)
     # the reference maps the gait through the leg's geometry (its absolute map): keyed by
     # everything that shapes the leg
-    shape = tuple(sorted(setup.shape_options().items()))
-    ref_key = ("reference", setup.leg_name, shape, setup.case, setup.ankle, gait_key, ref_args)
+    shape = tuple(
+        sorted((k, v) for k, v in options.items() if k not in ("knee_stop", "stop_angle"))
+    )
+    ref_key = ("reference", name, shape, setup.case, gait_key, ref_args)
     if memo is not None and ref_key in memo:
         reference = memo[ref_key]
     else:
@@ -373,7 +379,7 @@ def plan_tracking(setup: TrackingSetup, memo: dict[Any, Any] | None = None) -> T
         reference,
         gains,
         compensate_impact=setup.impact_compensation,
-        torque_limit=_torque_limit(setup, plant),
+        torque_limit=torque_limit,
     )
     return TrackingPlan(
         setup,
@@ -395,7 +401,9 @@ def finish_tracking(plan: TrackingPlan, result: SimulationResult) -> TrackingRun
     setup, plant = plan.setup, plan.plant
     result.stats["saturated_evaluations"] = plan.controller.saturations
     result.stats["total_wall_time_s"] = time.perf_counter() - plan.started
-    summary = summarize(setup, plant, result, plan.stride_s, plan.gait.name, plan.strides)
+    summary = summarize(
+        setup, plant, result, plan.stride_s, plan.gait.name, plan.strides, plan.controller
+    )
     summary["speed_m_s"] = plan.speed if plant.joints.hip_x is not None else None
     summary["speed_source"] = plan.speed_source if plant.joints.hip_x is not None else None
     summary["reference"] = reference_section(plan.gait)
@@ -405,7 +413,7 @@ def finish_tracking(plan: TrackingPlan, result: SimulationResult) -> TrackingRun
 def run_tracking(
     setup: TrackingSetup | None = None,
     progress: Callable[[float, float], None] | None = None,
-    **kwargs: object,
+    **kwargs: Any,
 ) -> TrackingRun:
     """Run one tracking experiment (keyword arguments are :class:`TrackingSetup` fields).
 
@@ -419,7 +427,7 @@ def run_tracking(
         >>> bool(run.summary["coordinates"]["knee"]["max_error"] < 1e-9)
         True
     """
-    setup = setup or TrackingSetup(**kwargs)  # type: ignore[arg-type]
+    setup = setup or TrackingSetup(**kwargs)
     plan = plan_tracking(setup)
     duration = plan.duration
     report = None if progress is None else (lambda t: progress(t, duration))
@@ -465,10 +473,10 @@ def run_tracking_batch(
     return out
 
 
-def _speed(setup: TrackingSetup, gait: ClinicalGait | MeasuredGait) -> tuple[float, str]:
-    """The hip origin's speed and where it came from."""
-    if setup.speed is not None:
-        return setup.speed, "--speed"
+def _speed(speed: float | None, gait: ClinicalGait | MeasuredGait) -> tuple[float, str]:
+    """The hip origin's speed (a setup's ``speed``, else the gait's) and where it came from."""
+    if speed is not None:
+        return speed, "--speed"
     if gait.speed is not None:
         return gait.speed, "pelvis forward column"
     return DEFAULT_SPEED, "default"
@@ -517,8 +525,13 @@ def summarize(
     stride_s: float | None,
     gait_name: str,
     strides: float | None = None,
+    controller: ComputedTorque | None = None,
 ) -> TrackingSummary:
-    """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics."""
+    """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics.
+
+    ``controller``: the run's controller (its torque limit decides the saturation
+    fractions); without it, the limit is resolved from the setup again.
+    """
     names = list(result.names)
     units = [
         "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
@@ -544,10 +557,12 @@ def summarize(
             "peak_layer_torque": float(np.max(np.abs(result.tau_layers[:, i]))),
         }
     limit_hits = None
-    if setup.torque_limit is not None:
-        lim = _torque_limit(setup, plant)
+    lim = controller.torque_limit if controller is not None else None
+    if controller is None:
+        lim = _torque_limit(setup.torque_limit, plant)
+    if lim is not None:
         limit_hits = {
-            n: float(np.mean(np.abs(result.tau[:, i]) >= lim[i] * (1 - 1e-12)))  # type: ignore[index]
+            n: float(np.mean(np.abs(result.tau[:, i]) >= lim[i] * (1 - 1e-12)))
             for i, n in enumerate(names)
         }
     stop = plant.stop

@@ -9,7 +9,7 @@ import numpy as np
 
 from swingleg_pin.figures.style import STYLE, plt, save_figure, shade_activations
 from swingleg_pin.leg import Leg
-from swingleg_pin.simulation.simulate import SimulationResult
+from swingleg_pin.simulation.records import SimulationResult
 
 
 def comparison_figure(

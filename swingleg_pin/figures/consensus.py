@@ -92,30 +92,19 @@ def seed001_figures(
         def ic(run: ConsensusRun) -> str:
             return "initial condition 1" if run.setup.initial == "offset" else "initial condition 2"
 
-        step = runs["nonlinear_step"]
-        for agent, n in ((0, "link1"), (1, "link2")):
-            files += _angles_figure(
-                step,
-                agent,
-                out / f"fig07_nonlinear_step_{n}",
-                "nonlinear, relinearized",
-                formats,
-                label=ic,
-            )
-        files += _torque_figure(step, out / "fig08_nonlinear_step_torques", "step", formats, ic)
-        sine = runs["nonlinear_sine"]
-        for agent, n in ((0, "link1"), (1, "link2")):
-            files += _angles_figure(
-                sine,
-                agent,
-                out / f"fig09_nonlinear_sine_{n}",
-                "nonlinear, relinearized",
-                formats,
-                label=lambda r: "response",
-            )
-        files += _torque_figure(
-            sine, out / "fig10_nonlinear_sine_torques", "sine", formats, lambda r: "torque"
+        step, sine = runs["nonlinear_step"], runs["nonlinear_sine"]
+        nonlinear = (
+            (step, "step", 7, ic, ic),
+            (sine, "sine", 9, lambda r: "response", lambda r: "torque"),
         )
+        for group, scenario, number, label, torque_label in nonlinear:
+            for agent, n in ((0, "link1"), (1, "link2")):
+                stem = out / f"fig{number:02d}_nonlinear_{scenario}_{n}"
+                files += _angles_figure(
+                    group, agent, stem, "nonlinear, relinearized", formats, label=label
+                )
+            stem = out / f"fig{number + 1:02d}_nonlinear_{scenario}_torques"
+            files += _torque_figure(group, stem, scenario, formats, torque_label)
         fig, ax = plt.subplots()
         run = sine[0]
         for agent in range(2):

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.typing import RcKeyType  # noqa: E402
 
-from swingleg_pin.results import atomic_write  # noqa: E402
+from swingleg_pin.writing import atomic_write  # noqa: E402
 
 STYLE: dict[RcKeyType, Any] = {
     "figure.figsize": (6.4, 3.6),

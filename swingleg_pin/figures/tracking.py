@@ -14,7 +14,7 @@ import numpy as np
 
 from swingleg_pin.figures.style import DESIRED, STYLE, TRACKED, plt, save_figure, shade_activations
 from swingleg_pin.leg import Leg
-from swingleg_pin.simulation.simulate import SimulationResult
+from swingleg_pin.simulation.records import SimulationResult
 
 
 def _compare(
@@ -77,52 +77,38 @@ def tracking_figures(
 
     with plt.rc_context(STYLE):
         # desired trajectories (Figs. 6 and 9)
-        fig, ax = plt.subplots()
-        for i, name, sym in rev:
-            ax.plot(t, np.rad2deg(th_des[:, i]), label=f"{name} {sym}")
-        shade_activations(ax, act)
-        ax.set(xlabel="time (s)", ylabel="angle from vertical (deg)", title="Desired angles")
-        ax.legend()
-        files += save_figure(fig, out / f"fig{desired_figs['angles']:02d}_desired_angles", formats)
-        fig, ax = plt.subplots()
-        for i, name, sym in rev:
-            ax.plot(t, np.rad2deg(thd_des[:, i]), label=f"{name} {sym}")
-        shade_activations(ax, act)
-        ax.set(xlabel="time (s)", ylabel="angular velocity (deg/s)", title="Desired velocities")
-        ax.legend()
-        files += save_figure(
-            fig, out / f"fig{desired_figs['velocities']:02d}_desired_velocities", formats
+        desired_plots = (
+            (th_des, "angle from vertical (deg)", "angles"),
+            (thd_des, "angular velocity (deg/s)", "velocities"),
         )
+        for values, ylabel, what in desired_plots:
+            fig, ax = plt.subplots()
+            for i, name, sym in rev:
+                ax.plot(t, np.rad2deg(values[:, i]), label=f"{name} {sym}")
+            shade_activations(ax, act)
+            ax.set(xlabel="time (s)", ylabel=ylabel, title=f"Desired {what}")
+            ax.legend()
+            stem = out / f"fig{desired_figs[what]:02d}_desired_{what}"
+            files += save_figure(fig, stem, formats)
 
         for i, name, sym in rev:
             n_ang, n_err, n_vel, n_tau = numbers[name]
-            files += _compare(
-                t,
-                np.rad2deg(th_des[:, i]),
-                np.rad2deg(th[:, i]),
-                act,
-                f"{name} {sym} (deg)",
-                f"{name} angle",
-                out / f"fig{n_ang:02d}_{name}_angle",
-                formats,
+            compared = (
+                (th_des, th, f"{name} {sym} (deg)", "angle", n_ang),
+                (thd_des, thd, f"{name} velocity (deg/s)", "velocity", n_vel),
             )
+            for wanted, actual, ylabel, what, n in compared:
+                stem = out / f"fig{n:02d}_{name}_{what}"
+                files += _compare(
+                    t, np.rad2deg(wanted[:, i]), np.rad2deg(actual[:, i]), act, ylabel,
+                    f"{name} {what}", stem, formats,
+                )  # fmt: skip
 
             fig, ax = plt.subplots()
             ax.plot(t, np.rad2deg(th[:, i] - th_des[:, i]), **TRACKED)
             shade_activations(ax, act)
             ax.set(xlabel="time (s)", ylabel=f"{name} angle error (deg)", title=f"{name} error")
             files += save_figure(fig, out / f"fig{n_err:02d}_{name}_error", formats)
-
-            files += _compare(
-                t,
-                np.rad2deg(thd_des[:, i]),
-                np.rad2deg(thd[:, i]),
-                act,
-                f"{name} velocity (deg/s)",
-                f"{name} velocity",
-                out / f"fig{n_vel:02d}_{name}_velocity",
-                formats,
-            )
 
             fig, ax = plt.subplots()
             ax.plot(t, result.tau[:, i], label="motor, joint torque", **TRACKED)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import SupportsFloat
 
 import numpy as np
 import pinocchio as pin
@@ -69,7 +70,7 @@ class Mount:
 def lock_configuration(
     full: pin.Model,
     chain: Sequence[str],
-    lock: str | Mapping[str, object],
+    lock: object,
     postures: Mapping[str, np.ndarray],
     source: str,
 ) -> np.ndarray:
@@ -103,10 +104,7 @@ def lock_configuration(
                 f"{source}: lock names {name!r}, a joint of the leg's chain {list(chain)}: "
                 "it is not locked"
             )
-        try:
-            x = float(value)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            x = math.nan
+        x = _as_float(value)
         if not math.isfinite(x):
             raise InvalidParameterError(
                 f"{source}: lock value of joint {name!r} must be a finite number, got {value!r}"
@@ -238,3 +236,13 @@ def reduce_to_leg(
     gravity = g_norm * (rotation @ down)
     model.gravity = pin.Motion(gravity, np.zeros(3))
     return model, geoms, Mount(rotation, hip, tilt, gravity, locked)
+
+
+def _as_float(value: object) -> float:
+    """``value`` as a float; NaN when it is not a number."""
+    if not isinstance(value, SupportsFloat | str):
+        return math.nan
+    try:
+        return float(value)
+    except ValueError:
+        return math.nan

@@ -43,13 +43,13 @@ class ReferenceBatch:
         self.references = list(references)
         self.coordinate = None if coordinate is None else np.asarray(coordinate, dtype=np.intp)
         self.nv = nv if coordinate is None else 1
-        fourier = [
-            j
-            for j, ref in enumerate(references)
-            if ref is not None
-            and isinstance(ref.series, FourierSeries)
-            and ref.series._poly is not None
-        ]
+        fourier: list[int] = []
+        fourier_series: list[FourierSeries] = []
+        for j, ref in enumerate(references):
+            series = None if ref is None else ref.series
+            if isinstance(series, FourierSeries) and series._poly is not None:
+                fourier.append(j)
+                fourier_series.append(series)
         is_fourier = set(fourier)
         self.other = np.array(
             [j for j, ref in enumerate(references) if ref is not None and j not in is_fourier],
@@ -61,7 +61,7 @@ class ReferenceBatch:
         self.all_fourier = len(fourier) == n
         self.any = bool(len(fourier) or self.other.size)
         harmonics = max(
-            (references[j].series.harmonics for j in fourier),  # type: ignore[union-attr]
+            (series.harmonics for series in fourier_series),
             default=0,
         )
         self.harmonics = harmonics
@@ -121,7 +121,7 @@ class ReferenceBatch:
                 values = ref.evaluate(float(t[r]))
                 if self.coordinate is not None:
                     i = int(self.coordinate[j])
-                    values = tuple(x[i : i + 1] for x in values)  # type: ignore[assignment]
+                    values = (values[0][i : i + 1], values[1][i : i + 1], values[2][i : i + 1])
                 for b, x in enumerate(values):
                     out[r, b * width : (b + 1) * width] = x
                 # the drift is added back below, with the others'

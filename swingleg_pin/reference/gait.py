@@ -34,6 +34,9 @@ from swingleg_pin.validation import finite, in_range, positive
 if TYPE_CHECKING:
     from swingleg_pin.leg import Leg
 
+#: A desired motion at one time, ``(q_d, v_d, a_d)`` (rad or m, per s, per s^2), each (nv,).
+Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
+
 Follow = Literal["cycle", "trial"]
 
 #: A typical adult stride (heel strike to heel strike of the same foot), s.
@@ -521,7 +524,7 @@ class JointReference:
         object.__setattr__(self, "_drift", np.asarray(self.drift, dtype=float))
         object.__setattr__(self, "_drifts", bool(np.any(self._drift != 0.0)))
 
-    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: float) -> Desired:
         """``(q_d, v_d, a_d)`` at time ``t`` (s), each (nv,)."""
         q, v, a = self.series.evaluate(t)
         if self._drifts:

@@ -8,7 +8,8 @@ from swingleg_pin.experiments.consensus import ConsensusRun
 from swingleg_pin.experiments.seed001 import SATURATION_LIMITS, gait_comparison, seed001_runs
 from swingleg_pin.figures.comparison import error_curves_figure
 from swingleg_pin.figures.consensus import seed001_figures
-from swingleg_pin.results import Summary, write_json
+from swingleg_pin.results import Summary
+from swingleg_pin.writing import write_json
 
 
 def compare_with_computed_torque(

@@ -11,9 +11,11 @@ from swingleg_pin.experiments.studies import (
     max_errors,
     sharpness_convergence,
 )
+from swingleg_pin.experiments.tracking import Case
 from swingleg_pin.figures.comparison import comparison_figure
 from swingleg_pin.reports.tables import metrics_table
-from swingleg_pin.results import Summary, write_json, write_text
+from swingleg_pin.results import Summary
+from swingleg_pin.writing import write_json, write_text
 
 
 def run_all(
@@ -34,7 +36,7 @@ def run_all(
     doc: Summary = {}
     tables = []
     if leg is None:
-        cases: list[tuple[str, str | None]] = [
+        cases: list[tuple[Case, str | None]] = [
             ("A", None),
             ("B", None),
             ("A", "human"),

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.integrate import DOP853, RK45
@@ -64,6 +65,24 @@ def _dop853_monomials() -> np.ndarray:
         coef[: poly.coef.size] = poly.coef
         rows[i] = coef[1:]
     return rows
+
+
+class InPlaceRHS(Protocol):
+    """A right-hand side with an in-place form: ``rhs(t, y)`` returns ``y'``, and
+    ``rhs.into(t, y, out)`` writes it into ``out`` (the integrator uses it when present)."""
+
+    into: Callable[[float, np.ndarray, np.ndarray], None]
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray: ...
+
+
+class EventFunction(Protocol):
+    """An event function over many states, ``g(t, y) -> (m,)``, with its one-state form
+    ``g.scalar(t, y) -> float`` (the same function, for the root search)."""
+
+    scalar: Callable[[float, np.ndarray], float]
+
+    def __call__(self, t: np.ndarray, y: np.ndarray) -> np.ndarray: ...
 
 
 class Method:

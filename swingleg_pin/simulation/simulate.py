@@ -24,16 +24,12 @@ Outputs are sampled on a uniform grid from the integrator's dense output.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Literal, Protocol
+from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from swingleg_pin.control.computed_torque import ComputedTorque, ComputedTorqueBatch
 from swingleg_pin.errors import (
@@ -44,369 +40,21 @@ from swingleg_pin.errors import (
     SwingLegError,
     WorkBudgetError,
 )
-from swingleg_pin.forces import KneeStop, KneeStopBatch, LayerStack
+from swingleg_pin.forces import KneeStopBatch, LayerStack
 from swingleg_pin.leg import Leg
-from swingleg_pin.limits import (
-    ATOL_RANGE,
-    MAX_CONTROL_UPDATES,
-    MAX_SAMPLES,
-    RHS_BUDGET_BASE,
-    RHS_BUDGET_PER_S,
-    RTOL_RANGE,
-)
-from swingleg_pin.reference.fourier import FourierSeries
+from swingleg_pin.limits import MAX_CONTROL_UPDATES, RHS_BUDGET_BASE, RHS_BUDGET_PER_S
 from swingleg_pin.reference.gait import JointReference
-from swingleg_pin.results import save_npz
+from swingleg_pin.simulation.closed_loop import ClosedLoop, floating_point_traps, stop_event
 from swingleg_pin.simulation.integrator import METHODS, IntegrationStats, integrate
-from swingleg_pin.validation import in_range, positive
-
-Desired = tuple[np.ndarray, np.ndarray, np.ndarray]
-
-
-class Controller(Protocol):
-    """Motor torque as a function of time and state: ``tau = controller(t, q, v, desired)``."""
-
-    def __call__(
-        self, t: float, q: np.ndarray, v: np.ndarray, desired: Desired | None = None
-    ) -> np.ndarray: ...
-
-
-@dataclass(frozen=True)
-class IntegratorOptions:
-    """How to integrate.
-
-    Attributes:
-        rtol, atol: error tolerances of the integrated state (rad, rad/s, m, m/s).
-        max_step: largest step (s).
-        event_spacing: the stop's switching function is checked at least this
-            often (s) on the dense output; an engagement shorter than this
-            may go unseen.
-        output_dt: spacing of the output grid (s).
-        stop_events: stop and restart at the knee stop's switching surface.
-        error_coordinates: integrate the tracking error (needs a reference).
-        first_step_after_event: first step after a restart (s); ``None`` continues
-            with the step size the error control used before the event.
-        state_bound: a run whose (error) state exceeds this anywhere (rad, rad/s,
-            m, m/s) has diverged and stops with :class:`SimulationError`.
-        max_samples: largest output grid (``duration / output_dt + 1`` samples);
-            a longer run is refused before it starts (:class:`ResourceLimitError`).
-        method: ``"dopri5"`` (Dormand-Prince 5(4)), ``"dop853"`` (Dormand-Prince
-            8(5,3): fewer steps where the tolerance is tight) or ``"auto"``
-            (see :func:`resolve_method`).
-        max_rhs_evaluations: work budget, right-hand sides; ``None`` =
-            ``RHS_BUDGET_BASE + RHS_BUDGET_PER_S * duration`` (see
-            :mod:`swingleg_pin.limits`). A run that uses it up ends with
-            :class:`WorkBudgetError`.
-    """
-
-    rtol: float = 1e-9
-    atol: float = 1e-11
-    max_step: float = 0.1
-    event_spacing: float = 2e-3
-    output_dt: float = 1e-3
-    stop_events: bool = True
-    error_coordinates: bool = True
-    first_step_after_event: float | None = None
-    state_bound: float = 1e4
-    max_samples: int = MAX_SAMPLES
-    max_rhs_evaluations: int | None = None
-    method: Literal["dopri5", "dop853", "auto"] = "dopri5"
-
-    def __post_init__(self) -> None:
-        if self.method not in ("dopri5", "dop853", "auto"):
-            raise InvalidParameterError(
-                f"integration method must be 'dopri5', 'dop853' or 'auto', got {self.method!r}"
-            )
-        positive(self.max_samples, "max_samples")
-        if self.max_rhs_evaluations is not None:
-            positive(self.max_rhs_evaluations, "max_rhs_evaluations")
-        in_range(self.rtol, RTOL_RANGE, "rtol")
-        in_range(self.atol, ATOL_RANGE, "atol")
-        positive(self.max_step, "max_step (s)")
-        positive(self.event_spacing, "event_spacing (s)")
-        positive(self.output_dt, "output_dt (s)")
-        if self.first_step_after_event is not None:
-            positive(self.first_step_after_event, "first_step_after_event (s)")
-
-
-@dataclass
-class SimulationResult:
-    """A run on a uniform time grid (arrays have one row per sample).
-
-    Attributes:
-        leg: name of the plant leg.
-        names: coordinate names.
-        t: times (s), (m,).
-        q, v: plant state, (m, nv).
-        q_des, v_des, a_des: reference (NaN when none), (m, nv).
-        tau: motor torque applied, (m, nv); tau_layers: force layers' torque, (m, nv).
-        stop_engaged: whether the knee stop pushes, (m,); stop_torque (N m), (m,);
-            penetration past the stop (rad), (m,).
-        activations: ``(start, end)`` of each interval with the stop engaged (s),
-            from the events (to the integrator's accuracy).
-        events: ``(time, kind)`` of every switching event.
-        stats: solver statistics and wall time.
-    """
-
-    leg: str
-    names: tuple[str, ...]
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    q_des: np.ndarray
-    v_des: np.ndarray
-    a_des: np.ndarray
-    tau: np.ndarray
-    tau_layers: np.ndarray
-    stop_engaged: np.ndarray
-    stop_torque: np.ndarray
-    penetration: np.ndarray
-    activations: list[tuple[float, float]] = field(default_factory=list)
-    events: list[tuple[float, str]] = field(default_factory=list)
-    stats: dict[str, object] = field(default_factory=dict)
-
-    def save(self, path: str | Path, leg_spec: dict[str, object] | None = None) -> None:
-        """Write all arrays and the activation intervals to an ``.npz`` file (atomically).
-
-        ``leg_spec`` (``{"leg": name_or_path, "options": {...}}``) tells viewers how
-        to rebuild the leg.
-        """
-        save_npz(
-            path,
-            kind=np.array("tracking"),
-            leg_spec=np.array(json.dumps(leg_spec or {"leg": self.leg, "options": {}})),
-            leg=np.array(self.leg),
-            names=np.array(self.names),
-            t=self.t,
-            q=self.q,
-            v=self.v,
-            q_des=self.q_des,
-            v_des=self.v_des,
-            a_des=self.a_des,
-            tau=self.tau,
-            tau_layers=self.tau_layers,
-            stop_engaged=self.stop_engaged,
-            stop_torque=self.stop_torque,
-            penetration=self.penetration,
-            activations=np.array(self.activations, dtype=float).reshape(-1, 2),
-        )
-
-
-def output_samples(duration: float, options: IntegratorOptions) -> int:
-    """Samples of the output grid of a run of ``duration`` s, or :class:`ResourceLimitError`."""
-    n = math.floor(duration / options.output_dt + 1e-9) + 1
-    if n > options.max_samples:
-        raise ResourceLimitError(
-            f"duration {duration:g} s at output spacing {options.output_dt:g} s gives {n:.3g} "
-            f"output samples, more than the limit of {options.max_samples} (raise the spacing, "
-            "--dt, shorten the run, --strides or --duration, or raise the limit, --max-samples)"
-        )
-    if n < 2:
-        raise InvalidParameterError(
-            f"output spacing {options.output_dt:g} s (--dt) is longer than the run "
-            f"({duration:g} s): a result needs at least 2 samples"
-        )
-    return int(n)
-
-
-def _stop_event(
-    stop: KneeStop, reference: JointReference | None, nv: int
-) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    """The stop's switching function (:meth:`KneeStop.switching_function`) along a run's state.
-
-    Vectorized over times (m,) and states (m, 2 nv); in error coordinates the
-    knee's desired position and rate (:meth:`JointReference.coordinate`) are
-    added back first. Carries ``g.scalar(t, y)`` for one state (root finding).
-    """
-    i, s, q0 = stop.index, stop.direction, stop.stop_position
-    switching = stop.switching_function
-    knee = reference.coordinate(i) if reference is not None else None
-    # sampled as the root search evaluates it (a Fourier series summed directly): the
-    # signs of the samples and of the bracket's re-evaluated ends agree to the last bit
-    direct = knee is not None and isinstance(knee.series, FourierSeries)
-    drift = float(np.asarray(knee.drift)[0]) if knee is not None else 0.0
-
-    def knee_at(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        assert knee is not None
-        if direct:
-            qk, vk, _ = knee.series.sample_all(t, polynomial=False)  # type: ignore[call-arg]
-            return qk[0] + drift * t, vk[0] + drift
-        qk, vk, _ = knee.sample(t)
-        return qk[:, 0], vk[:, 0]
-
-    def g(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-        qi, vi = y[:, i], y[:, nv + i]
-        if knee is not None:
-            qk, vk = knee_at(t)
-            qi, vi = qi + qk, vi + vk
-        return np.asarray(switching(s * (qi - q0), s * vi))
-
-    def scalar(t: float, y: np.ndarray) -> float:
-        qi, vi = y.item(i), y.item(nv + i)
-        if knee is not None:
-            qk, vk, _ = knee.evaluate(t)
-            qi, vi = qi + qk.item(0), vi + vk.item(0)
-        return float(switching(s * (qi - q0), s * vi))
-
-    g.scalar = scalar  # type: ignore[attr-defined]
-    return g
-
-
-class ClosedLoop:
-    """The state equation of a leg under a controller: ``y' = rhs(t, y)``.
-
-    The state is ``y = (q, v)``, or with a reference the tracking error
-    ``y = (q - q_d(t), v - v_d(t))`` (error coordinates: the integrator's error
-    control then sees the error, not the motion). A sampled controller is called
-    only by :meth:`sample_controller`, its torque held in between (zero-order
-    hold); otherwise it is evaluated in every right-hand side.
-
-    Attributes:
-        rhs: the right-hand side (a closure over the leg's hot paths).
-        samples: ``(time, torque)`` of every sample of a sampled controller.
-        last_t, last_y: the latest evaluation (for error messages).
-    """
-
-    def __init__(
-        self,
-        plant: Leg,
-        controller: Controller | None,
-        reference: JointReference | None,
-        sampled: bool,
-    ) -> None:
-        self.plant = plant
-        self.controller = controller
-        self.reference = reference
-        self.sampled = sampled
-        self.samples: list[tuple[float, np.ndarray]] = []
-        self.last_t: float = 0.0
-        self.last_y: np.ndarray | None = None
-        self._zero = np.zeros(plant.nv)
-        self._held = [self._zero]  # the torque a sampled controller holds
-        self.rhs = self._make_rhs()
-
-    def _make_rhs(self) -> Callable[[float, np.ndarray], np.ndarray]:
-        plant, controller, reference = self.plant, self.controller, self.reference
-        nv, zero, held, sampled = plant.nv, self._zero, self._held, self.sampled
-        fd = plant.forward_dynamics
-        if not plant.layers:  # no layer: straight to Pinocchio (a NaN makes the step fail)
-            model, data = plant.model, plant.data
-
-            def accel(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-                return pin.aba(model, data, q, v, tau)
-        else:
-            accel = fd
-        loop = self
-
-        if reference is None and (sampled or controller is None):
-            # a held torque (zero in a passive swing, a sampled controller's between its
-            # samples): straight to Pinocchio, the layers added inline (a NaN state makes
-            # the step fail and the run end with a SimulationError)
-            model, data, aba = plant.model, plant.data, pin.aba
-            layers = tuple(plant.layers)
-            if not layers:
-
-                def free(t: float, y: np.ndarray) -> np.ndarray:
-                    loop.last_t, loop.last_y = t, y
-                    return np.concatenate((y[nv:], aba(model, data, y[:nv], y[nv:], held[0])))
-
-                def free_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
-                    loop.last_t, loop.last_y = t, y
-                    out[:nv] = y[nv:]
-                    out[nv:] = aba(model, data, y[:nv], y[nv:], held[0])
-
-                free.into = free_into  # type: ignore[attr-defined]
-                return free
-
-            if len(layers) == 1 and isinstance(layers[0], KneeStop):
-                # the knee stop alone, its scalar law inlined (KneeStop.add_torque)
-                stop_layer = layers[0]
-                i, sign, q_stop = stop_layer.index, stop_layer.direction, stop_layer.stop_position
-                force = stop_layer._force
-
-                def stopped_into(t: float, y: np.ndarray, out: np.ndarray) -> None:
-                    loop.last_t, loop.last_y = t, y
-                    tau = held[0].copy()
-                    f = force(sign * (y.item(i) - q_stop), sign * y.item(nv + i))
-                    if f != 0.0:
-                        tau[i] -= sign * f
-                    out[:nv] = y[nv:]
-                    out[nv:] = aba(model, data, y[:nv], y[nv:], tau)
-
-                def stopped(t: float, y: np.ndarray) -> np.ndarray:
-                    out = np.empty(2 * nv)
-                    stopped_into(t, y, out)
-                    return out
-
-                stopped.into = stopped_into  # type: ignore[attr-defined]
-                return stopped
-
-            def passive(t: float, y: np.ndarray) -> np.ndarray:
-                loop.last_t, loop.last_y = t, y
-                q, v = y[:nv], y[nv:]
-                tau = held[0].copy()
-                for layer in layers:
-                    layer.add_torque(q, v, tau)
-                return np.concatenate((v, aba(model, data, q, v, tau)))
-
-            return passive
-
-        def rhs(t: float, y: np.ndarray) -> np.ndarray:
-            loop.last_t, loop.last_y = t, y
-            if sampled and reference is not None:  # (without a reference: above)
-                qd, vd, ad = reference.evaluate(t)
-                a = accel(qd + y[:nv], vd + y[nv:], held[0])
-                return np.concatenate((y[nv:], a - ad))
-            if reference is not None:
-                desired = reference.evaluate(t)
-                q = desired[0] + y[:nv]
-                v = desired[1] + y[nv:]
-                tau = controller(t, q, v, desired) if controller is not None else zero
-                return np.concatenate((y[nv:], fd(q, v, tau) - desired[2]))
-            q, v = y[:nv], y[nv:]
-            tau = controller(t, q, v) if controller is not None else zero
-            return np.concatenate((v, fd(q, v, tau)))
-
-        return rhs
-
-    def to_state(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(q, v)`` of the integrated state ``y`` at time ``t``."""
-        nv = self.plant.nv
-        if self.reference is not None:
-            qd, vd, _ = self.reference.evaluate(t)
-            return qd + y[:nv], vd + y[nv:]
-        return y[:nv], y[nv:]
-
-    def from_state(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The integrated state ``y`` of ``(q, v)`` at time ``t``."""
-        if self.reference is not None:
-            qd, vd, _ = self.reference.evaluate(t)
-            return np.concatenate((q - qd, v - vd))
-        return np.concatenate((q, v))
-
-    def sample_controller(self, t: float, y: np.ndarray) -> None:
-        """Call the sampled controller at ``(t, y)`` and hold its torque (checked finite)."""
-        q, v = self.to_state(t, y)
-        name = self.plant.name
-        try:
-            tau = self.controller(t, q, v) if self.controller is not None else self._zero
-        except (SwingLegError, FloatingPointError) as exc:  # (floating-point faults raise)
-            raise SimulationError(
-                f"{name}: controller failed at t = {t:.6g} s (q = "
-                f"{np.array2string(q, precision=4)}, v = {np.array2string(v, precision=4)}): {exc}"
-            ) from None
-        if not np.isfinite(tau).all():
-            raise SimulationError(
-                f"{name}: controller torque is not finite at t = {t:.6g} s: {tau}"
-            )
-        self._held[0] = np.array(tau, dtype=float)
-        self.samples.append((t, self._held[0]))
-
-
-def floating_point_traps() -> np.errstate:
-    """numpy's traps during a run: a fault raises ``FloatingPointError`` (reported as a
-    divergence, or as a sampled controller's failure), never a warning."""
-    return np.errstate(over="raise", divide="raise", invalid="raise")
+from swingleg_pin.simulation.records import (
+    Controller,
+    Desired,
+    IntegratorOptions,
+    SimulationResult,
+    cancels_stop,
+    output_samples,
+)
+from swingleg_pin.validation import positive
 
 
 @dataclass(frozen=True)
@@ -471,9 +119,9 @@ def plan_run(
         if not np.all(np.isfinite(x)):
             raise InvalidParameterError(f"initial state {what} is not finite: {x}")
     sampled = control_period is not None
-    if sampled:
+    if control_period is not None:
         positive(control_period, "control period (s)")
-        updates = duration / control_period  # type: ignore[operator]
+        updates = duration / control_period
         if updates > MAX_CONTROL_UPDATES:
             raise ResourceLimitError(
                 f"duration {duration:g} s / control period {control_period:g} s = "
@@ -489,8 +137,7 @@ def plan_run(
     # A controller that cancels the stop exactly (computed torque with impact
     # compensation) leaves no switch in the closed loop: the stop's crossings
     # are then only located, without stopping and restarting the integration.
-    cancels = getattr(controller, "cancels", None)
-    passive = events and not sampled and cancels is not None and bool(cancels(stop))
+    passive = events and not sampled and cancels_stop(controller, stop)
     return RunPlan(q0, v0, use_err, sampled, n_out, grid, rhs_budget, events, passive)
 
 
@@ -543,7 +190,7 @@ def simulate(
 
     stop = plant.stop
     event = (
-        _stop_event(stop, reference if use_err else None, nv)
+        stop_event(stop, reference if use_err else None, nv)
         if plan.events and stop is not None
         else None
     )
@@ -573,8 +220,8 @@ def simulate(
         while True:
             segments += 1
             t_end = duration
-            if sampled:
-                t_end = min(duration, (n_control + 1) * control_period)  # type: ignore[operator]
+            if control_period is not None:
+                t_end = min(duration, (n_control + 1) * control_period)
             try:
                 result = integrate(
                     rhs,
@@ -718,8 +365,8 @@ def _output_torques(
     for n in range(grid.size):
         d = (desired[0][n], desired[1][n], desired[2][n]) if reference is not None else None
         tau[n] = controller(grid[n], q[n], v[n], d)
-    if saturations_before is not None:
-        controller.saturations = saturations_before  # type: ignore[attr-defined]
+    if saturations_before is not None:  # replaying the outputs counts no saturations
+        setattr(controller, "saturations", saturations_before)  # noqa: B010
     return tau
 
 
@@ -768,9 +415,7 @@ def _assemble(
         "rejected_steps": counters.rejected_steps,
         "segments": segments,
         "events": len(event_log),
-        "events_restart_integration": not bool(
-            getattr(controller, "cancels", None) and controller.cancels(plant.stop)  # type: ignore[union-attr]
-        ),
+        "events_restart_integration": not cancels_stop(controller, plant.stop),
         "error_coordinates": use_err,
         "wall_time_s": wall,
         "real_time_factor": float(grid[-1] / wall) if wall > 0 else math.inf,

@@ -13,12 +13,12 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from swingleg_pin.errors import SwingLegError
-from swingleg_pin.experiments.consensus import ConsensusRun, run_consensus_batch
-from swingleg_pin.experiments.passive import PassiveRun, run_passive_batch
-from swingleg_pin.experiments.tracking import TrackingRun, run_tracking_batch
+from swingleg_pin.experiments.consensus import ConsensusRun, ConsensusSetup, run_consensus_batch
+from swingleg_pin.experiments.passive import PassiveRun, PassiveSetup, run_passive_batch
+from swingleg_pin.experiments.tracking import TrackingRun, TrackingSetup, run_tracking_batch
 from swingleg_pin.sweep.spec import Setup
 
 #: Units of the metric columns, by suffix (longest match first); others are unitless.
@@ -103,19 +103,20 @@ def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
 
 
 def _run_batch(kind: str, setups: list[Setup]) -> list[Any]:
+    # a chunk's setups are all of its kind's class (built by the spec for that kind)
     if kind == "track":
-        return run_tracking_batch(setups)  # type: ignore[arg-type]
+        return run_tracking_batch(cast(list[TrackingSetup], setups))
     if kind == "consensus":
-        return run_consensus_batch(setups)  # type: ignore[arg-type]
-    return run_passive_batch(setups)  # type: ignore[arg-type]
+        return run_consensus_batch(cast(list[ConsensusSetup], setups))
+    return run_passive_batch(cast(list[PassiveSetup], setups))
 
 
 def _structures(kind: str, setups: list[Setup]) -> list[list[int]]:
     """Cells grouped so that each group's legs share a structure (one batch each)."""
     groups: dict[tuple, list[int]] = {}
     for i, s in enumerate(setups):
-        if kind == "track":
-            key: tuple = (s.leg_name, s.case, s.ankle)  # type: ignore[union-attr]
+        if isinstance(s, TrackingSetup):
+            key: tuple = (s.leg_name, s.case, s.ankle)
         else:
             key = (s.leg, getattr(s, "ankle", False))
         groups.setdefault(key, []).append(i)
@@ -132,8 +133,6 @@ def run_chunk(
     ``keep_runs``: a directory where each finished cell's run is saved as
     ``KEY/result.npz`` and ``KEY/summary.json`` (as the commands write them).
     """
-    from swingleg_pin.results import save_consensus_run, save_passive_run, save_tracking_run
-
     setups = [setup for _, _, setup in cells]
     rows: list[dict[str, Any] | None] = [None] * len(cells)
     pid = os.getpid()
@@ -154,12 +153,7 @@ def run_chunk(
                     row.update(status="ok", error=None, **metrics(outcome))
                     row["wall_time_s"] = share  # the cell's share of its batch's time
                     if keep_runs is not None:
-                        save = {
-                            "track": save_tracking_run,
-                            "consensus": save_consensus_run,
-                            "passive": save_passive_run,
-                        }[kind]
-                        save(outcome, Path(keep_runs) / key)  # type: ignore[operator]
+                        outcome.save(Path(keep_runs) / key)
                 except SwingLegError as exc:
                     row.update(status="error", error=str(exc))
             rows[i] = row

@@ -25,10 +25,10 @@ from pathlib import Path
 from typing import Any
 
 from swingleg_pin.errors import InvalidParameterError
-from swingleg_pin.results import write_json, write_text
 from swingleg_pin.sweep.cells import run_chunk
 from swingleg_pin.sweep.spec import Cell, SweepSpec
 from swingleg_pin.sweep.table import done_keys, write_chunk, write_results
+from swingleg_pin.writing import write_json, write_text
 
 #: Cells per task when not given: about 4 tasks per worker, at most this many cells
 #: (a batch of 1000 runs a cell about 1.7x faster than one of 250; a chunk in flight is

@@ -47,11 +47,11 @@ import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.experiments.consensus import ConsensusSetup
-from swingleg_pin.experiments.legs import CHAIN_OPTIONS, SUBJECT_OPTIONS
+from swingleg_pin.experiments.options import KIND_OPTIONS, sweep_aliases
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.limits import MAX_SPEC_BYTES
-from swingleg_pin.simulation.simulate import IntegratorOptions
+from swingleg_pin.simulation.records import IntegratorOptions
 from swingleg_pin.validation import read_text_file
 
 if sys.version_info >= (3, 11):
@@ -66,33 +66,15 @@ KINDS: dict[str, type] = {
     "passive": PassiveSetup,
 }
 
-#: Command options whose names differ from their setup fields, per kind.
+#: The command options of each kind, as sweep keys: option dest -> setup field
+#: (``integrator.FIELD``, or ``!FIELD`` for a flag that clears it), from the option tables.
 _ALIASES: dict[str, dict[str, str]] = {
-    "track": {
-        "omega": "natural_frequency",
-        "zeta": "damping_ratio",
-        "r": "sharpness",
-        "stop_k": "stop_stiffness",
-        "stop_c": "stop_damping",
-        "no_impact_compensation": "!impact_compensation",
-    }
-    | SUBJECT_OPTIONS
-    | CHAIN_OPTIONS,
-    "consensus": SUBJECT_OPTIONS | CHAIN_OPTIONS,
-    "passive": {"r": "sharpness", "stop_k": "stop_stiffness", "stop_c": "stop_damping"}
-    | SUBJECT_OPTIONS
-    | CHAIN_OPTIONS,
+    kind: sweep_aliases(options) for kind, options in KIND_OPTIONS.items()
 }
-#: Integrator options (every kind), option name -> IntegratorOptions field.
+#: The integrator's fields, by name, for the kinds that have an integrator.
 _INTEGRATOR = {
-    "rtol": "rtol",
-    "atol": "atol",
-    "dt": "output_dt",
-    "max_samples": "max_samples",
-    "max_rhs": "max_rhs_evaluations",
-    "max_rhs_evaluations": "max_rhs_evaluations",
-    "output_dt": "output_dt",
-    "method": "method",
+    name: name
+    for name in ("rtol", "atol", "output_dt", "max_samples", "max_rhs_evaluations", "method")
 }
 #: Fields a sweep does not set (structured values).
 _EXCLUDED = {"integrator", "gait_columns"}
@@ -187,7 +169,7 @@ def _resolve(kind: str, name: str) -> str:
     alias = _ALIASES[kind].get(key)
     if alias is not None:
         return alias
-    if key in _INTEGRATOR:
+    if key in _INTEGRATOR and "integrator" in {f.name for f in dataclasses.fields(KINDS[kind])}:
         return "integrator." + _INTEGRATOR[key]
     fields = {f.name for f in dataclasses.fields(KINDS[kind])} - _EXCLUDED
     if key in fields:

@@ -26,8 +26,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from swingleg_pin.errors import InputFileError
-from swingleg_pin.results import atomic_write
 from swingleg_pin.sweep.cells import unit_of
+from swingleg_pin.writing import atomic_write
 
 RESULTS = "results.parquet"
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 from pathlib import Path
+from typing import Any
 
 import meshcat
 import umsgpack
@@ -24,8 +25,9 @@ class RecordingWindow:
         self.commands: list[bytes] = []
         self.web_url = None
 
-    def send(self, command: object) -> None:
-        self.commands.append(umsgpack.packb(command.lower()))  # type: ignore[attr-defined]
+    def send(self, command: Any) -> None:
+        """Keep a meshcat command (an object with ``lower()``, meshcat's packing form)."""
+        self.commands.append(umsgpack.packb(command.lower()))
 
     def close(self) -> None:
         """Nothing to close (meshcat's interface)."""

@@ -12,9 +12,10 @@ from swingleg_pin.errors import SwingLegError, VisualizationError
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import MAX_FRAMES
 from swingleg_pin.models.loader import load_leg
-from swingleg_pin.results import parse_leg_spec, read_result, write_text
+from swingleg_pin.results import parse_leg_spec, read_result
 from swingleg_pin.visualization.recorder import RecordingWindow, static_html
 from swingleg_pin.visualization.scene import Frames, LegScene, frame_count
+from swingleg_pin.writing import write_text
 
 
 @dataclass

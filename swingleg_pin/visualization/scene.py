@@ -189,16 +189,17 @@ class LegScene:
         self.hip_path(q)
         anim = manim.Animation(default_framerate=fps)
         viewer = self.viewer
-        ghost_on = self._ghost is not None and frames.q_des is not None
+        ghost, q_des = self._ghost, frames.q_des
+        ghost_on = ghost is not None and q_des is not None
         if ghost_on:
             viewer["ghost"].set_property("visible", True)
         for k, i in enumerate(idx):
             with anim.at_frame(viewer, k) as frame:
                 self._viz.viewer = frame
                 self._viz.display(q[i])
-                if ghost_on:
-                    self._ghost.viewer = frame  # type: ignore[union-attr]
-                    self._ghost.display(frames.q_des[i])  # type: ignore[union-attr, index]
+                if ghost is not None and q_des is not None:
+                    ghost.viewer = frame
+                    ghost.display(q_des[i])
                 if self._knee_joint is not None:
                     T = self._knee_transform(q[i])
                     on = bool(frames.engaged[i]) if frames.engaged is not None else False

@@ -77,8 +77,10 @@ class LocalViewer:
     def _connect(self, timeout: float) -> None:
         zmq_url = web_url = None
         deadline = time.monotonic() + timeout
+        stdout = self._proc.stdout
+        assert stdout is not None  # started with stdout=PIPE
         while (zmq_url is None or web_url is None) and time.monotonic() < deadline:
-            line = self._proc.stdout.readline().decode()  # type: ignore[union-attr]
+            line = stdout.readline().decode()
             if not line:
                 break
             if m := re.match(r"zmq_url=(\S+)", line):
