@@ -41,7 +41,7 @@ LAYERS = [
     {"leg"},
     {"forces", "conventions"},
     {"pools", "validation", "io"},
-    {"errors", "limits"},
+    {"errors", "limits", "checkpoints"},
 ]
 MAX_CALLS, MAX_RETURNS = 40, 12
 

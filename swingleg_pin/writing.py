@@ -3,8 +3,8 @@
 Every output file (``.npz``, JSON, text, figures, HTML) is written to a
 temporary name in its own directory and renamed over the target
 (:func:`atomic_write`), so an interrupted run leaves no partial file under a
-real name. This module sits at the bottom of the package (it imports nothing of
-it): every layer that writes a file writes it through here.
+real name. This module sits at the bottom of the package (it imports only
+:mod:`swingleg_pin.checkpoints`): every layer that writes a file writes it through here.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+
+from swingleg_pin.checkpoints import checkpoint
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], object]) -> Path:
@@ -39,6 +41,7 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], obje
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+    checkpoint("written")  # a test may interrupt the command here (swingleg_pin.checkpoints)
     return path
 
 

@@ -333,23 +333,28 @@ def test_a_manifest_never_reaches_outside_its_directory(tmp_path):
 
 
 # ----------------------------------------------------------- interruption
-def _interrupt(argv: list[str], cwd: Path, when: Path | float) -> subprocess.CompletedProcess:
-    """Run ``swingleg argv`` and send it SIGINT once ``when`` exists (or after ``when`` s)."""
+def _interrupt(argv: list[str], cwd: Path, hold_at: str) -> subprocess.CompletedProcess:
+    """Run ``swingleg argv``, held at the checkpoint ``hold_at`` (swingleg_pin.checkpoints),
+    and send it SIGINT there: the interruption lands at that point on any machine."""
+    hold = cwd / "hold"
+    hold.mkdir()
+    env = os.environ | {"SWINGLEG_HOLD_AT": hold_at, "SWINGLEG_HOLD_DIR": str(hold)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "swingleg_pin", *argv],
         cwd=cwd,
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 60
-    if isinstance(when, Path):
-        while not when.exists() and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.2)  # into the run's work
-    else:
-        time.sleep(when)
+    deadline = time.monotonic() + 120
+    while not (hold / "held").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    if not (hold / "held").exists():
+        out, err = proc.communicate(timeout=60) if proc.poll() is None else proc.communicate()
+        raise AssertionError(f"never reached {hold_at!r} (exit {proc.returncode}): {err[-300:]}")
     proc.send_signal(signal.SIGINT)
+    (hold / "release").write_text("")
     try:
         out, err = proc.communicate(timeout=60)
     except subprocess.TimeoutExpired:  # it ignored Ctrl-C: fail, and leave nothing running
@@ -364,11 +369,13 @@ def _interrupt(argv: list[str], cwd: Path, when: Path | float) -> subprocess.Com
 @pytest.mark.parametrize("argv", [["study"], ["seed001"], ["track", "--strides", "3"], ["figures"]])
 def test_ctrl_c_is_one_line_and_leaves_no_half_written_run(tmp_path, argv):
     out = tmp_path / "out"
-    done = _interrupt([*argv, "--out", str(out)], tmp_path, out / MANIFEST)
+    # held after its second file (the first is the manifest): in the middle of the run's work
+    done = _interrupt([*argv, "--out", str(out)], tmp_path, "written#3")
     assert done.returncode == 130, done.stderr
     assert done.stderr.strip() == "swingleg: interrupted"
     doc = json.loads((out / MANIFEST).read_text())
     assert doc["complete"] is False
+    assert len(doc["files"]) >= 2  # what it had written, listed
     assert not any(p.name.endswith(".part") for p in out.rglob("*"))
     for name in doc["files"]:  # everything listed is a whole file
         if name.endswith(".json"):
@@ -379,17 +386,22 @@ def test_ctrl_c_is_one_line_and_leaves_no_half_written_run(tmp_path, argv):
     assert "summary.json" not in summaries  # the top-level summary comes last
 
 
-@pytest.mark.parametrize("after_s", [0.3, 1.0, 2.0])  # imports, server start, first draw
-def test_ctrl_c_during_viewer_start_up_leaves_no_server(tmp_path, after_s):
+# imports done, server process started (not connected), leg drawn (not serving)
+@pytest.mark.parametrize("hold_at", ["viewer-start", "viewer-server-started", "viewer-drawn"])
+def test_ctrl_c_during_viewer_start_up_leaves_no_server(tmp_path, hold_at):
     from sockets import listening
 
     before = set(_python_children())
-    done = _interrupt(["view", "--leg", "fixed", "--keep-serving"], tmp_path, after_s)
-    assert done.returncode in (0, 130), done.stderr  # 0 once it was serving
-    assert "Traceback" not in done.stderr and done.stderr.count("\n") <= 1
-    time.sleep(0.5)
-    for pid in set(_python_children()) - before:  # a server that outlived the command
-        assert not listening(pid), f"server {pid} still listening"
+    done = _interrupt(["view", "--leg", "fixed", "--keep-serving"], tmp_path, hold_at)
+    assert done.returncode == 130, done.stderr  # an interrupted start-up
+    assert done.stderr.strip() == "swingleg: interrupted"
+    deadline = time.monotonic() + 10
+    while True:  # the server it started is gone (terminated by the command on its way out)
+        left = [pid for pid in set(_python_children()) - before if listening(pid)]
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    assert not left, f"servers {left} still listening"
 
 
 def _python_children() -> list[int]:

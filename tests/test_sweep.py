@@ -248,27 +248,37 @@ def _chunk_files(out: Path) -> dict[str, tuple[int, bytes]]:
     }
 
 
+def _held_sweep(tmp_path: Path, cmd: list[str], hold_at: str) -> subprocess.Popen:
+    """The sweep command started and held at ``hold_at`` (swingleg_pin.checkpoints)."""
+    hold = tmp_path / "hold"
+    hold.mkdir()
+    env = os.environ | {"SWINGLEG_HOLD_AT": hold_at, "SWINGLEG_HOLD_DIR": str(hold)}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env=env)  # fmt: skip
+    deadline = time.monotonic() + 180
+    while not (hold / "held").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert (hold / "held").exists(), f"never reached {hold_at}: {proc.communicate()[1][-300:]}"
+    return proc
+
+
 def test_resume_after_the_command_is_killed(tmp_path):
     path = _spec(tmp_path, SLOW)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "swingleg_pin", "sweep", str(path), "--out", str(out),
            "--workers", "1", "--chunk", "1", "--no-figures", "--quiet"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)  # fmt: skip
+    proc = _held_sweep(tmp_path, cmd, "chunk-written#2")  # killed with 2 of 8 chunks written
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and len(_chunk_files(out) if out.exists() else {}) < 2:
-            time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)  # the command, by its process id
         proc.wait(timeout=30)
     finally:
         with contextlib.suppress(ProcessLookupError):  # its orphaned workers
             os.killpg(proc.pid, signal.SIGKILL)
     before = _chunk_files(out)
-    assert 2 <= len(before) < 8
+    assert len(before) == 2
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert f"{len(before)} already done, {8 - len(before)} run now" in done.stdout
+    assert "2 already done, 6 run now" in done.stdout
     after = _chunk_files(out)
     assert all(after[name] == before[name] for name in before)  # kept, not rewritten
     df = load(out)
@@ -300,13 +310,10 @@ def test_ctrl_c_stops_cleanly_with_one_line_and_keeps_what_is_done(tmp_path):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "swingleg_pin", "sweep", str(path), "--out", str(out),
            "--workers", "1", "--chunk", "1", "--no-figures", "--quiet"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+    proc = _held_sweep(tmp_path, cmd, "chunk-written#1")  # interrupted after its first chunk
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and len(_chunk_files(out) if out.exists() else {}) < 1:
-            time.sleep(0.05)
         os.kill(proc.pid, signal.SIGINT)
+        (tmp_path / "hold" / "release").write_text("")
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         with contextlib.suppress(ProcessLookupError):
@@ -314,8 +321,7 @@ def test_ctrl_c_stops_cleanly_with_one_line_and_keeps_what_is_done(tmp_path):
     assert proc.returncode == 130, stderr
     lines = [line for line in stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("swingleg: interrupted:"), stderr
-    kept = len(load(out))
-    assert 1 <= kept < 8 and f"{kept} of 8 cells done and kept" in lines[0]
+    assert len(load(out)) == 1 and "1 of 8 cells done and kept" in lines[0]
 
 
 def test_an_existing_cluster_by_its_address(tmp_path):

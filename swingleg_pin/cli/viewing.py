@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from swingleg_pin.checkpoints import checkpoint
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
 from swingleg_pin.models.loader import load_leg
 
@@ -104,6 +105,7 @@ def _serve(
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     if interrupted:
         raise KeyboardInterrupt
+    checkpoint("viewer-start")
     with LocalViewer(port=args.port) as live:
         scene = LegScene(leg, live.viewer)
         if run is not None:
@@ -112,6 +114,7 @@ def _serve(
         else:
             scene.show(np.zeros(leg.nq))
             replay = 0.0
+        checkpoint("viewer-drawn")
         if interrupted:  # during start-up: an interrupted command (exit 130)
             raise KeyboardInterrupt
         serve_s = args.serve_s if args.serve_s is not None else max(replay + 2.0, 10.0)

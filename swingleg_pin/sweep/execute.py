@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from swingleg_pin.checkpoints import checkpoint
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.sweep.cells import run_chunk
 from swingleg_pin.sweep.spec import Cell, SweepSpec
@@ -246,6 +247,7 @@ def run_sweep(
             for future in as_completed(futures):
                 rows = future.result()
                 path = write_chunk(out, chunk_id(parts[future.key]), rows)
+                checkpoint("chunk-written")  # where a test interrupts a sweep
                 bad = sum(r["status"] == "error" for r in rows)
                 ran += len(rows)
                 failed += bad

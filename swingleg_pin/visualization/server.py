@@ -22,6 +22,7 @@ import time
 
 import meshcat
 
+from swingleg_pin.checkpoints import checkpoint
 from swingleg_pin.errors import VisualizationError
 
 HOST = "127.0.0.1"
@@ -69,6 +70,7 @@ class LocalViewer:
             args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_die_with_parent
         )
         try:
+            checkpoint("viewer-server-started")
             self._connect(timeout)
         except BaseException:  # Ctrl-C during start-up included: no server left behind
             self.close()
