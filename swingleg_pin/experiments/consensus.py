@@ -50,7 +50,8 @@ from swingleg_pin.errors import (
     SimulationError,
     SwingLegError,
 )
-from swingleg_pin.experiments.legs import LegShapeFields, check_ankle
+from swingleg_pin.experiments.legs import LegShapeFields, check_ankle, setup_from
+from swingleg_pin.experiments.summaries import consensus_summary
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
     CONSENSUS_ALPHA_RANGE,
@@ -64,6 +65,7 @@ from swingleg_pin.models.loader import load_leg
 from swingleg_pin.reference.fourier import FourierSeries
 from swingleg_pin.reference.gait import gait_reference, normal_gait
 from swingleg_pin.results import ConsensusSummary, Summary, leg_spec, save_run
+from swingleg_pin.results.metrics import engaged_samples
 from swingleg_pin.simulation.batch import BatchMember, simulate_by_structure
 from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult, output_samples
 from swingleg_pin.simulation.simulate import simulate
@@ -195,14 +197,6 @@ def save_consensus_run(run: ConsensusRun, out_dir: str | os.PathLike[str]) -> di
     return save_run(out_dir, write_result, run.summary, asdict(run.setup))
 
 
-def engaged_samples(t: np.ndarray, activations: list[tuple[float, float]]) -> np.ndarray:
-    """Per sample of ``t``: whether it lies in one of the ``(start, end)`` intervals."""
-    on = np.zeros(t.size, dtype=bool)
-    for a, b in activations:
-        on |= (t >= a) & (t <= b)
-    return on
-
-
 def leg_options(setup: ConsensusSetup) -> dict[str, Any]:
     options: dict[str, Any] = setup.shape_options()
     if setup.ankle:
@@ -278,26 +272,6 @@ def _initial_state(
         delta, gamma = target(0.0)
         return agents.configuration(delta), np.linalg.solve(agents.T, gamma)
     return np.zeros(n), np.zeros(n)
-
-
-def _step_metrics(t, x, delta, x0) -> Summary:
-    out = {}
-    for i in range(x.shape[1]):
-        size = abs(delta[-1, i] - x0[i])
-        band = max(0.02 * size, 1e-9)
-        outside = np.flatnonzero(np.abs(x[:, i] - delta[-1, i]) > band)
-        settle = (
-            float(t[outside[-1] + 1])
-            if outside.size and outside[-1] + 1 < t.size
-            else (float("inf") if outside.size else 0.0)
-        )
-        over = float(np.max(np.sign(delta[-1, i] - x0[i]) * (x[:, i] - delta[-1, i]), initial=0.0))
-        out[str(i)] = {
-            "settling_time_2pct_s": settle,
-            "steady_state_error": float(abs(x[-1, i] - delta[-1, i])),
-            "overshoot": max(over, 0.0),
-        }
-    return out
 
 
 @dataclass
@@ -388,7 +362,7 @@ def plan_consensus(setup: ConsensusSetup) -> ConsensusPlan:
 
 def run_consensus(setup: ConsensusSetup | None = None, **kwargs: Any) -> ConsensusRun:
     """Run one consensus experiment (keywords are :class:`ConsensusSetup` fields)."""
-    setup = setup or ConsensusSetup(**kwargs)
+    setup = setup or setup_from(ConsensusSetup, kwargs)
     plan = plan_consensus(setup)
     if plan.controller is None:
         return finish_consensus(plan, None)
@@ -479,26 +453,8 @@ def finish_consensus(plan: ConsensusPlan, sim: SimulationResult | None) -> Conse
     targets = [target(ti) for ti in t]
     delta = np.array([d for d, _ in targets])
     gamma = np.array([g for _, g in targets])
-    err = x - delta
-    summary: ConsensusSummary = {
-        "leg": leg.name,
-        "agents": list(agents.names),
-        "graph": setup.graph,
-        "alpha": setup.alpha,
-        "beta": setup.beta,
-        "scenario": setup.scenario,
-        "mode": setup.mode,
-        "duration_s": float(t[-1]),
-        "max_error": [float(e) for e in np.abs(err).max(axis=0)],
-        "rms_error": [float(e) for e in np.sqrt(np.mean(err**2, axis=0))],
-        "max_error_after_1s": [float(e) for e in np.abs(err[t >= 1.0]).max(axis=0)]
-        if t[-1] > 1.0
-        else None,
-        "peak_torque": [float(e) for e in np.abs(tau).max(axis=0)],
-        "stop_activations_s": activations,
-        "wall_time_s": time.perf_counter() - start,
-        "solver": stats,
-    }
-    if setup.scenario == "step":
-        summary["step"] = _step_metrics(t, x, delta, x[0])
+    wall = time.perf_counter() - start
+    summary = consensus_summary(
+        setup, leg, agents.names, t, x, delta, tau, activations, wall, stats
+    )
     return ConsensusRun(setup, leg, agents, t, x, xdot, delta, gamma, tau, activations, summary)

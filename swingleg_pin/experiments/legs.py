@@ -11,9 +11,10 @@ kg, ``subject_sex``, ``subject_table``; ``--height``, ``--mass``, ``--sex``,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -25,6 +26,11 @@ from swingleg_pin.leg import Leg
 from swingleg_pin.models.anthropometry import Subject
 from swingleg_pin.models.names import split_leg_name
 from swingleg_pin.models.robots import ROBOT_LEGS, robot_leg_joints
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+SetupT = TypeVar("SetupT", bound="DataclassInstance")
 
 
 def subject_options(
@@ -205,3 +211,15 @@ class KneeStopFields:
         if self.stop_deg is not None:
             options["stop_angle"] = stop_angle_from_flexion_deg(self.stop_deg)
         return options
+
+
+def setup_from(cls: type[SetupT], fields: Mapping[str, Any]) -> SetupT:
+    """``cls(**fields)`` for a setup dataclass, an unknown field refused by name (not a
+    ``TypeError``): what ``run_tracking(**fields)`` and its kin build."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(fields) - known)
+    if unknown:
+        raise InvalidParameterError(
+            f"{cls.__name__} has no field(s) {unknown}; its fields: {sorted(known)}"
+        )
+    return cls(**fields)

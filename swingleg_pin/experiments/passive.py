@@ -20,7 +20,8 @@ from typing import Any, Literal
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, SwingLegError
-from swingleg_pin.experiments.legs import KneeStopFields, LegShapeFields
+from swingleg_pin.experiments.legs import KneeStopFields, LegShapeFields, setup_from
+from swingleg_pin.experiments.summaries import passive_summary
 from swingleg_pin.forces import DEFAULT_STOP
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -165,43 +166,7 @@ def finish_passive(plan: PassivePlan, result: SimulationResult) -> PassiveRun:
     """The :class:`PassiveRun` of a planned swing and its result, with its summary."""
     plant, setup = plan.plant, plan.setup
     result.stats["total_wall_time_s"] = time.perf_counter() - plan.started
-    theta = plant.absolute_map.to_absolute(result.q)
-    coords: dict[str, Any] = {}
-    for i, name in enumerate(result.names):
-        coords[name] = {
-            "unit": "rad",
-            "range": float(np.ptp(result.q[:, i])),
-            "min": float(result.q[:, i].min()),
-            "max": float(result.q[:, i].max()),
-            "peak_velocity": float(np.abs(result.v[:, i]).max()),
-            "final_absolute_angle": float(theta[-1, i]),
-        }
-    energy0 = plant.energy(result.q[0], result.v[0])
-    energy1 = plant.energy(result.q[-1], result.v[-1])
-    stop = plant.stop
-    assert stop is not None
-    summary: Summary = {
-        "kind": "passive",
-        "leg": plant.name,
-        "duration_s": float(result.t[-1]),
-        "theta0_rad": list(setup.theta0),
-        "thetadot0_rad_s": list(setup.thetadot0 or (0.0,) * plant.nv),
-        "stop": {
-            "knee_flexion_deg": setup.stop_deg,
-            "stiffness": stop.params.stiffness,
-            "damping": stop.params.damping,
-            "sharpness": stop.params.sharpness,
-            "switch": stop.params.switch,
-            "activations_s": [list(a) for a in result.activations],
-            "engagements": len(result.activations),
-            "engaged_time_s": float(sum(b - a for a, b in result.activations)),
-            "peak_stop_torque": float(np.max(result.stop_torque)),
-            "max_penetration_rad": float(np.nanmax(result.penetration)),
-        },
-        "coordinates": coords,
-        "energy_j": {"initial": energy0, "final": energy1, "lost": energy0 - energy1},
-        "solver": dict(result.stats),
-    }
+    summary = passive_summary(setup, plant, result)
     return PassiveRun(setup, plant, result, summary)
 
 
@@ -214,7 +179,7 @@ def run_passive(setup: PassiveSetup | None = None, **kwargs: Any) -> PassiveRun:
         >>> run.summary["stop"]["engagements"]
         1
     """
-    setup = setup or PassiveSetup(**kwargs)
+    setup = setup or setup_from(PassiveSetup, kwargs)
     plan = plan_passive(setup)
     result = simulate(
         plan.plant, None, setup.duration, q0=plan.q0, v0=plan.v0, options=setup.integrator

@@ -44,8 +44,10 @@ def sharpness_convergence(
 ) -> list[Summary]:
     """Uncompensated runs with the smooth stop for each r, against the exact switch.
 
-    Returns rows ``{r, max_state_difference_rad, activations}``; the exact
-    switch's row has ``r = inf``.
+    Returns rows ``{r, switch, max_angle_difference_to_exact_rad, activations_s,
+    rhs_evaluations}``: ``max |q_r - q_exact|`` over every coordinate and output
+    sample (rad); the exact switch's own row has ``switch = "exact"`` and no
+    sharpness (``r = None``).
     """
     base = TrackingSetup(
         case=case,
@@ -61,6 +63,7 @@ def sharpness_convergence(
         rows.append(
             {
                 "r": r,
+                "switch": "smooth",
                 "max_angle_difference_to_exact_rad": diff,
                 "activations_s": run.result.activations,
                 "rhs_evaluations": run.result.stats["rhs_evaluations"],
@@ -68,7 +71,8 @@ def sharpness_convergence(
         )
     rows.append(
         {
-            "r": float("inf"),
+            "r": None,
+            "switch": "exact",
             "max_angle_difference_to_exact_rad": 0.0,
             "activations_s": exact.result.activations,
             "rhs_evaluations": exact.result.stats["rhs_evaluations"],

@@ -39,7 +39,9 @@ from swingleg_pin.experiments.legs import (
     LegShapeFields,
     case_b_options,
     check_ankle,
+    setup_from,
 )
+from swingleg_pin.experiments.summaries import tracking_summary
 from swingleg_pin.forces import DEFAULT_STOP
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import (
@@ -69,7 +71,7 @@ from swingleg_pin.reference.gait import (
     load_gait,
 )
 from swingleg_pin.reference.spline import DEFAULT_SMOOTHING_HZ
-from swingleg_pin.results import CoordinateMetrics, Summary, TrackingSummary, save_simulated_run
+from swingleg_pin.results import Summary, TrackingSummary, save_simulated_run
 from swingleg_pin.simulation.batch import BatchMember, simulate_batch
 from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult, output_samples
 from swingleg_pin.simulation.simulate import simulate
@@ -401,8 +403,14 @@ def finish_tracking(plan: TrackingPlan, result: SimulationResult) -> TrackingRun
     setup, plant = plan.setup, plan.plant
     result.stats["saturated_evaluations"] = plan.controller.saturations
     result.stats["total_wall_time_s"] = time.perf_counter() - plan.started
-    summary = summarize(
-        setup, plant, result, plan.stride_s, plan.gait.name, plan.strides, plan.controller
+    summary = tracking_summary(
+        setup,
+        plant,
+        result,
+        plan.stride_s,
+        plan.gait.name,
+        plan.strides,
+        plan.controller.torque_limit,
     )
     summary["speed_m_s"] = plan.speed if plant.joints.hip_x is not None else None
     summary["speed_source"] = plan.speed_source if plant.joints.hip_x is not None else None
@@ -427,7 +435,7 @@ def run_tracking(
         >>> bool(run.summary["coordinates"]["knee"]["max_error"] < 1e-9)
         True
     """
-    setup = setup or TrackingSetup(**kwargs)
+    setup = setup or setup_from(TrackingSetup, kwargs)
     plan = plan_tracking(setup)
     duration = plan.duration
     report = None if progress is None else (lambda t: progress(t, duration))
@@ -516,91 +524,3 @@ def reference_section(gait: ClinicalGait | MeasuredGait) -> Summary:
     if gait.fit is None:
         return {"follow": "cycle", "stride_source": "coefficients", "stride_s": gait.stride_s}
     return gait.fit.as_dict()
-
-
-def summarize(
-    setup: TrackingSetup,
-    plant: Leg,
-    result: SimulationResult,
-    stride_s: float | None,
-    gait_name: str,
-    strides: float | None = None,
-    controller: ComputedTorque | None = None,
-) -> TrackingSummary:
-    """Metrics of a run (JSON-ready): errors, torques, stop activations, solver statistics.
-
-    ``controller``: the run's controller (its torque limit decides the saturation
-    fractions); without it, the limit is resolved from the setup again.
-    """
-    names = list(result.names)
-    units = [
-        "m" if i in (plant.joints.hip_x, plant.joints.hip_z) else "rad" for i in range(plant.nv)
-    ]
-    coords: dict[str, CoordinateMetrics] = {}
-    for i, name in enumerate(names):
-        e = result.q[:, i] - result.q_des[:, i]
-        ev = result.v[:, i] - result.v_des[:, i]
-        span = float(np.ptp(result.q_des[:, i]))
-        vspan = float(np.ptp(result.v_des[:, i]))
-        coords[name] = {
-            "unit": units[i],
-            "max_error": float(np.max(np.abs(e))),
-            "rms_error": float(np.sqrt(np.mean(e**2))),
-            "max_error_percent_of_range": percent_of_range(float(np.max(np.abs(e))), span),
-            "max_velocity_error": float(np.max(np.abs(ev))),
-            "rms_velocity_error": float(np.sqrt(np.mean(ev**2))),
-            "max_velocity_error_percent_of_range": percent_of_range(
-                float(np.max(np.abs(ev))), vspan
-            ),
-            "range": span,
-            "peak_torque": float(np.max(np.abs(result.tau[:, i]))),
-            "peak_layer_torque": float(np.max(np.abs(result.tau_layers[:, i]))),
-        }
-    limit_hits = None
-    lim = controller.torque_limit if controller is not None else None
-    if controller is None:
-        lim = _torque_limit(setup.torque_limit, plant)
-    if lim is not None:
-        limit_hits = {
-            n: float(np.mean(np.abs(result.tau[:, i]) >= lim[i] * (1 - 1e-12)))
-            for i, n in enumerate(names)
-        }
-    stop = plant.stop
-    assert stop is not None
-    return {
-        "case": setup.case,
-        "leg": plant.name,
-        "gait": gait_name,
-        "strides": strides,
-        "stride_s": stride_s,
-        "duration_s": float(result.t[-1]),
-        "impact_compensation": setup.impact_compensation,
-        "mismatch": setup.mismatch,
-        "gains": {
-            "natural_frequency_rad_s": setup.natural_frequency,
-            "damping_ratio": setup.damping_ratio,
-        },
-        "stop": {
-            "knee_flexion_deg": setup.stop_deg,
-            "stiffness": stop.params.stiffness,
-            "damping": stop.params.damping,
-            "sharpness": stop.params.sharpness,
-            "switch": stop.params.switch,
-            "activations_s": [list(a) for a in result.activations],
-            "engaged_time_s": float(sum(b - a for a, b in result.activations)),
-            "peak_stop_torque": float(np.max(result.stop_torque)),
-        },
-        "coordinates": coords,
-        "saturation_fraction": limit_hits,
-        "solver": {k: v for k, v in result.stats.items()},
-    }
-
-
-#: A coordinate whose desired range over a run is at most this (rad, m, or per s) has no range
-#: to speak of: its error as a % of range is reported as n/a (JSON null).
-DEGENERATE_RANGE = 1e-9
-
-
-def percent_of_range(error: float, span: float) -> float | None:
-    """``100 error / span``, or None when ``span`` is round-off (see ``DEGENERATE_RANGE``)."""
-    return 100.0 * error / span if span > DEGENERATE_RANGE else None

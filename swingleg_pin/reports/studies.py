@@ -70,9 +70,9 @@ def run_all(
     doc["sharpness_convergence_case_A"] = conv
     lines = ["r (1/rad)   max |q_r - q_exact| (rad)   RHS evaluations"]
     for row in conv:
+        r = "exact" if row["r"] is None else f"{row['r']:g}"
         lines.append(
-            f"{row['r']:<10g}  {row['max_angle_difference_to_exact_rad']:<26.3e}  "
-            f"{row['rhs_evaluations']}"
+            f"{r:<10}  {row['max_angle_difference_to_exact_rad']:<26.3e}  {row['rhs_evaluations']}"
         )
     tables.append("\n".join(lines))
     write_text(out / "studies.txt", "\n\n".join(tables) + "\n")

@@ -51,7 +51,12 @@ def metrics_table(summaries: Sequence[TrackingSummary]) -> str:
 
 
 def _percent(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:.2e}"
+    return _number(value, ".2e")
+
+
+def _number(value: float | None, spec: str) -> str:
+    """``value`` formatted, or ``n/a`` for an undefined metric (None)."""
+    return "n/a" if value is None else format(value, spec)
 
 
 def reference_line(summary: TrackingSummary) -> str:
@@ -105,7 +110,7 @@ def consensus_table(summaries: Sequence[ConsensusSummary | Summary]) -> str:
                     f"{s['max_error'][i]:.3e}",
                     f"{s['rms_error'][i]:.3e}",
                     f"{after[i]:.3e}",
-                    f"{step['settling_time_2pct_s']:.3f}" if step else "-",
+                    _number(step.get("settling_time_2pct_s"), ".3f") if step else "-",
                     f"{step['steady_state_error']:.2e}" if step else "-",
                     f"{s['peak_torque'][i]:.3g}",
                 )

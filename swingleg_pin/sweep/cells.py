@@ -32,6 +32,7 @@ UNITS = {
     "_peak_velocity": "rad/s",
     "_settling_time_2pct_s": "s",
     "_steady_state_error": "rad",
+    "_overshoot": "rad",
     "_max_error_after_1s": "rad",
     "peak_stop_torque": "N m",
     "stop_engaged_time_s": "s",
@@ -61,6 +62,11 @@ def _solver(out: dict[str, Any], solver: dict[str, Any]) -> None:
     out["wall_time_s"] = float(solver.get("wall_time_s", 0.0))
 
 
+def _optional(value: float | None) -> float | None:
+    """A metric that may be undefined (None: a null in the table, never NaN)."""
+    return None if value is None else float(value)
+
+
 def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
     """A run's metrics as flat columns (errors and torques per coordinate, the stop, solver)."""
     s: dict[str, Any] = dict(run.summary)
@@ -83,7 +89,7 @@ def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
         out["stop_engagements"] = int(stop["engagements"])
         out["stop_engaged_time_s"] = float(stop["engaged_time_s"])
         out["peak_stop_torque"] = float(stop["peak_stop_torque"])
-        out["max_penetration_rad"] = float(stop["max_penetration_rad"])
+        out["max_penetration_rad"] = _optional(stop["max_penetration_rad"])
         out["energy_lost_j"] = float(s["energy_j"]["lost"])
     else:
         for i, agent in enumerate(s["agents"]):
@@ -96,8 +102,9 @@ def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
         out["stop_engagements"] = len(s["stop_activations_s"])
         for i, step in (s.get("step") or {}).items():
             agent = s["agents"][int(i)]
-            out[f"{agent}_settling_time_2pct_s"] = float(step["settling_time_2pct_s"])
+            out[f"{agent}_settling_time_2pct_s"] = _optional(step["settling_time_2pct_s"])
             out[f"{agent}_steady_state_error"] = float(step["steady_state_error"])
+            out[f"{agent}_overshoot"] = _optional(step["overshoot"])
     _solver(out, s["solver"])
     return out
 
