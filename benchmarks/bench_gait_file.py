@@ -1,21 +1,21 @@
-"""Reading and fitting a long gait file: 1.7 million rows of CSV (about 65 MB).
+"""A long gait file through a whole run: peak memory beyond a plain run, and time.
 
-    python benchmarks/bench_gait_file.py [--rows N]
+    python benchmarks/bench_gait_file.py [--rows 1700000]
 
 Writes a synthetic walking trial (1 kHz, 1.1 s strides with 3 % stride-to-stride
-variation and 0.5 deg noise, time, hip and knee angles and two more columns, as a
-motion-capture export has) to a temporary directory, then, in a fresh process,
-reads it (``read_gait_file``) and fits its mean cycle (``ClinicalGait.from_trial``:
-stride detection over the whole record, segmentation, mean cycle, Fourier fit).
-Targets: at most 10 s, and at most 4x the file's size in memory (the peak
-resident set of the process minus its size after the imports). Exits non-zero on
-a miss.
+variation and 0.5 deg noise: time, hip and knee angles, about 54 MB as CSV for
+1.7 million rows) as CSV, ``.mot`` and ``.sto``, then runs ``swingleg track
+--gait FILE`` on each in a fresh process (read, stride detection over the whole
+record, mean cycle, Fourier fit, the tracking run) beside a plain ``swingleg
+track`` (the shipped normal gait). The memory a file costs is the run's peak
+resident set size less the plain run's. Targets: at most 2x the file's size,
+and at most 10 s a run (2026-12-21 before this benchmark's changes: 605 MB, 11x
+a 54 MB CSV, and 10.4 s). Exits non-zero when a target is missed.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import tempfile
@@ -23,65 +23,69 @@ from pathlib import Path
 
 import numpy as np
 
+MEMORY_TARGET = 2.0  # peak extra memory / file size
 TIME_TARGET_S = 10.0
-MEMORY_TARGET = 4.0
-
-CHILD = r"""
-import json, resource, sys, time
-import numpy as np
-from swingleg_pin.reference import read_gait_file
-from swingleg_pin.reference.gait import ClinicalGait
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-start = time.perf_counter()
-trial = read_gait_file(sys.argv[1])
-read = time.perf_counter() - start
-gait = ClinicalGait.from_trial(trial)
-total = time.perf_counter() - start
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"read_s": read, "total_s": total, "memory_bytes": peak - base,
-                  "stride_s": gait.stride_s, "strides": gait.fit.strides_detected,
-                  "residual_deg": gait.fit.angle_residual_deg()}))
-"""
 
 
-def write_trial(path: Path, rows: int, seed: int = 3) -> None:
+def write_trials(folder: Path, rows: int, seed: int = 3) -> dict[str, Path]:
+    """The same trial as CSV, .mot and .sto (angles in degrees)."""
     from swingleg_pin.reference.gait import normal_gait
 
     rng = np.random.default_rng(seed)
-    rate = 1000.0
-    t = np.arange(rows) / rate
+    t = np.arange(rows) / 1000.0
     durations = 1.1 * (1 + 0.03 * rng.standard_normal(int(t[-1] / 1.1) + 3))
     edges = np.concatenate([[0.0], np.cumsum(durations)])
     k = np.searchsorted(edges, t, side="right") - 1
     y = np.rad2deg(normal_gait().angles.sample((t - edges[k]) / durations[k]))
     y += 0.5 * rng.standard_normal(y.shape)
-    table = np.column_stack([t, y[0], -y[1], 0.2 * y[0], 1.0 + 0.001 * y[1]])
-    header = "time,hip_flexion_r_deg,knee_angle_r_deg,pelvis_tilt_deg,pelvis_ty_m"
-    np.savetxt(path, table, delimiter=",", fmt="%.6f", header=header, comments="")
+    table = np.column_stack([t, y[0], -y[1]])
+    files = {"csv": folder / "trial.csv"}
+    np.savetxt(files["csv"], table, delimiter=",", fmt="%.6f",
+               header="time,hip_flexion_r_deg,knee_angle_r_deg", comments="")  # fmt: skip
+    for suffix in ("mot", "sto"):
+        files[suffix] = folder / f"trial.{suffix}"
+        head = (f"trial\nversion=1\nnRows={rows}\nnColumns=3\ninDegrees=yes\nendheader\n"
+                "time\thip_flexion_r\tknee_angle_r")  # fmt: skip
+        np.savetxt(files[suffix], table, delimiter="\t", fmt="%.6f", header=head, comments="")
+    return files
+
+
+#: Runs one command and prints its peak resident set (KiB) and wall time (s).
+_MEASURE = ("import resource, subprocess, sys, time; t = time.perf_counter(); "
+            "subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "
+            "time.perf_counter() - t)")  # fmt: skip
+
+
+def measure(track_args: list[str], out: Path) -> tuple[float, float]:
+    """``(peak RSS in MB, wall s)`` of ``swingleg track ARGS`` in a process of its own."""
+    cmd = [sys.executable, "-c", _MEASURE, sys.executable, "-m", "swingleg_pin", "track",
+           *track_args, "--no-figures", "--quiet", "--out", str(out)]  # fmt: skip
+    peak_kib, wall = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split()
+    return float(peak_kib) * 1024 / 1e6, float(wall)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=1_700_000)
     args = parser.parse_args()
+    ok = True
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "long_trial.csv"
-        write_trial(path, args.rows)
-        size = path.stat().st_size
-        out = subprocess.run(
-            [sys.executable, "-c", CHILD, str(path)], capture_output=True, text=True, check=True
-        )
-    r = json.loads(out.stdout)
-    ratio = r["memory_bytes"] / size
-    print(f"file: {args.rows} rows, {size / 1e6:.1f} MB")
-    print(
-        f"read {r['read_s']:.2f} s, read + fit {r['total_s']:.2f} s (target <= {TIME_TARGET_S} s)"
-    )
-    mb = r["memory_bytes"] / 1e6
-    print(f"memory {mb:.0f} MB = {ratio:.2f}x the file (target <= {MEMORY_TARGET}x)")
-    print(f"{r['strides']} strides of {r['stride_s']:.4f} s; residual {r['residual_deg']}")
-    ok = r["total_s"] <= TIME_TARGET_S and ratio <= MEMORY_TARGET
-    print("targets met" if ok else "TARGET MISSED")
+        folder = Path(tmp)
+        files = write_trials(folder, args.rows)
+        # the plain run first: RUSAGE_CHILDREN keeps the largest child's peak, so each
+        # file's run is measured in a process of its own below
+        plain, plain_s = measure([], folder / "plain")
+        print(f"plain run: peak {plain:.0f} MB, {plain_s:.2f} s")
+        print(f"{'file':<5} {'size MB':>8} {'extra MB':>9} {'extra/size':>11} {'run s':>7}")
+        for kind, path in files.items():
+            peak, wall = measure(["--gait", str(path)], folder / kind)
+            size = path.stat().st_size / 1e6
+            ratio = (peak - plain) / size
+            ok &= ratio <= MEMORY_TARGET and wall <= TIME_TARGET_S
+            print(f"{kind:<5} {size:>8.1f} {peak - plain:>9.1f} {ratio:>10.2f}x {wall:>7.2f}")
+    print(f"targets: extra memory <= {MEMORY_TARGET:g}x the file, a run <= {TIME_TARGET_S:g} s: "
+          f"{'met' if ok else 'MISSED'}")  # fmt: skip
     return 0 if ok else 1
 
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -29,10 +31,10 @@ from swingleg_pin.experiments.summaries import (
     tracking_summary,
 )
 from swingleg_pin.experiments.tracking import TrackingSetup, run_tracking
-from swingleg_pin.reports.tables import consensus_table, metrics_table
+from swingleg_pin.reports.tables import consensus_table, metrics_table, reference_line
 from swingleg_pin.results import metrics as m
 from swingleg_pin.simulation import IntegratorOptions, SimulationResult, simulate
-from swingleg_pin.sweep.cells import metrics as row_of
+from swingleg_pin.sweep.rows import metrics as row_of
 
 T = np.linspace(0.0, 2.0, 2001)  # 2 s at 1 ms, whole periods of 0.5 s
 
@@ -484,3 +486,231 @@ def test_the_studies_rows_are_their_runs_numbers():
             assert errors[name] == pytest.approx(np.abs(e[:, i]).max(), rel=1e-12)
     assert [r.setup.mismatch for r in runs] == [0.0, 0.0, 0.1, 0.2]
     assert [r.setup.impact_compensation for r in runs] == [True, False, True, True]
+
+
+# ---------------------------------------------------------- documented, key by key
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "metrics.md"
+PLACEHOLDERS = {"coordinates": "<coordinate>", "saturation_fraction": "<coordinate>",
+                "fit_residual_deg": "<channel>", "fit_residual_m": "<channel>",
+                "between_stride_sd_deg": "<channel>", "step": "<i>"}  # fmt: skip
+
+
+def _documented(section: str) -> set[str]:
+    """The keys of a section of docs/metrics.md (first column of its table)."""
+    text = DOCS.read_text().split(f"## {section}")[1].split("\n## ")[0]
+    keys: set[str] = set()
+    for line in text.splitlines():
+        if not line.startswith("| `"):
+            continue
+        previous = ""
+        for raw in re.findall(r"`([^`]+)`", line.split("|")[1]):
+            token = re.sub(r"\[\w+\]$", "", raw)  # max_error[i]: a list, per agent
+            key = token if not token.startswith(".") else previous.rsplit(".", 1)[0] + token
+            keys.add(key)
+            previous = key
+    return keys
+
+
+def _flat(doc: dict, prefix: str = "", placeholder: str | None = None) -> set[str]:
+    out: set[str] = set()
+    for k, v in doc.items():
+        name = placeholder or k
+        path = f"{prefix}{name}"
+        if isinstance(v, dict) and k not in ("setup",):
+            out |= _flat(v, path + ".", PLACEHOLDERS.get(k) if placeholder is None else None)
+        else:
+            out.add(path)
+    return out
+
+
+def _check_keys(summary: dict, section: str) -> None:
+    documented = _documented(section)
+    wild = [d[:-1] for d in documented if d.endswith(".*")]
+    flat = _flat(summary)
+    undocumented = {k for k in flat if k not in documented and not k.startswith(tuple(wild))}
+    assert not undocumented, f"keys not in docs/metrics.md ({section}): {sorted(undocumented)}"
+    required = {d for d in documented if "<" not in d and not d.endswith(".*")}
+    inside = {f.rsplit(".", 1)[0] for f in flat}
+    missing = {d for d in required if d not in flat and d not in inside}
+    assert not missing, f"documented keys missing from the summary: {sorted(missing)}"
+
+
+def test_tracking_summaries_hold_exactly_the_documented_keys(tmp_path):
+    for case in ("A", "B"):
+        run = run_tracking(case=case, strides=0.3, torque_limit=1.0)
+        run.save(tmp_path / case)
+        _check_keys(json.loads((tmp_path / case / "summary.json").read_text()), "`swingleg track`")
+
+
+def test_passive_and_consensus_summaries_hold_exactly_the_documented_keys(tmp_path, step_run):
+    run = run_passive(duration=0.3)
+    run.save(tmp_path / "p")
+    _check_keys(json.loads((tmp_path / "p" / "summary.json").read_text()), "`swingleg swing`")
+    step_run.save(tmp_path / "c")
+    doc = json.loads((tmp_path / "c" / "summary.json").read_text())
+    _check_keys(doc, "`swingleg consensus`")
+
+
+def test_sweep_rows_hold_the_documented_columns(step_run):
+    text = DOCS.read_text().split("## `swingleg sweep`")[1].split("\n## ")[0]
+    documented = set(re.findall(r"`([^`]+)`", text))
+    suffixes = {d.split(">", 1)[1] for d in documented if d.startswith("<") and ">" in d}
+    suffixes |= {"_" + d.lstrip("_") for d in documented if d.startswith("_")}
+    plain = {d for d in documented if not d.startswith(("<", "_"))}
+    for run in (run_tracking(case="A", strides=0.3), run_passive(duration=0.3), step_run):
+        for column in row_of(run):
+            assert column in plain or column.endswith(tuple(suffixes)), column
+
+
+def test_boundaries_of_the_metric_definitions():
+    assert m.percent_of_range(1.0, m.DEGENERATE_RANGE) is None  # at the threshold: no range
+    limit = 2.0
+    edge = limit * (1.0 - m.AT_LIMIT)
+    assert m.saturation_fraction(np.array([edge, 0.0]), limit) == 0.5  # at the limit counts
+    assert m.peak_penetration(np.array([-0.1, 0.0])) is None  # touching is not passing
+    t = np.arange(6.0)
+    tiny = m.DEGENERATE_RANGE
+    assert m.settling_time(t, np.zeros(6), tiny, 0.0) is None  # a step of 1e-9: none
+    assert m.overshoot(np.zeros(6), tiny, 0.0) is None
+    # start -1, target 0: the band is 0.02; a sample exactly on its edge is inside it
+    x = np.array([-1.0, -0.5, 0.02, 0.0, 0.0, 0.0])
+    assert m.settling_time(t, x, 0.0, -1.0) == 2.0
+    x = np.array([-1.0, 0.0, 0.0, 0.0, 0.5, 0.0])  # outside at the next-to-last sample
+    assert m.settling_time(t, x, 0.0, -1.0) == 5.0
+    assert m.overshoot(x, 0.0, -1.0) == 0.5
+    assert m.overshoot(-x, 0.0, 1.0) == 0.5  # a step down: overshoot below the target
+    assert m.steady_state_error(np.array([0.0, 0.25]), 1.0) == 0.75
+
+
+def test_the_consensus_table_and_reference_line(step_run):
+    s = step_run.summary
+    lines = consensus_table([s]).splitlines()
+    header = "run agent max err RMS err err after 1 s settle 2 % (s) ss err peak torque"
+    assert lines[0].split() == header.split()
+    first = lines[2].split()
+    assert f"{s['max_error'][0]:.3e}" in first and f"{s['rms_error'][0]:.3e}" in first
+    assert f"{s['max_error_after_1s'][0]:.3e}" in first
+    assert f"{s['step']['0']['settling_time_2pct_s']:.3f}" in first
+    assert f"{s['step']['0']['steady_state_error']:.2e}" in first
+    assert f"{s['peak_torque'][0]:.3g}" in first
+    run = run_tracking(case="A", strides=0.2)
+    line = reference_line(run.summary)
+    residual = run.summary["reference"]["fit_residual_deg"]
+    for channel, v in residual.items():
+        assert f"{channel} {v['rms']:.2f} (max {v['max']:.2f})" in line
+    assert line.startswith("reference: follow cycle")
+
+
+# ------------------------------------------------------------- the printed tables
+def test_the_metrics_table_to_the_character():
+    s = {"case": "B", "leg": "movable", "impact_compensation": False, "mismatch": 0.1,
+         "stop": {"activations_s": [[0.1, 0.15], [0.9, 0.95]]},
+         "coordinates": {
+             "hip": {"unit": "rad", "max_error": 0.0123, "max_error_percent_of_range": 1.5,
+                     "max_velocity_error_percent_of_range": None, "peak_torque": 12.345},
+             "hip_x": {"unit": "m", "max_error": 2e-5, "max_error_percent_of_range": None,
+                       "max_velocity_error_percent_of_range": 0.25, "peak_torque": 3.0},
+         }}  # fmt: skip
+    expected = [
+        "run                                  coordinate  max err       max err %  max vel err %  "
+        "peak torque  stop engaged (s)        ",
+        "-----------------------------------  ----------  ------------  ---------  -------------  "
+        "-----------  ------------------------",
+        "case B movable no-comp mismatch 10%  hip         1.23e-02 rad  1.50e+00   n/a            "
+        "12.3 N m     0.100-0.150; 0.900-0.950",
+        "                                     hip_x       2.00e-05 m    n/a        2.50e-01       "
+        "3 N                                  ",
+    ]
+    assert metrics_table([s]).split("\n") == expected
+    s["stop"]["activations_s"], s["impact_compensation"], s["mismatch"] = [], True, 0.0
+    assert metrics_table([s]).split("\n")[2].startswith("case B movable  ")
+    assert metrics_table([s]).split("\n")[2].rstrip().endswith("never")
+
+
+def test_the_consensus_table_to_the_character():
+    c = {"leg": "inverted", "scenario": "step", "mode": "exact", "graph": "path", "alpha": 0.3,
+         "beta": 200.0, "agents": ["a", "b"], "max_error": [0.5, 0.25], "rms_error": [0.1, 0.05],
+         "max_error_after_1s": [0.01, 0.02], "peak_torque": [20.0, 3.5],
+         "step": {"0": {"settling_time_2pct_s": 2.345, "steady_state_error": 1e-4},
+                  "1": {"settling_time_2pct_s": None, "steady_state_error": 2e-4}}}  # fmt: skip
+    expected = [
+        "run                                   agent  max err    RMS err    err after 1 s  "
+        "settle 2 % (s)  ss err    peak torque",
+        "------------------------------------  -----  ---------  ---------  -------------  "
+        "--------------  --------  -----------",
+        "inverted step exact path a=0.3 b=200  a      5.000e-01  1.000e-01  1.000e-02      "
+        "2.345           1.00e-04  20         ",
+        "                                      b      2.500e-01  5.000e-02  2.000e-02      "
+        "n/a             2.00e-04  3.5        ",
+    ]
+    assert consensus_table([c]).split("\n") == expected
+    del c["step"]
+    c["max_error_after_1s"] = None
+    rows = consensus_table([c]).split("\n")[2].split()
+    assert rows[-4:] == ["nan", "-", "-", "20"]
+
+
+def test_the_reference_line_to_the_character():
+    r = {"reference": {"follow": "cycle", "stride_source": "hip flexion minima",
+                       "strides_detected": 3, "stride_s": 1.05, "stride_sd_s": 0.012,
+                       "fit_residual_deg": {"hip_flexion": {"rms": 0.5, "max": 1.25}},
+                       "between_stride_sd_deg": {"hip_flexion": 2.5}}}  # fmt: skip
+    assert reference_line(r) == (
+        "reference: follow cycle, 3 stride(s) (hip flexion minima) of 1.050 s +- 0.012 s; "
+        "fit residual RMS deg: hip_flexion 0.50 (max 1.25); between-stride SD deg: hip_flexion 2.50"
+    )
+    assert reference_line({"reference": {"follow": "cycle"}}) == (
+        "reference: cycle (shipped coefficients)"
+    )
+    shipped = {"follow": "cycle", "stride_source": "coefficients",
+               "fit_residual_deg": {"knee_flexion": {"rms": 0.03, "max": 0.14}}}  # fmt: skip
+    assert reference_line({"reference": shipped}) == (
+        "reference: follow cycle (a fitted cycle, shipped as coefficients); "
+        "fit residual RMS deg: knee_flexion 0.03 (max 0.14)"
+    )
+
+
+# ------------------------------------------------------------- sweep rows, column by column
+def test_passive_and_consensus_rows_column_by_column(step_run):
+    run = run_passive(theta0=(0.3, -0.6), duration=0.5)
+    row, s = row_of(run), run.summary
+    for name, c in s["coordinates"].items():
+        assert row[f"{name}_range"] == c["range"]
+        assert row[f"{name}_peak_velocity"] == c["peak_velocity"]
+    stop = s["stop"]
+    assert row["stop_engaged_time_s"] == stop["engaged_time_s"] > 0
+    assert row["peak_stop_torque"] == stop["peak_stop_torque"] > 0
+    assert row["max_penetration_rad"] == stop["max_penetration_rad"] > 0
+    for key in ("rhs_evaluations", "accepted_steps", "rejected_steps", "segments", "events"):
+        assert row[key] == s["solver"][key]
+    assert row["wall_time_s"] == s["solver"]["wall_time_s"]
+    row, s = row_of(step_run), step_run.summary
+    for i, agent in enumerate(s["agents"]):
+        assert row[f"{agent}_max_error"] == s["max_error"][i]
+        assert row[f"{agent}_rms_error"] == s["rms_error"][i]
+        assert row[f"{agent}_steady_state_error"] == s["step"][str(i)]["steady_state_error"]
+        assert row[f"{agent}_overshoot"] == s["step"][str(i)]["overshoot"]
+    for j, joint in enumerate(step_run.leg.joints.names):
+        assert row[f"{joint}_peak_torque"] == s["peak_torque"][j]
+    assert row["stop_engagements"] == len(s["stop_activations_s"])
+
+
+def test_the_passive_summarys_own_numbers():
+    run = run_passive(theta0=(0.3, -0.6), duration=0.5)
+    s, r, leg = run.summary, run.result, run.plant
+    data = leg.model.createData()
+    for key, k in (("initial", 0), ("final", -1)):
+        kin = pin.computeKineticEnergy(leg.model, data, r.q[k], r.v[k])
+        pot = pin.computePotentialEnergy(leg.model, data, r.q[k])
+        assert s["energy_j"][key] == pytest.approx(kin + pot, rel=1e-12)
+    S, offset = leg.absolute_map.matrix, leg.absolute_map.offset  # theta = S q + offset
+    for i, name in enumerate(r.names):
+        c = s["coordinates"][name]
+        assert c["unit"] == "rad"
+        assert c["final_absolute_angle"] == pytest.approx((S @ r.q[-1] + offset)[i], abs=1e-12)
+        assert (c["min"], c["max"]) == (r.q[:, i].min(), r.q[:, i].max())
+    assert s["duration_s"] == 0.5 and s["kind"] == "passive"
+    assert s["stop"]["knee_flexion_deg"] is None
+    tracked = run_tracking(case="A", strides=0.2, stop_deg=5.0)
+    assert tracked.summary["stop"]["knee_flexion_deg"] == 5.0
+    assert tracked.summary["duration_s"] == tracked.result.t[-1] == pytest.approx(0.22)

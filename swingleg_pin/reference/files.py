@@ -156,6 +156,8 @@ def _split(line: str, comma: bool) -> list[str]:
 OPENSIM_SUFFIXES = (".mot", ".sto")
 CSV_SUFFIXES = (".csv",)
 _MAX_HEADER_LINES = 10_000
+#: Data lines of a gait file parsed at a time (:func:`_read_columns`).
+ROWS_PER_BLOCK = 1 << 16
 
 
 def _table_format(path: Path, file_format: str | None) -> bool:
@@ -175,15 +177,9 @@ def _table_format(path: Path, file_format: str | None) -> bool:
     )
 
 
-def _read_table(
-    path: Path, opensim: bool
-) -> tuple[list[str], np.ndarray, dict[str, tuple[str, int]]]:
-    """``(column names, data (m, n), header key -> (value, line))`` of a .mot/.sto/.csv file.
-
-    The numbers are parsed by ``numpy.loadtxt`` (C speed, no Python objects per
-    cell); only when it fails is the file scanned line by line, to name the
-    line and the cell at fault.
-    """
+def _read_header(path: Path, opensim: bool) -> tuple[list[str], int, dict[str, tuple[str, int]]]:
+    """``(column names, line of the names, header key -> (value, line))`` of a gait file: an
+    OpenSim header up to ``endheader``, then the first line that is not blank or a comment."""
     header: dict[str, tuple[str, int]] = {}
     try:
         with path.open(encoding="utf-8-sig", newline="") as f:
@@ -200,33 +196,99 @@ def _read_table(
                         raise GaitDataError(f"{path}: no 'endheader' in {lineno} lines")
                 else:
                     raise GaitDataError(f"{path}: OpenSim file without an 'endheader' line")
-            names: list[str] | None = None
             for line in f:
                 lineno += 1
                 if line.strip() and not line.lstrip().startswith("#"):
-                    names = _split(line, not opensim)
-                    break
+                    return _split(line, not opensim), lineno, header
                 if lineno > _MAX_HEADER_LINES:
                     break
-            if names is None:
-                raise GaitDataError(f"{path}: no column names and no data")
-            start = lineno
-            try:
-                data = np.loadtxt(
-                    f, delimiter=None if opensim else ",", comments="#", ndmin=2, dtype=float
-                )
-            except ValueError:
-                data = None
     except UnicodeDecodeError as exc:
         raise GaitDataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except OSError as exc:
         raise GaitDataError(f"{path}: cannot read gait file: {exc.strerror or exc}") from None
+    raise GaitDataError(f"{path}: no column names and no data")
+
+
+def _read_columns(
+    path: Path, opensim: bool, names: list[str], start: int, wanted: list[int]
+) -> dict[int, np.ndarray]:
+    """The columns ``wanted`` (indices into ``names``) of the data rows after line ``start``, as
+    float64 arrays (m,), read block by block: only those columns are kept.
+
+    Each block of ``ROWS_PER_BLOCK`` lines is parsed by ``numpy.loadtxt`` (C speed,
+    every cell of the block checked, comments and blank lines skipped) and only the
+    wanted columns are kept, so the memory a read takes is the kept columns plus
+    one block, whatever the file's size and width. A row that does not parse (a
+    cell that is not a number, a row of another length) is named by line and cell
+    (:func:`_raise_bad_row`). (``pyarrow.csv`` was measured too: about 8x faster on
+    a 1.7-million-row file, but 2-4x this reader's peak memory, and it reads
+    neither comments nor OpenSim's runs of blanks; docs/edges.md.)
+    """
+    keep = sorted(set(wanted))
+    columns = _Columns(keep, path.stat().st_size)
+    block: list[str] = []
+    try:
+        with path.open(encoding="utf-8-sig", newline="") as f:
+            for _ in range(start):
+                f.readline()
+            for line in f:
+                block.append(line)
+                if len(block) == ROWS_PER_BLOCK:
+                    _parse_block(block, path, opensim, names, start, columns)
+                    block = []
+            _parse_block(block, path, opensim, names, start, columns)
+    except UnicodeDecodeError as exc:
+        raise GaitDataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    return columns.result()
+
+
+class _Columns:
+    """The kept columns of a read, filled block by block into arrays sized from the file's
+    bytes per line (grown by half when a file holds more rows than its first block
+    suggests), so no column is ever held twice."""
+
+    def __init__(self, keep: list[int], file_bytes: int) -> None:
+        self.keep, self.file_bytes = keep, file_bytes
+        self.rows = 0
+        self.arrays: dict[int, np.ndarray] = {}
+
+    def add(self, data: np.ndarray, block_bytes: int) -> None:
+        n = data.shape[0]
+        if not self.arrays:
+            per_row = max(block_bytes / max(n, 1), 1.0)
+            capacity = max(n, int(1.05 * self.file_bytes / per_row) + 16)
+            self.arrays = {k: np.empty(capacity) for k in self.keep}
+        capacity = next(iter(self.arrays.values())).size
+        if self.rows + n > capacity:
+            grown = max(self.rows + n, int(1.5 * capacity))
+            for k in self.keep:
+                self.arrays[k] = np.resize(self.arrays[k], grown)
+        for k in self.keep:
+            self.arrays[k][self.rows : self.rows + n] = data[:, k]
+        self.rows += n
+
+    def result(self) -> dict[int, np.ndarray]:
+        """The columns, ``rows`` long (views of their arrays: at most 5 % more is held)."""
+        return {k: self.arrays[k][: self.rows] if self.arrays else np.empty(0) for k in self.keep}
+
+
+def _parse_block(
+    block: list[str], path: Path, opensim: bool, names: list[str], start: int, columns: _Columns
+) -> None:
+    """Parse a block of data lines; add its kept columns to ``columns``."""
+    if not block:
+        return
+    try:
+        data = np.loadtxt(
+            block, delimiter=None if opensim else ",", comments="#", ndmin=2, dtype=float
+        )
+    except ValueError:
+        data = None
     if data is None or (data.size and data.shape[1] != len(names)):
         _raise_bad_row(path, start, len(names), not opensim)
     assert data is not None  # _raise_bad_row raised otherwise
-    if data.size == 0:
-        data = np.empty((0, len(names)))
-    return names, data, header
+    if data.size:
+        columns.add(data, sum(len(line) for line in block))
 
 
 def regular_file_checked(path: Path) -> None:
@@ -291,7 +353,8 @@ def read_gait_file(
     path = Path(path)
     cols = columns or GaitColumns()
     regular_file_checked(path)
-    names, data, header = _read_table(path, _table_format(path, file_format))
+    opensim = _table_format(path, file_format)
+    names, start, header = _read_header(path, opensim)
 
     if cols.time is None:
         found = [n for n in _TIME_CANDIDATES if n in names]
@@ -328,18 +391,18 @@ def read_gait_file(
         angle_names.append(name)
         optional_angles.append((index, sign))
 
-    if data.shape[0] < MIN_SAMPLES:
-        raise GaitDataError(
-            f"{path}: {data.shape[0]} samples, too few (need at least {MIN_SAMPLES})"
-        )
+    data = _read_columns(path, opensim, names, start, [index for index, _ in picked])
+    rows = data[i_time].size
+    if rows < MIN_SAMPLES:
+        raise GaitDataError(f"{path}: {rows} samples, too few (need at least {MIN_SAMPLES})")
     for index, name in picked:
-        bad = np.flatnonzero(~np.isfinite(data[:, index]))
+        bad = np.flatnonzero(~np.isfinite(data[index]))
         if bad.size:
             raise GaitDataError(
-                f"{path}: column {name!r} has a non-finite value ({data[bad[0], index]}) "
+                f"{path}: column {name!r} has a non-finite value ({data[index][bad[0]]}) "
                 f"in data row {bad[0] + 1}"
             )
-    t = data[:, i_time].copy()
+    t = data[i_time]
     steps = np.diff(t)
     if np.any(steps <= 0.0):
         k = int(np.flatnonzero(steps <= 0.0)[0])
@@ -352,14 +415,24 @@ def read_gait_file(
         t = t / 100.0
 
     scale = _angle_scale(cols, header, tuple(angle_names), path)
-    hip = cols.hip_sign * scale * data[:, i_hip]
-    knee = cols.knee_sign * scale * data[:, i_knee]
+    taken: set[int] = {i_time}
+
+    def own(index: int) -> np.ndarray:
+        """Column ``index`` to scale in place (a copy if another role has it already)."""
+        column = data[index] if index not in taken else data[index].copy()
+        taken.add(index)
+        return column
+
+    hip, knee = own(i_hip), own(i_knee)
+    hip *= cols.hip_sign * scale
+    knee *= cols.knee_sign * scale
     _check_plausible(path, hip, hip_name, "hip_flexion", scale)
     _check_plausible(path, knee, knee_name, "knee_flexion", scale)
-    fwd, up = (None if p is None else data[:, p[0]].copy() for p in pelvis)
-    pelvis_tilt, dorsiflexion = (
-        None if a is None else a[1] * scale * data[:, a[0]] for a in optional_angles
-    )
+    fwd, up = (None if p is None else own(p[0]) for p in pelvis)
+    pelvis_tilt, dorsiflexion = (None if a is None else own(a[0]) for a in optional_angles)
+    for values, a in zip((pelvis_tilt, dorsiflexion), optional_angles, strict=True):
+        if values is not None and a is not None:
+            values *= a[1] * scale
     for values, what, optional in zip(
         (pelvis_tilt, dorsiflexion),
         ("pelvis_tilt", "ankle_dorsiflexion"),
@@ -394,10 +467,10 @@ PLAUSIBLE_DEG = {
 
 def _check_plausible(path: Path, values: np.ndarray, column: str, what: str, scale: float) -> None:
     lo, hi = PLAUSIBLE_DEG[what]
+    if lo <= math.degrees(float(values.min())) and math.degrees(float(values.max())) <= hi:
+        return  # (the extremes alone: no copy of a long column)
     deg = np.degrees(values)
     k = int(np.argmax(np.maximum(lo - deg, deg - hi)))
-    if lo <= deg[k] <= hi:
-        return
     unit = "rad" if scale == 1.0 else "deg"
     hint = ""
     if lo <= -deg[k] <= hi:

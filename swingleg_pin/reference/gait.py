@@ -165,6 +165,56 @@ def _trial_channels(trial: GaitTrial) -> tuple[list[np.ndarray], list[str | None
     return channels, names
 
 
+def _present_channels(trial: GaitTrial) -> tuple[list[np.ndarray | None], list[str | None]]:
+    """The six channels of :func:`_trial_channels` as the trial's own arrays (not copied), None
+    where the file has no such column."""
+    data = (trial.hip_flexion, trial.knee_flexion, trial.pelvis_forward, trial.pelvis_up,
+            trial.pelvis_tilt, trial.ankle_dorsiflexion)  # fmt: skip
+    names = ("hip_flexion", "knee_flexion", "pelvis_forward", "pelvis_up", "pelvis_tilt",
+             "ankle_dorsiflexion")  # fmt: skip
+    channels = [None if v is None else np.asarray(v, dtype=float) for v in data]
+    return channels, [None if v is None else n for n, v in zip(names, data, strict=True)]
+
+
+def _zero_series(harmonics: int) -> FourierSeries:
+    """The fit of a channel the file does not have: zero, with ``harmonics`` harmonics."""
+    return FourierSeries(1.0, np.zeros(1), np.zeros((1, harmonics)), np.zeros((1, harmonics)))
+
+
+#: Samples a fit residual is evaluated over at a time (bounded memory for long trials).
+RESIDUAL_CHUNK = 1 << 16
+
+
+def _stride_residual(
+    fit: FourierSeries, t: np.ndarray, strides: Strides, values: np.ndarray
+) -> tuple[float, float]:
+    """``(max |e|, sqrt(mean(e^2)))`` of ``e = fit(phase) - values`` over the samples inside a
+    detected stride (:func:`~swingleg_pin.reference.strides.phase_of`), in chunks."""
+    worst, squares, count = 0.0, 0.0, 0
+    for a in range(0, t.size, RESIDUAL_CHUNK):
+        inside, phase = phase_of(t[a : a + RESIDUAL_CHUNK], strides)
+        err = fit.sample(phase[inside])[0] - values[a : a + RESIDUAL_CHUNK][inside]
+        if err.size:
+            worst = max(worst, float(np.abs(err).max()))
+            squares += float(np.dot(err, err))
+            count += err.size
+    return worst, math.sqrt(squares / count)
+
+
+def _fit_residual(
+    fit: FourierSeries, fraction: np.ndarray, values: np.ndarray, use: np.ndarray
+) -> tuple[float, float]:
+    """``(max |e|, sqrt(mean(e^2)))`` of ``e = fit(fraction) - values[use]``, in chunks."""
+    picked = np.flatnonzero(use)
+    worst, squares = 0.0, 0.0
+    for a in range(0, picked.size, RESIDUAL_CHUNK):
+        rows = picked[a : a + RESIDUAL_CHUNK]
+        err = fit.sample(fraction[a : a + RESIDUAL_CHUNK])[0] - values[rows]
+        worst = max(worst, float(np.abs(err).max()))
+        squares += float(np.dot(err, err))
+    return worst, math.sqrt(squares / picked.size)
+
+
 def _progression(t: np.ndarray, forward: np.ndarray, strides: Strides) -> tuple[float, np.ndarray]:
     """``(speed, oscillation)`` of a pelvis forward position: its mean slope over whole
     strides (from stride start to stride end, exact for a periodic oscillation) and the
@@ -328,12 +378,13 @@ class ClinicalGait:
             keep = np.ones(t_abs.size, dtype=bool)
             starts = None if stride_starts is None else np.asarray(stride_starts, dtype=float)
             strides = detect_strides(t_abs, hip, knee, stride_s, starts, trial.source)
-        channels, names = _trial_channels(trial)
+        channels, names = _present_channels(trial)  # the file's own columns, not copied
         speed = None
         if trial.pelvis_forward is not None and not trial.cycle_time:
             speed, channels[2] = _progression(t_abs, trial.pelvis_forward, strides)
-        if trial.pelvis_up is not None:
-            channels[3] = channels[3] - channels[3][keep].mean()
+        up = channels[3]
+        if up is not None:
+            channels[3] = up - up[keep].mean()
         if strides.source in ("cycle", "one stride"):
             t = t_abs[keep] - t_abs[0]
             period = 1.0 if trial.cycle_time else (
@@ -343,30 +394,45 @@ class ClinicalGait:
             if not trial.cycle_time:
                 _check_time_unit(trial, period)
             n = min(harmonics, (t.size - 1) // 2)
-            fits = [fit_fourier(t / period, c[keep], 1.0, n) for c in channels]
+            fits = [
+                _zero_series(n) if c is None else fit_fourier(t / period, c[keep], 1.0, n)
+                for c in channels
+            ]
             stride = None if trial.cycle_time else float(period)
             use, fraction = keep, t / period
             count, sd_s, cycle = (0 if trial.cycle_time else 1), None, None
         else:
-            cycle = mean_cycle(t_abs, np.vstack(channels), strides)
+            present = [c for c in channels if c is not None]
+            cycle = mean_cycle(t_abs, present, strides)
             n = min(harmonics, (cycle.fraction.size - 1) // 2)
-            fits = [fit_fourier(cycle.fraction, row, 1.0, n) for row in cycle.mean]
-            use, fraction = phase_of(t_abs, strides)
-            fraction = fraction[use]
+            rows = iter(zip(cycle.mean, cycle.sd, strict=True))
+            fits = []
+            spread: list[np.ndarray | None] = []
+            for c in channels:
+                if c is None:
+                    fits.append(_zero_series(n))
+                    spread.append(None)
+                    continue
+                mean, sd_row = next(rows)
+                fits.append(fit_fourier(cycle.fraction, mean, 1.0, n))
+                spread.append(sd_row)
+            use, fraction = None, None  # the residual finds each sample's phase, in chunks
             stride, count, sd_s = strides.period_s, strides.count, strides.sd_s
             _check_time_unit(trial, stride)
         residual = {}
-        for k, what in enumerate(names):
-            if what is None:
+        for k, values in enumerate(channels):
+            if values is None:
                 continue
-            err = fits[k].sample(fraction)[0] - channels[k][use]
-            residual[what] = (float(np.abs(err).max()), float(np.sqrt(np.mean(err**2))))
+            if use is None or fraction is None:
+                residual[str(names[k])] = _stride_residual(fits[k], t_abs, strides, values)
+            else:
+                residual[str(names[k])] = _fit_residual(fits[k], fraction, values, use)
         sd = None
         if cycle is not None:
             sd = {
-                what: float(np.sqrt(np.mean(cycle.sd[k] ** 2)))
-                for k, what in enumerate(names)
-                if what is not None
+                str(names[k]): float(np.sqrt(np.mean(row**2)))
+                for k, row in enumerate(spread)
+                if row is not None
             }
         report = FitReport(
             follow="cycle",

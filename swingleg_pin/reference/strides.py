@@ -21,6 +21,7 @@ deviation per coordinate at each percent.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,11 +73,11 @@ class Strides:
 
 
 def uniform_grid(
-    t: np.ndarray, values: np.ndarray, rate_hz: float
+    t: np.ndarray, values: np.ndarray | Sequence[np.ndarray], rate_hz: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``values`` (c, m) at samples ``t``, resampled linearly on a uniform grid (``rate_hz`` at
-    most, the data's own median rate if lower)."""
-    dt = max(float(np.median(np.diff(t))), 1.0 / rate_hz)
+    """``values`` (c, m, or c arrays of m) at samples ``t``, resampled linearly on a uniform
+    grid (``rate_hz`` at most, the data's own median rate if lower)."""
+    dt = max(float(np.median(np.diff(t), overwrite_input=True)), 1.0 / rate_hz)
     n = int(math.floor((t[-1] - t[0]) / dt)) + 1
     grid = t[0] + dt * np.arange(n)
     return grid, np.vstack([np.interp(grid, t, v) for v in values])
@@ -92,15 +93,22 @@ def autocorrelation(x: np.ndarray) -> np.ndarray:
     c, n = x.shape
     x = signal.detrend(x, axis=1)
     sd = x.std(axis=1, keepdims=True)
-    x = x / np.where(sd > 0, sd, 1.0)
+    x /= np.where(sd > 0, sd, 1.0)
     size = 1 << int(math.ceil(math.log2(2 * n)))
-    spectrum = np.fft.rfft(x, size, axis=1)
-    acf = np.fft.irfft(np.abs(spectrum) ** 2, size, axis=1)[:, :n].sum(axis=0)
+    acf = np.zeros(n)
+    for row in x:  # row by row, one spectrum at a time (a long trial's memory)
+        spectrum = np.fft.rfft(row, size)
+        power = np.abs(spectrum)
+        del spectrum
+        power *= power
+        acf += np.fft.irfft(power, size)[:n]
     return acf / (n - np.arange(n)) / max(int(np.sum(sd > 0)), 1)
 
 
 def estimate_stride(
-    t: np.ndarray, angles: np.ndarray, bounds: tuple[float, float] | None = None
+    t: np.ndarray,
+    angles: np.ndarray | Sequence[np.ndarray],
+    bounds: tuple[float, float] | None = None,
 ) -> tuple[float | None, bool]:
     """``(period, at_edge)`` from the autocorrelation, or ``(None, False)`` if none stands out.
 
@@ -142,7 +150,7 @@ def estimate_stride(
 
 def hip_events(t: np.ndarray, hip: np.ndarray, period: float) -> np.ndarray:
     """Times of the hip's maximum flexion, one per stride (s), increasing."""
-    grid, y = uniform_grid(t, hip[None, :], DETECTION_RATE_HZ)
+    grid, y = uniform_grid(t, (hip,), DETECTION_RATE_HZ)
     dt = grid[1] - grid[0]
     cutoff = min(EVENT_CUTOFF_HZ, 0.4 / dt)
     if grid.size > 30:
@@ -197,7 +205,7 @@ def detect_strides(
                 f"({t[0]:g}-{t[-1]:g} s)"
             )
         return _strides(starts, None, False, "given")
-    angles = np.vstack([hip, knee])
+    angles = (hip, knee)  # rows, not stacked: no copy of a long trial
     estimate, at_edge = (stride_s, False) if stride_s is not None else estimate_stride(t, angles)
     if estimate is None:
         return _strides(np.array([t[0], t[-1]]), None, False, "one stride")
@@ -245,8 +253,10 @@ class MeanCycle:
     strides: int
 
 
-def mean_cycle(t: np.ndarray, values: np.ndarray, strides: Strides, points: int = 200) -> MeanCycle:
-    """The mean cycle of ``values`` (c, m) over the detected strides."""
+def mean_cycle(
+    t: np.ndarray, values: np.ndarray | Sequence[np.ndarray], strides: Strides, points: int = 200
+) -> MeanCycle:
+    """The mean cycle of ``values`` (c, m, or c arrays of m) over the detected strides."""
     fraction = np.arange(points) / points
     cycles = []
     for a, b in zip(strides.starts[:-1], strides.starts[1:], strict=True):

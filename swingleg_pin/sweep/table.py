@@ -11,7 +11,7 @@ Layout of a sweep directory::
 
 Columns (docs/sweeps.md): ``key``, the axes (as the spec names them),
 ``status`` (``"ok"``/``"error"``), ``error`` (the message), the metrics of the
-run's summary (:func:`swingleg_pin.sweep.cells.metrics`), ``worker_pid``. The
+run's summary (:func:`swingleg_pin.sweep.rows.metrics`), ``worker_pid``. The
 metrics' units are in the Parquet schema's metadata (``units``, JSON).
 """
 
@@ -26,7 +26,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from swingleg_pin.errors import InputFileError
-from swingleg_pin.sweep.cells import unit_of
+from swingleg_pin.sweep.rows import unit_of
 from swingleg_pin.writing import atomic_write
 
 RESULTS = "results.parquet"
