@@ -344,6 +344,17 @@ def test_consensus_summary_by_design():
     assert s["peak_torque"] == [2.0, 1.0]
     assert "step" in s  # the setup's scenario is a step: settling, error, overshoot per agent
     assert s["step"]["1"]["settling_time_2pct_s"] is None  # agent b has no step
+    assert s["duration_s"] == 2.0 and s["wall_time_s"] == 0.0
+    # the step's target is the last one (a target that moves at the end)
+    moved = delta.copy()
+    moved[-1] = [0.5, 0.0]
+    s2 = consensus_summary(ConsensusSetup(), leg, ["a", "b"], t, x, moved, tau, [], 0.0, {})
+    assert s2["step"]["0"]["steady_state_error"] == pytest.approx(abs(x[-1, 0] - 0.5))
+    # a run of exactly 1 s has no samples after its transient
+    t1 = np.linspace(0.0, 1.0, 101)
+    s3 = consensus_summary(ConsensusSetup(), leg, ["a", "b"], t1, x[:101], delta[:101],
+                           tau[:101], [], 0.0, {})  # fmt: skip
+    assert s3["max_error_after_1s"] is None
 
 
 # ------------------------------------------------------------------ sweep rows
@@ -542,10 +553,13 @@ def test_tracking_summaries_hold_exactly_the_documented_keys(tmp_path):
         _check_keys(json.loads((tmp_path / case / "summary.json").read_text()), "`swingleg track`")
 
 
-def test_passive_and_consensus_summaries_hold_exactly_the_documented_keys(tmp_path, step_run):
-    run = run_passive(duration=0.3)
+def test_passive_and_consensus_summaries_hold_exactly_the_documented_keys(tmp_path):
+    run = run_passive(duration=0.3, stop_deg=5.0)
     run.save(tmp_path / "p")
-    _check_keys(json.loads((tmp_path / "p" / "summary.json").read_text()), "`swingleg swing`")
+    doc = json.loads((tmp_path / "p" / "summary.json").read_text())
+    _check_keys(doc, "`swingleg swing`")
+    assert doc["stop"]["knee_flexion_deg"] == 5.0 and doc["thetadot0_rad_s"] == [0.0, 0.0]
+    step_run = run_consensus(ConsensusSetup(scenario="step", duration=1.5))  # its own run
     step_run.save(tmp_path / "c")
     doc = json.loads((tmp_path / "c" / "summary.json").read_text())
     _check_keys(doc, "`swingleg consensus`")
@@ -570,7 +584,7 @@ def test_boundaries_of_the_metric_definitions():
     assert m.peak_penetration(np.array([-0.1, 0.0])) is None  # touching is not passing
     t = np.arange(6.0)
     tiny = m.DEGENERATE_RANGE
-    assert m.settling_time(t, np.zeros(6), tiny, 0.0) is None  # a step of 1e-9: none
+    assert m.settling_time(t, np.array([0.0, *[tiny] * 5]), tiny, 0.0) is None  # a 1e-9 step
     assert m.overshoot(np.zeros(6), tiny, 0.0) is None
     # start -1, target 0: the band is 0.02; a sample exactly on its edge is inside it
     x = np.array([-1.0, -0.5, 0.02, 0.0, 0.0, 0.0])
@@ -659,8 +673,16 @@ def test_the_reference_line_to_the_character():
         "reference: follow cycle, 3 stride(s) (hip flexion minima) of 1.050 s +- 0.012 s; "
         "fit residual RMS deg: hip_flexion 0.50 (max 1.25); between-stride SD deg: hip_flexion 2.50"
     )
-    assert reference_line({"reference": {"follow": "cycle"}}) == (
-        "reference: cycle (shipped coefficients)"
+    assert reference_line({"reference": {"follow": "trial"}}) == (
+        "reference: trial (shipped coefficients)"
+    )
+    assert reference_line({}) == "reference: cycle (shipped coefficients)"
+    two = {"follow": "cycle", "stride_source": "given", "strides_detected": 2,
+           "fit_residual_deg": {"a": {"rms": 1.0, "max": 2.0}, "b": {"rms": 3.0, "max": 4.0}},
+           "between_stride_sd_deg": {"a": 0.5, "b": 0.25}}  # fmt: skip
+    assert reference_line({"reference": two}) == (
+        "reference: follow cycle, 2 stride(s) (given); fit residual RMS deg: a 1.00 (max 2.00), "
+        "b 3.00 (max 4.00); between-stride SD deg: a 0.50, b 0.25"
     )
     shipped = {"follow": "cycle", "stride_source": "coefficients",
                "fit_residual_deg": {"knee_flexion": {"rms": 0.03, "max": 0.14}}}  # fmt: skip
@@ -683,7 +705,7 @@ def test_passive_and_consensus_rows_column_by_column(step_run):
     assert row["max_penetration_rad"] == stop["max_penetration_rad"] > 0
     for key in ("rhs_evaluations", "accepted_steps", "rejected_steps", "segments", "events"):
         assert row[key] == s["solver"][key]
-    assert row["wall_time_s"] == s["solver"]["wall_time_s"]
+    assert "wall_time_s" not in row  # the sweep sets it: the cell's share of its batch
     row, s = row_of(step_run), step_run.summary
     for i, agent in enumerate(s["agents"]):
         assert row[f"{agent}_max_error"] == s["max_error"][i]
@@ -714,3 +736,18 @@ def test_the_passive_summarys_own_numbers():
     tracked = run_tracking(case="A", strides=0.2, stop_deg=5.0)
     assert tracked.summary["stop"]["knee_flexion_deg"] == 5.0
     assert tracked.summary["duration_s"] == tracked.result.t[-1] == pytest.approx(0.22)
+
+
+def test_the_units_of_the_sweep_columns():
+    from swingleg_pin.sweep.rows import unit_of
+
+    assert unit_of("hip_max_error") == "rad"
+    assert unit_of("hip_x_max_error", {"hip_x": "m"}) == "m"
+    assert unit_of("knee_max_velocity_error") == "rad/s"
+    assert unit_of("knee_peak_torque") == "N m"
+    assert unit_of("theta_ankle_max_error_after_1s") == "rad"  # not "s": the longest suffix
+    assert unit_of("theta_ankle_settling_time_2pct_s") == "s"
+    assert unit_of("theta_ankle_overshoot") == "rad"
+    assert unit_of("energy_lost_j") == "J"
+    assert unit_of("some_time_s") == "s"  # any other *_s column is in seconds
+    assert unit_of("stop_engagements") == ""

@@ -52,7 +52,6 @@ def _solver(out: dict[str, Any], solver: dict[str, Any]) -> None:
     for k in ("rhs_evaluations", "accepted_steps", "rejected_steps", "segments", "events"):
         if k in solver:
             out[k] = int(solver[k])
-    out["wall_time_s"] = float(solver.get("wall_time_s", 0.0))
 
 
 def _optional(value: float | None) -> float | None:
@@ -73,7 +72,7 @@ def metrics(run: TrackingRun | ConsensusRun | PassiveRun) -> dict[str, Any]:
         out["stop_engagements"] = len(stop["activations_s"])
         out["stop_engaged_time_s"] = float(stop["engaged_time_s"])
         out["peak_stop_torque"] = float(stop["peak_stop_torque"])
-        out["saturated_evaluations"] = int(s["solver"].get("saturated_evaluations", 0))
+        out["saturated_evaluations"] = int(s["solver"]["saturated_evaluations"])
     elif isinstance(run, PassiveRun):
         for name, c in s["coordinates"].items():
             out[f"{name}_range"] = float(c["range"])
