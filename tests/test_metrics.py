@@ -355,6 +355,10 @@ def test_consensus_summary_by_design():
     s3 = consensus_summary(ConsensusSetup(), leg, ["a", "b"], t1, x[:101], delta[:101],
                            tau[:101], [], 0.0, {})  # fmt: skip
     assert s3["max_error_after_1s"] is None
+    t4 = np.linspace(0.0, 1.01, 102)  # the last sample alone is past 1 s
+    s4 = consensus_summary(ConsensusSetup(), leg, ["a", "b"], t4, x[:102], delta[:102],
+                           tau[:102], [], 0.0, {})  # fmt: skip
+    assert s4["max_error_after_1s"] == [pytest.approx(abs(x[101, 0])), 0.0]
 
 
 # ------------------------------------------------------------------ sweep rows
@@ -743,6 +747,10 @@ def test_the_units_of_the_sweep_columns():
 
     assert unit_of("hip_max_error") == "rad"
     assert unit_of("hip_x_max_error", {"hip_x": "m"}) == "m"
+    assert unit_of("hip_x_rms_error", {"hip_x": "m"}) == "m"
+    assert unit_of("knee_max_error", {"hip_x": "m"}) == "rad"  # another coordinate's own unit
+    assert unit_of("hip_x_peak_torque") == "N" and unit_of("hip_z_max_velocity_error") == "m/s"
+    assert unit_of("hip_peak_torque") == "N m"  # the hip joint, not the hip origin
     assert unit_of("knee_max_velocity_error") == "rad/s"
     assert unit_of("knee_peak_torque") == "N m"
     assert unit_of("theta_ankle_max_error_after_1s") == "rad"  # not "s": the longest suffix

@@ -36,15 +36,25 @@ UNITS = {
 }
 
 
+#: The hip origin's prismatic coordinates (Case B): their columns are in m, m/s and N.
+LINEAR_COORDINATES = ("hip_x", "hip_z")
+#: An angular unit and its linear counterpart, for those coordinates' columns.
+_LINEAR = {"rad": "m", "rad/s": "m/s", "N m": "N"}
+
+
 def unit_of(column: str, coordinate_units: dict[str, str] | None = None) -> str:
-    """The unit of a metric column ("" when it has none)."""
-    if coordinate_units:
-        for name, unit in coordinate_units.items():
-            if column.startswith(name + "_") and column.endswith(("_max_error", "_rms_error")):
-                return unit
+    """The unit of a metric column ("" when it has none).
+
+    ``coordinate_units`` (coordinate name -> ``"m"`` or ``"rad"``) names the linear
+    coordinates; by default the hip origin's ``hip_x`` and ``hip_z``, whose errors
+    are in m (m/s) and torques in N.
+    """
+    units = coordinate_units or dict.fromkeys(LINEAR_COORDINATES, "m")
+    linear = any(column.startswith(name + "_") and u == "m" for name, u in units.items())
     for suffix in sorted(UNITS, key=len, reverse=True):
         if column.endswith(suffix):
-            return UNITS[suffix]
+            unit = UNITS[suffix]
+            return _LINEAR.get(unit, unit) if linear else unit
     return "s" if column.endswith("_s") else ""
 
 
