@@ -537,9 +537,9 @@ class LimitStop(KneeStop):
 
     ``direction`` = +1 at the upper limit (``delta = q - upper``), -1 at the lower
     (``delta = lower - q``); the torque pushes back into the range. It is a
-    separate type so that :attr:`~swingleg_pin.leg.Leg.stop` (the knee stop, whose
-    crossings the simulator locates) never names a limit stop; the simulator
-    integrates through a limit stop's switch under its error control. Named
+    separate type so that :attr:`~swingleg_pin.leg.Leg.stop` (the knee stop) never
+    names a limit stop. The simulator locates a limit stop's engagements and
+    releases as events, as the knee stop's (``SimulationResult.stop_contacts``). Named
     ``"<joint>:lower"`` or ``"<joint>:upper"`` by :func:`~swingleg_pin.load_leg`.
     """
 

@@ -376,3 +376,17 @@ def test_bad_batches_are_refused_naming_the_member():
         simulate_batch([BatchMember(leg, None, 0.5), BatchMember(load_leg("movable"), None, 0.5)])
     with pytest.raises(InvalidParameterError, match="threads"):
         simulate_batch([BatchMember(leg, None, 0.5)], threads=0)
+
+
+def test_members_with_limit_stops_locate_them_as_their_scalar_runs_do():
+    limited = load_leg("fixed", limit_stops=True)
+    plain = load_leg("fixed")
+    members = [BatchMember(limited, None, 0.4, q0=[1.2, -0.3], v0=[6.0, 0.0]),
+               BatchMember(plain, None, 0.4, q0=[0.3, -0.6], v0=[0.0, 0.0])]  # fmt: skip
+    batch = simulate_batch(members)
+    assert batch.stats["scalar_members"] == 1
+    alone = simulate(limited, None, 0.4, q0=[1.2, -0.3], v0=[6.0, 0.0])
+    first = batch.result(0)
+    np.testing.assert_array_equal(first.q, alone.q)  # the scalar run itself
+    assert first.stop_contacts == alone.stop_contacts and first.stop_contacts["hip:upper"]
+    assert batch.result(1).stop_contacts == {"knee_stop": batch.result(1).activations}

@@ -507,7 +507,8 @@ def test_the_studies_rows_are_their_runs_numbers():
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "metrics.md"
 PLACEHOLDERS = {"coordinates": "<coordinate>", "saturation_fraction": "<coordinate>",
                 "fit_residual_deg": "<channel>", "fit_residual_m": "<channel>",
-                "between_stride_sd_deg": "<channel>", "step": "<i>"}  # fmt: skip
+                "between_stride_sd_deg": "<channel>", "step": "<i>",
+                "limit_stops": "<stop>"}  # fmt: skip
 
 
 def _documented(section: str) -> set[str]:

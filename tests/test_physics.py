@@ -102,3 +102,49 @@ def test_coefficient_of_restitution(c, switch):
     v_out = sol.y_events[0][0][3]
     e_expected = ref.restitution(42.0, c, inertia)
     assert -v_out / v_in == pytest.approx(e_expected, rel=2e-3)
+
+
+@pytest.mark.parametrize("c", [0.8, 2.4])
+def test_a_shank_rebounds_from_its_flexion_limit_with_the_restitution(c):
+    """A single pendulum into a one-sided stop: the shank (thigh held by its large mass, no
+    gravity) swung at 1 rad/s into the knee's flexion limit (-pi), a limit stop with the knee
+    stop's law: located as events, it rebounds at e times the impact speed."""
+    from swingleg_pin.simulation import IntegratorOptions
+    from swingleg_pin.simulation import simulate as run
+
+    leg = sl.load_leg("fixed", m1=1.0e4, c=c, limit_stops=True)
+    leg.model.gravity = pin.Motion.Zero()
+    inertia = 0.1 * 0.55**2 / 3
+    q0, v0 = np.array([0.0, -np.pi + 0.01]), np.array([0.0, -1.0])
+    result = run(leg, None, 0.3, q0=q0, v0=v0, options=IntegratorOptions(rtol=1e-10, atol=1e-12))
+    contacts = result.stop_contacts["knee:lower"]
+    assert len(contacts) == 1 and result.activations == []  # the limit stop, not the knee's
+    assert [kind for _, kind in result.events] == ["engage knee:lower", "release knee:lower"]
+    start, end = contacts[0]
+    assert start == pytest.approx(0.01, rel=1e-6)  # 0.01 rad at 1 rad/s, a free swing
+    after = result.t > end + 1e-3
+    v_out = result.v[after, 1][0]
+    assert v_out / 1.0 == pytest.approx(ref.restitution(42.0, c, inertia), rel=2e-3)
+
+
+def test_a_swing_into_a_hip_limit_converges_as_the_tolerance_tightens():
+    from swingleg_pin.simulation import IntegratorOptions
+    from swingleg_pin.simulation import simulate as run
+
+    leg = sl.load_leg("fixed", limit_stops=True)
+    times = []
+    for rtol in (1e-6, 1e-8, 1e-10):
+        result = run(leg, None, 0.4, q0=[1.2, -0.3], v0=[6.0, 0.0],
+                     options=IntegratorOptions(rtol=rtol, atol=rtol * 1e-2))  # fmt: skip
+        (start, end), = result.stop_contacts["hip:upper"]
+        times.append((start, end))
+        assert result.stats["events"] == len(result.events) >= 3
+    errors = [max(abs(a - times[-1][0]), abs(b - times[-1][1])) for a, b in times[:-1]]
+    assert errors[1] < errors[0] and errors[1] < 1e-7  # converging on the located contact
+    # the limit's contact is where the hip passes its upper limit (pi/2), to the tolerance
+    result = run(leg, None, 0.4, q0=[1.2, -0.3], v0=[6.0, 0.0],
+                 options=IntegratorOptions(rtol=1e-10, atol=1e-12))  # fmt: skip
+    stop = next(la for la in leg.layers if la.name == "hip:upper")
+    start = result.stop_contacts["hip:upper"][0][0]
+    q_at = np.interp(start, result.t, result.q[:, 0])
+    assert q_at == pytest.approx(stop.stop_position, abs=2e-5)  # interpolated at 1 ms

@@ -72,6 +72,19 @@ def stop_section(stop: KneeStop, result: SimulationResult, stop_deg: float | Non
     }
 
 
+def limit_stop_section(leg: Leg, result: SimulationResult) -> Summary:
+    """Per joint-limit stop of the leg (by name): every located contact and the time engaged."""
+    knee = leg.stop.name if leg.stop is not None else None
+    return {
+        name: {
+            "contacts_s": [list(c) for c in contacts],
+            "engaged_time_s": m.engaged_time(contacts),
+        }
+        for name, contacts in result.stop_contacts.items()
+        if name != knee
+    }
+
+
 def tracking_summary(
     setup: Any,
     leg: Leg,
@@ -107,6 +120,7 @@ def tracking_summary(
         },
         "stop": stop_section(stop, result, setup.stop_deg),
         "coordinates": tracking_coordinates(leg, result),
+        "limit_stops": limit_stop_section(leg, result),
         "saturation_fraction": saturation,
         "solver": dict(result.stats),
     }
@@ -140,6 +154,7 @@ def passive_summary(setup: Any, leg: Leg, result: SimulationResult) -> Summary:
         "theta0_rad": list(setup.theta0),
         "thetadot0_rad_s": list(setup.thetadot0 or (0.0,) * leg.nv),
         "stop": section,
+        "limit_stops": limit_stop_section(leg, result),
         "coordinates": coords,
         "energy_j": {"initial": energy0, "final": energy1, "lost": energy0 - energy1},
         "solver": dict(result.stats),

@@ -49,6 +49,7 @@ class _TrackingSummaryRequired(TypedDict):
     gains: dict[str, float]
     stop: StopSummary
     coordinates: dict[str, CoordinateMetrics]
+    limit_stops: Summary
     saturation_fraction: dict[str, float] | None
     solver: Summary
 

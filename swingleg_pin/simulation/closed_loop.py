@@ -23,9 +23,7 @@ from swingleg_pin.simulation.integrator import EventFunction, InPlaceRHS
 from swingleg_pin.simulation.records import Controller
 
 
-def stop_event(
-    stop: KneeStop, reference: JointReference | None, nv: int
-) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+def stop_event(stop: KneeStop, reference: JointReference | None, nv: int) -> EventFunction:
     """The stop's switching function (:meth:`KneeStop.switching_function`) along a run's state.
 
     Vectorized over times (m,) and states (m, 2 nv); in error coordinates the

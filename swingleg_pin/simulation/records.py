@@ -96,8 +96,14 @@ class SimulationResult:
             penetration past the stop (rad), (m,).
         activations: ``(start, end)`` of each interval with the stop engaged (s),
             from the events (to the integrator's accuracy).
-        events: ``(time, kind)`` of every switching event.
+        events: ``(time, kind)`` of every switching event: ``"engage"``/``"release"`` for
+            the knee stop, ``"engage <stop>"``/``"release <stop>"`` for a joint-limit stop.
         stats: solver statistics and wall time.
+        stop_contacts: per located stop (by name: the knee stop's and each limit
+            stop's, ``"<joint>:lower"``/``":upper"``), the ``(start, end)`` of every
+            contact (s); the knee stop's are ``activations``. Limit stops are located
+            as events when the run stops on events (not for a controller that
+            cancels the knee stop, whose crossings are only logged).
     """
 
     leg: str
@@ -116,6 +122,7 @@ class SimulationResult:
     activations: list[tuple[float, float]] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
     stats: dict[str, object] = field(default_factory=dict)
+    stop_contacts: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
 
 
 def output_samples(duration: float, options: IntegratorOptions) -> int:

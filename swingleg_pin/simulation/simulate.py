@@ -28,6 +28,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -40,12 +41,12 @@ from swingleg_pin.errors import (
     SwingLegError,
     WorkBudgetError,
 )
-from swingleg_pin.forces import KneeStopBatch, LayerStack
+from swingleg_pin.forces import KneeStop, KneeStopBatch, LayerStack, LimitStop
 from swingleg_pin.leg import Leg
 from swingleg_pin.limits import MAX_CONTROL_UPDATES, RHS_BUDGET_BASE, RHS_BUDGET_PER_S
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.simulation.closed_loop import ClosedLoop, floating_point_traps, stop_event
-from swingleg_pin.simulation.integrator import METHODS, IntegrationStats, integrate
+from swingleg_pin.simulation.integrator import METHODS, EventFunction, IntegrationStats, integrate
 from swingleg_pin.simulation.records import (
     Controller,
     Desired,
@@ -194,6 +195,10 @@ def simulate(
         if plan.events and stop is not None
         else None
     )
+    # joint-limit stops are located too, beside the knee stop (not when the controller
+    # cancels the knee stop: then crossings are only logged, the knee's alone)
+    limits = located_limit_stops(plant) if plan.events and not plan.passive_events else []
+    contacts = _Contacts(stop, limits, reference if use_err else None, nv)
 
     grid = plan.grid
     ys = np.empty((n_out, 2 * nv))
@@ -205,6 +210,7 @@ def simulate(
     engaged_since: float | None = None
     if event is not None and event(np.zeros(1), y[None, :])[0] > 0.0:
         engaged_since = 0.0
+    contacts.start(y, engaged_since is not None)
     segments = 0
     stats = IntegrationStats()
     start_wall = time.perf_counter()
@@ -234,9 +240,11 @@ def simulate(
                     atol=opts.atol,
                     max_step=opts.max_step,
                     first_step=first_step,
-                    event=event,
+                    event=event if not contacts.limits else contacts.event(),
                     # the only crossing possible is out of the current side
-                    event_direction=-1.0 if engaged_since is not None else 1.0,
+                    event_direction=(
+                        1.0 if contacts.limits else -1.0 if engaged_since is not None else 1.0
+                    ),
                     event_spacing=opts.event_spacing,
                     stats=stats,
                     on_step=progress,
@@ -269,8 +277,11 @@ def simulate(
                 loop.sample_controller(t, y)
                 first_step = result.last_step
                 continue
-            # the stop engaged or released: log it and restart exactly there
-            if engaged_since is None:
+            # a stop engaged or released: log it and restart exactly there
+            which = contacts.switched(t, y)
+            if which is not None:  # a limit stop's
+                event_log.append((t, contacts.toggle(which, t)))
+            elif engaged_since is None:
                 event_log.append((t, "engage"))
                 engaged_since = t
             else:
@@ -293,6 +304,7 @@ def simulate(
                 engaged_since = None
     if engaged_since is not None:
         activations.append((engaged_since, float(duration)))
+    stop_contacts = contacts.finish(activations, float(duration))
     wall = time.perf_counter() - start_wall
 
     if filled != n_out:
@@ -316,7 +328,96 @@ def simulate(
         stats,
         segments,
         wall,
+        stop_contacts,
     )
+
+
+def located_limit_stops(plant: Leg) -> list[LimitStop]:
+    """The plant's joint-limit stops, whose engagements a run locates as events."""
+    return [layer for layer in plant.layers if isinstance(layer, LimitStop)]
+
+
+class _Contacts:
+    """The contacts of a run's limit stops, located beside the knee stop's.
+
+    With limit stops, the run's event function is ``H = max_i s_i g_i`` over every
+    stop ``i`` (the knee stop's and each limit stop's switching function, ``s_i =
+    -1`` while the stop pushes, +1 otherwise): every term is <= 0 on the current
+    side, so ``H`` crosses zero upward exactly when the first stop engages or
+    releases; the stop whose term is largest there is the one that switched.
+    """
+
+    def __init__(
+        self,
+        knee: KneeStop | None,
+        limits: list[LimitStop],
+        reference: JointReference | None,
+        nv: int,
+    ) -> None:
+        self.limits = limits
+        self.stops: list[KneeStop] = ([knee] if knee is not None else []) + list(limits)
+        self.knee = knee
+        self.g = [stop_event(s, reference, nv) for s in self.stops] if limits else []
+        self.since: list[float | None] = [None] * len(self.stops)
+        self.done: dict[str, list[tuple[float, float]]] = {s.name: [] for s in self.limits}
+
+    def start(self, y: np.ndarray, knee_engaged: bool) -> None:
+        """Which stops push at ``t = 0``."""
+        for i, g in enumerate(self.g):
+            if self.stops[i] is self.knee:
+                self.since[i] = 0.0 if knee_engaged else None
+            elif g.scalar(0.0, y) > 0.0:
+                self.since[i] = 0.0
+
+    def event(self) -> EventFunction:
+        """``H`` for the current side of every stop."""
+        signs = np.array([-1.0 if s is not None else 1.0 for s in self.since])
+        gs = self.g
+
+        def h(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+            return np.max(np.array([sign * g(t, y) for sign, g in zip(signs, gs, strict=True)]),
+                          axis=0)  # fmt: skip
+
+        def scalar(t: float, y: np.ndarray) -> float:
+            return max(sign * g.scalar(t, y) for sign, g in zip(signs, gs, strict=True))
+
+        event = cast(EventFunction, h)
+        event.scalar = scalar
+        return event
+
+    def switched(self, t: float, y: np.ndarray) -> int | None:
+        """The limit stop that switched at the event ``(t, y)`` (None: the knee stop)."""
+        if not self.limits:
+            return None
+        values = [(-1.0 if s is not None else 1.0) * g.scalar(t, y)
+                  for s, g in zip(self.since, self.g, strict=True)]  # fmt: skip
+        i = int(np.argmax(values))
+        if self.stops[i] is self.knee:
+            self.since[i] = None if self.since[i] is not None else t  # mirrored for H
+            return None
+        return i
+
+    def toggle(self, i: int, t: float) -> str:
+        """Engage or release limit stop ``i`` at ``t``; the event's kind."""
+        name = self.stops[i].name
+        start = self.since[i]
+        if start is None:
+            self.since[i] = t
+            return f"engage {name}"
+        self.done[name].append((start, t))
+        self.since[i] = None
+        return f"release {name}"
+
+    def finish(
+        self, knee: list[tuple[float, float]], duration: float
+    ) -> dict[str, list[tuple[float, float]]]:
+        """Every located stop's contacts (open ones closed at ``duration``)."""
+        for i, stop in enumerate(self.stops):
+            start = self.since[i]
+            if stop is not self.knee and start is not None:
+                self.done[stop.name].append((start, duration))
+        out = {self.knee.name: list(knee)} if self.knee is not None else {}
+        return out | self.done
 
 
 class _Held:
@@ -383,6 +484,7 @@ def _assemble(
     counters: IntegrationStats,
     segments: int,
     wall: float,
+    stop_contacts: dict[str, list[tuple[float, float]]] | None = None,
 ) -> SimulationResult:
     nv = plant.nv
     if reference is not None:
@@ -437,4 +539,5 @@ def _assemble(
         activations,
         event_log,
         stats,
+        stop_contacts if stop_contacts is not None else {},
     )

@@ -18,7 +18,7 @@ from swingleg_pin.errors import (
 )
 from swingleg_pin.simulation.batch.events import LockstepEvents
 from swingleg_pin.simulation.batch.kernels import rms_rows, weighted
-from swingleg_pin.simulation.batch.members import BatchMember, BatchResult
+from swingleg_pin.simulation.batch.members import BatchMember, BatchResult, prefixed
 from swingleg_pin.simulation.batch.state import HELD
 from swingleg_pin.simulation.closed_loop import floating_point_traps
 from swingleg_pin.simulation.integrator import (
@@ -33,6 +33,7 @@ from swingleg_pin.simulation.integrator import (
     _SAFETY,
 )
 from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult
+from swingleg_pin.simulation.simulate import located_limit_stops, plan_run, simulate
 
 
 class Lockstep(LockstepEvents):
@@ -305,7 +306,45 @@ def simulate_batch(
     """
     if not members:
         raise InvalidParameterError("simulate_batch needs at least one member")
-    return Lockstep(list(members), options or IntegratorOptions(), threads, progress).run()
+    default = options or IntegratorOptions()
+    alone = [j for j, m in enumerate(members) if _locates_limit_stops(j, m, default)]
+    if not alone:
+        return Lockstep(list(members), default, threads, progress).run()
+    # members whose joint-limit stops are located as events run as scalar runs (the
+    # lockstep locates the knee stop alone): the same result as simulate's, member by member
+    rest = [m for j, m in enumerate(members) if j not in alone]
+    batch = Lockstep(rest, default, threads, progress).run() if rest else None
+    lockstep = iter(batch.outcomes) if batch is not None else iter(())
+    scalar: dict[int, SimulationResult | SimulationError] = {}
+    for j in alone:
+        m = members[j]
+        try:
+            scalar[j] = simulate(
+                m.plant, m.controller, m.duration, m.reference, m.q0, m.v0,
+                m.options or default, control_period=m.control_period,
+            )  # fmt: skip
+        except SimulationError as exc:
+            scalar[j] = exc
+    outcomes = [scalar[j] if j in scalar else next(lockstep) for j in range(len(members))]
+    stats = dict(batch.stats) if batch is not None else {}
+    stats["members"], stats["scalar_members"] = len(members), len(alone)
+    stats["failed"] = sum(isinstance(o, SimulationError) for o in outcomes)
+    return BatchResult(outcomes, stats)
+
+
+def _locates_limit_stops(j: int, member: BatchMember, default: IntegratorOptions) -> bool:
+    """Whether a member's run locates joint-limit stops (checked as the lockstep checks its
+    members: an invalid one is refused now, naming it)."""
+    if not located_limit_stops(member.plant):
+        return False
+    try:
+        plan = plan_run(
+            member.plant, member.controller, member.duration, member.reference,
+            member.q0, member.v0, member.options or default, member.control_period,
+        )  # fmt: skip
+    except SwingLegError as exc:
+        raise prefixed(exc, j) from None
+    return plan.events and not plan.passive_events
 
 
 def simulate_by_structure(

@@ -246,4 +246,5 @@ class LockstepOutputs(LockstepState):
                 activations,
                 event_log,
                 stats,
+                {m.plant.stop.name: list(activations)} if m.plant.stop is not None else {},
             )
