@@ -148,3 +148,18 @@ def test_a_swing_into_a_hip_limit_converges_as_the_tolerance_tightens():
     start = result.stop_contacts["hip:upper"][0][0]
     q_at = np.interp(start, result.t, result.q[:, 0])
     assert q_at == pytest.approx(stop.stop_position, abs=2e-5)  # interpolated at 1 ms
+
+
+def test_limit_stops_are_located_under_a_controller_that_cancels_them():
+    """Computed torque with impact compensation on a robot leg cancels every stop (no switch in
+    the closed loop), yet each limit stop's contacts are located and reported."""
+    from swingleg_pin.experiments.tracking import run_tracking
+
+    run = run_tracking(case="A", leg="go1:FL", stride_s=0.6, strides=0.5)
+    limits = run.summary["limit_stops"]
+    assert limits and run.summary["solver"]["events_restart_integration"]
+    knee_limit = [name for name in limits if limits[name]["contacts_s"]]
+    assert knee_limit  # Go1's calf reaches its limit under human gait (docs/legs.md)
+    for name in knee_limit:
+        for start, end in limits[name]["contacts_s"]:
+            assert 0.0 <= start <= end <= run.result.t[-1]

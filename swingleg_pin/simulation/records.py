@@ -101,9 +101,9 @@ class SimulationResult:
         stats: solver statistics and wall time.
         stop_contacts: per located stop (by name: the knee stop's and each limit
             stop's, ``"<joint>:lower"``/``":upper"``), the ``(start, end)`` of every
-            contact (s); the knee stop's are ``activations``. Limit stops are located
-            as events when the run stops on events (not for a controller that
-            cancels the knee stop, whose crossings are only logged).
+            contact (s); the knee stop's are ``activations``. With limit stops every
+            stop's switch is an event the run restarts at (also for a controller that
+            cancels the stops, whose crossings are otherwise only logged).
     """
 
     leg: str

@@ -195,9 +195,10 @@ def simulate(
         if plan.events and stop is not None
         else None
     )
-    # joint-limit stops are located too, beside the knee stop (not when the controller
-    # cancels the knee stop: then crossings are only logged, the knee's alone)
-    limits = located_limit_stops(plant) if plan.events and not plan.passive_events else []
+    # joint-limit stops are located too, beside the knee stop; with them every stop's switch
+    # is an event the run restarts at, even for a controller that cancels the stops (whose
+    # closed loop does not switch there: restarting is then only a cost, not a need)
+    limits = located_limit_stops(plant) if plan.events else []
     contacts = _Contacts(stop, limits, reference if use_err else None, nv)
 
     grid = plan.grid
@@ -215,7 +216,9 @@ def simulate(
     stats = IntegrationStats()
     start_wall = time.perf_counter()
     n_control = 0
-    passive: list[tuple[float, float]] | None = [] if plan.passive_events else None
+    passive: list[tuple[float, float]] | None = (
+        [] if plan.passive_events and not limits else None
+    )
     method = METHODS[resolve_method(opts, plan)]
     work = method.work(y.size)  # one work space for every segment
 
@@ -517,7 +520,8 @@ def _assemble(
         "rejected_steps": counters.rejected_steps,
         "segments": segments,
         "events": len(event_log),
-        "events_restart_integration": not cancels_stop(controller, plant.stop),
+        "events_restart_integration": bool(located_limit_stops(plant))
+        or not cancels_stop(controller, plant.stop),
         "error_coordinates": use_err,
         "wall_time_s": wall,
         "real_time_factor": float(grid[-1] / wall) if wall > 0 else math.inf,

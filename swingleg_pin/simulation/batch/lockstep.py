@@ -344,7 +344,7 @@ def _locates_limit_stops(j: int, member: BatchMember, default: IntegratorOptions
         )  # fmt: skip
     except SwingLegError as exc:
         raise prefixed(exc, j) from None
-    return plan.events and not plan.passive_events
+    return plan.events
 
 
 def simulate_by_structure(
