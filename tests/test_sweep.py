@@ -378,3 +378,26 @@ def test_auto_chunks_split_each_cost_class_evenly_over_the_workers(tmp_path, wor
     for sizes in by_class.values():
         assert len(sizes) % workers == 0 and max(sizes) - min(sizes) <= 1
         assert max(sizes) <= MAX_AUTO_CHUNK
+
+
+def test_two_sweeps_at_once_do_not_collide_on_the_schedulers_http_port(tmp_path):
+    """The scheduler serves HTTP even without a dashboard; on a fixed port (Dask's 8787) a
+    second sweep running beside a first warned on stderr (and a one-line error test failed)."""
+    import socket
+
+    other = socket.socket()
+    other.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        other.bind(("127.0.0.1", 8787))  # as another sweep's scheduler would hold it
+        other.listen()
+    except OSError:
+        pass  # taken already: the situation itself
+    try:
+        path = _spec(tmp_path, TRACK)
+        cmd = [sys.executable, "-m", "swingleg_pin", "sweep", str(path), "--out",
+               str(tmp_path / "out"), "--workers", "2", "--no-figures", "--quiet"]  # fmt: skip
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    finally:
+        other.close()
+    assert done.returncode == 0, done.stderr
+    assert "8787" not in done.stderr and "Warning" not in done.stderr, done.stderr

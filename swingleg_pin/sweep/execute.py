@@ -2,7 +2,7 @@
 
 Without a scheduler address, :func:`run_sweep` starts a
 ``distributed.LocalCluster`` of worker processes on 127.0.0.1 (scheduler,
-workers and nannies; the dashboard off) and stops it at the end; with one, it
+workers and nannies; the scheduler's HTTP server on a free loopback port) and stops it at the end; with one, it
 uses that cluster (``dask scheduler`` / ``dask worker`` processes, see
 docs/sweeps.md). The cells still to run (those whose key is in no chunk file)
 go in chunks of ``chunk`` cells, one task each (through the batched
@@ -145,7 +145,9 @@ def local_cluster(workers: int):
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        # the scheduler serves HTTP (health, metrics) even without a dashboard, on 8787 unless
+        # told: a free port on 127.0.0.1, so that two sweeps at once neither collide nor warn
+        dashboard_address="127.0.0.1:0",
         worker_dashboard_address=None,
         silence_logs=50,
     )
