@@ -3,13 +3,13 @@
 Without a scheduler address, :func:`run_sweep` starts a
 ``distributed.LocalCluster`` of worker processes on 127.0.0.1 (scheduler,
 workers and nannies; the scheduler's HTTP server on a free loopback port) and
-stops it at the end; with one, it uses that cluster (``dask scheduler`` / ``dask worker`` processes, see
-docs/sweeps.md). The cells still to run (those whose key is in no chunk file)
-go in chunks of ``chunk`` cells, one task each (through the batched
-simulator); each finished chunk is written at once, atomically, so a killed
-command loses at most the chunks in flight, and Dask reruns a task whose
-worker died (``retries``). A chunk is never written twice: a rerun of the
-command skips every key already written.
+stops it at the end; with one, it uses that cluster (``dask scheduler`` /
+``dask worker`` processes, see docs/sweeps.md). The cells still to run (those
+whose key is in no chunk file) go in chunks of ``chunk`` cells, one task each
+(through the batched simulator); each finished chunk is written at once,
+atomically, so a killed command loses at most the chunks in flight, and Dask
+reruns a task whose worker died (``retries``). A chunk is never written twice: a
+rerun of the command skips every key already written.
 """
 
 from __future__ import annotations
