@@ -10,6 +10,7 @@ restitution, a stop that engages several separate times. Undefined metrics are N
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -760,3 +761,19 @@ def test_the_units_of_the_sweep_columns():
     assert unit_of("energy_lost_j") == "J"
     assert unit_of("some_time_s") == "s"  # any other *_s column is in seconds
     assert unit_of("stop_engagements") == ""
+
+
+def test_the_limit_stops_section_lists_every_located_contact(designed):
+    leg, result, *_ = designed
+    contacts = {"knee_stop": [(0.1, 0.15)], "hip:lower": [(0.2, 0.3), (0.5, 0.75)],
+                "hip:upper": []}  # fmt: skip
+    limited = dataclasses.replace(result, stop_contacts=contacts)
+    for summary in (
+        tracking_summary(TrackingSetup(case="B"), leg, limited, 1.1, "d", 2.0, None),
+        passive_summary(PassiveSetup(theta0=(0.0, 0.0, 0.3, -0.6)), leg, limited),
+    ):
+        section = summary["limit_stops"]
+        assert set(section) == {"hip:lower", "hip:upper"}  # the knee stop is the stop section
+        assert section["hip:lower"]["contacts_s"] == [[0.2, 0.3], [0.5, 0.75]]
+        assert section["hip:lower"]["engaged_time_s"] == pytest.approx(0.35)
+        assert section["hip:upper"] == {"contacts_s": [], "engaged_time_s": 0.0}
