@@ -211,14 +211,12 @@ def simulate(
     engaged_since: float | None = None
     if event is not None and event(np.zeros(1), y[None, :])[0] > 0.0:
         engaged_since = 0.0
-    contacts.start(y, engaged_since is not None)
+    contacts.start(y)
     segments = 0
     stats = IntegrationStats()
     start_wall = time.perf_counter()
     n_control = 0
-    passive: list[tuple[float, float]] | None = (
-        [] if plan.passive_events and not limits else None
-    )
+    passive: list[tuple[float, float]] | None = [] if plan.passive_events and not limits else None
     method = METHODS[resolve_method(opts, plan)]
     work = method.work(y.size)  # one work space for every segment
 
@@ -243,7 +241,9 @@ def simulate(
                     atol=opts.atol,
                     max_step=opts.max_step,
                     first_step=first_step,
-                    event=event if not contacts.limits else contacts.event(),
+                    event=event
+                    if not contacts.limits
+                    else contacts.event(engaged_since is not None),
                     # the only crossing possible is out of the current side
                     event_direction=(
                         1.0 if contacts.limits else -1.0 if engaged_since is not None else 1.0
@@ -281,7 +281,7 @@ def simulate(
                 first_step = result.last_step
                 continue
             # a stop engaged or released: log it and restart exactly there
-            which = contacts.switched(t, y)
+            which = contacts.switched(t, y, engaged_since is not None)
             if which is not None:  # a limit stop's
                 event_log.append((t, contacts.toggle(which, t)))
             elif engaged_since is None:
@@ -364,17 +364,21 @@ class _Contacts:
         self.since: list[float | None] = [None] * len(self.stops)
         self.done: dict[str, list[tuple[float, float]]] = {s.name: [] for s in self.limits}
 
-    def start(self, y: np.ndarray, knee_engaged: bool) -> None:
-        """Which stops push at ``t = 0``."""
+    def start(self, y: np.ndarray) -> None:
+        """Which limit stops push at ``t = 0`` (the knee stop's state is the run's own)."""
         for i, g in enumerate(self.g):
-            if self.stops[i] is self.knee:
-                self.since[i] = 0.0 if knee_engaged else None
-            elif g.scalar(0.0, y) > 0.0:
+            if self.stops[i] is not self.knee and g.scalar(0.0, y) > 0.0:
                 self.since[i] = 0.0
 
-    def event(self) -> EventFunction:
+    def _signs(self, knee_engaged: bool) -> np.ndarray:
+        """``s_i``: -1 for every stop that pushes now, +1 for the others."""
+        pushing = [knee_engaged if stop is self.knee else since is not None
+                   for stop, since in zip(self.stops, self.since, strict=True)]  # fmt: skip
+        return np.where(pushing, -1.0, 1.0)
+
+    def event(self, knee_engaged: bool) -> EventFunction:
         """``H`` for the current side of every stop."""
-        signs = np.array([-1.0 if s is not None else 1.0 for s in self.since])
+        signs = self._signs(knee_engaged)
         gs = self.g
 
         def h(t: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -388,17 +392,14 @@ class _Contacts:
         event.scalar = scalar
         return event
 
-    def switched(self, t: float, y: np.ndarray) -> int | None:
+    def switched(self, t: float, y: np.ndarray, knee_engaged: bool) -> int | None:
         """The limit stop that switched at the event ``(t, y)`` (None: the knee stop)."""
         if not self.limits:
             return None
-        values = [(-1.0 if s is not None else 1.0) * g.scalar(t, y)
-                  for s, g in zip(self.since, self.g, strict=True)]  # fmt: skip
+        signs = self._signs(knee_engaged)
+        values = [sign * g.scalar(t, y) for sign, g in zip(signs, self.g, strict=True)]
         i = int(np.argmax(values))
-        if self.stops[i] is self.knee:
-            self.since[i] = None if self.since[i] is not None else t  # mirrored for H
-            return None
-        return i
+        return None if self.stops[i] is self.knee else i
 
     def toggle(self, i: int, t: float) -> str:
         """Engage or release limit stop ``i`` at ``t``; the event's kind."""
