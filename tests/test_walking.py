@@ -16,8 +16,9 @@ from scipy.optimize import brentq, fsolve
 from swingleg_pin.cli import main
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.walking.cycles import find_cycles, k_fold_map
-from swingleg_pin.walking.models import WalkerParameters, build_models
+from swingleg_pin.walking.models import WalkerParameters
 from swingleg_pin.walking.step import (
+    build_models,
     energy,
     full_state,
     impact,
@@ -69,7 +70,7 @@ def test_compass_dynamics_equal_the_hand_derived_equations() -> None:
     for _ in range(10):
         q, v = rng.uniform(-0.6, 0.6, 2), rng.uniform(-2, 2, 2)
         M, Cv, G = _compass_closed_form(COMPASS, GOSWAMI_SLOPE, q, v)
-        data = models.stance_data
+        data = models.leg.data
         Mp = pin.crba(models.stance, data, q)
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         np.testing.assert_allclose(Mp, M, atol=1e-9)
@@ -398,7 +399,7 @@ def test_kneed_knee_lock_conserves_angular_momentum_and_the_cycle_balances_energ
     x6 = pieces["x6_minus"]
     x4 = knee_lock(models, x6)
     # before: the unlocked model; after: the same walker with the knee straight and still
-    ul, uld = models.unlocked, models.unlocked_data
+    ul, uld = models.unlocked, models.unlocked_leg.data
     before = _stance_foot_momentum(ul, uld, x6[:3], x6[3:])
     after_v = np.array([x4[2], x4[3], 0.0])
     after = _stance_foot_momentum(ul, uld, x6[:3], after_v)
@@ -429,21 +430,22 @@ def test_walk_command_kneed(tmp_path: Path) -> None:
 def test_kneed_walker_with_the_knee_stop_approaches_the_lock_as_it_stiffens(kneed_cycles) -> None:
     from swingleg_pin.walking.cycles import newton
     from swingleg_pin.walking.knee_stop import stop_step_map
-    from swingleg_pin.walking.kneed import KneedParameters, build_kneed_models
+    from swingleg_pin.walking.kneed import KneedParameters
+    from swingleg_pin.walking.walkers import models_for
 
     _, cycles = kneed_cycles
     lock = cycles[0]
     gaps = []
     for k, c in ((1e2, 1.0), (1e3, 3.0), (1e4, 10.0)):
         p = KneedParameters(knee="stop", stop_stiffness=k, stop_damping=c)
-        models = build_kneed_models(p, KNEED_SLOPE)
+        models = models_for(p, KNEED_SLOPE)
         cycle = newton(models, lock.z)
         assert cycle is not None and cycle.stable
         gaps.append(float(np.max(np.abs(cycle.z - lock.z))))
         assert abs(cycle.step_periods_s[0] - lock.step_periods_s[0]) < 1e-3
     assert gaps[0] > gaps[1] > gaps[2] and gaps[2] < 1e-5
     # its map's Jacobian (through the stop's layer derivatives) against central differences
-    walker = models.stop_walker
+    walker = models
     z = cycle.z + np.array([0.002, -0.01, 0.01])
     _assert_jacobian_matches_central_differences(lambda zz, j: stop_step_map(walker, zz, j), z)
 

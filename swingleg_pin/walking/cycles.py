@@ -17,52 +17,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingleg_pin.errors import SwingLegError
-from swingleg_pin.walking.knee_stop import stop_step, stop_step_map
-from swingleg_pin.walking.kneed import (
-    KneedModels,
-    KneedParameters,
-    build_kneed_models,
-    kneed_full_state,
-    kneed_step,
-    kneed_step_map,
-)
-from swingleg_pin.walking.models import WalkerModels, WalkerParameters, build_models
-from swingleg_pin.walking.step import MapValue, StepResult, full_state, take_step
-from swingleg_pin.walking.step import step_map as _walker_step_map
+from swingleg_pin.walking.walker import MapValue, StepResult, Walker, section_state
+from swingleg_pin.walking.walker import step_map as _step_map
+from swingleg_pin.walking.walkers import Parameters, models_for
 
-Models = WalkerModels | KneedModels
-Parameters = WalkerParameters | KneedParameters
+Models = Walker
+
+__all__ = ["Models", "Parameters", "models_for", "one_step", "section_state", "step_map"]
 
 
-def models_for(p: Parameters, slope: float) -> Models:
-    """The walker's Pinocchio models on ``slope`` (rad)."""
-    if isinstance(p, KneedParameters):
-        return build_kneed_models(p, slope)
-    return build_models(p, slope)
+def step_map(models: Walker, z: np.ndarray, jacobian: bool = False) -> MapValue:
+    """The step map of any walker (:func:`swingleg_pin.walking.walker.step_map`)."""
+    return _step_map(models, z, jacobian)
 
 
-def step_map(models: Models, z: np.ndarray, jacobian: bool = False) -> MapValue:
-    """The step map of either kind of walker (see :mod:`swingleg_pin.walking.step`)."""
-    if isinstance(models, KneedModels):
-        if models.stop_walker is not None:
-            return stop_step_map(models.stop_walker, z, jacobian)
-        return kneed_step_map(models, z, jacobian)
-    return _walker_step_map(models, z, jacobian)
-
-
-def section_state(models: Models, z: np.ndarray) -> np.ndarray:
-    """The full state just after heel strike of section state ``z``."""
-    return kneed_full_state(z) if isinstance(models, KneedModels) else full_state(z)
-
-
-def one_step(models: Models, x: np.ndarray, max_time: float, dense: bool = False) -> StepResult:
+def one_step(models: Walker, x: np.ndarray, max_time: float, dense: bool = False) -> StepResult:
     """One step from the full state ``x`` just after heel strike (``dense``: with the
-    stance phase's samples; the kneed walkers' always have their solver's steps)."""
-    if isinstance(models, KneedModels):
-        if models.stop_walker is not None:
-            return stop_step(models.stop_walker, x, max_time)
-        return kneed_step(models, x, max_time)[0]
-    return take_step(models, x, max_time, dense=dense)
+    stance phases' samples)."""
+    return models.step(x, max_time, dense=dense)
 
 
 #: Newton's convergence tolerance on the map residual (rad, rad/s).
@@ -107,16 +79,13 @@ class Cycle:
         """Half the angle between the legs at heel strike (rad, positive)."""
         return float(abs(self.z[0]))
 
-    def as_dict(self, p: Parameters) -> dict[str, object]:
+    def as_dict(self, walker: Walker) -> dict[str, object]:
         """The summary's row (the issue's contract; docs/walking.md)."""
         alpha = self.half_interleg_angle()
-        step_length = 2.0 * p.leg_length * math.sin(alpha)
+        step_length = 2.0 * walker.parameters.leg_length * math.sin(alpha)
         period = float(sum(self.step_periods_s))
-        x = kneed_full_state(self.z) if isinstance(p, KneedParameters) else full_state(self.z)
-        names = ["theta1_rad", "theta2_rad", "theta1_dot_rad_s", "theta2_dot_rad_s"]
-        if x.size == 6:
-            names = ["theta1_rad", "theta2_rad", "theta3_rad", "theta1_dot_rad_s",
-                     "theta2_dot_rad_s", "theta3_dot_rad_s"]  # fmt: skip
+        x = section_state(walker, self.z)
+        names = list(walker.state_names)
         return {
             "step_period_s": float(self.step_periods_s[0]) if self.period == 1 else period,
             "step_periods_s": [float(t) for t in self.step_periods_s],
@@ -180,25 +149,9 @@ def newton(models: Models, z0: np.ndarray, k: int = 1) -> Cycle | None:
     return None
 
 
-def starting_guesses(p: Parameters, slope: float) -> list[np.ndarray]:
-    """Section states to start Newton from: half angles 0.1-0.5 rad, the stance rate of a
-    rigid pendulum swinging through that angle (times 0.7-1.4), the swing rate small; for
-    the kneed walker another grid (its two period-one gaits need swing rates against the
-    stance leg's: 3 half angles 0.15-0.3 rad x 4 rate factors 0.8-1.7 x 2 swing rates)."""
-    omega = math.sqrt(p.gravity / p.leg_length)
-    out = []
-    if isinstance(p, KneedParameters):
-        for alpha in (0.15, 0.22, 0.3):
-            for rate in (0.8, 1.0, 1.3, 1.7):
-                for swing in (-1.0, -0.3):
-                    w = rate * omega * alpha
-                    out.append(np.array([-alpha, w, swing * w]))
-        return out
-    for alpha in (0.15, 0.2, 0.25, 0.3, 0.35, 0.1, 0.4, 0.5):
-        for rate in (1.0, 0.7, 1.4):
-            w = rate * omega * alpha
-            out.append(np.array([-alpha, w, -0.1 * w]))
-    return out
+def starting_guesses(walker: Walker) -> list[np.ndarray]:
+    """Section states to start Newton from (each walker's own grid)."""
+    return walker.starting_guesses()
 
 
 def attractor_guesses(models: Models, steps: int = 80) -> list[np.ndarray]:
@@ -234,7 +187,7 @@ def find_cycles(models: Models, k: int = 1, guesses: list[np.ndarray] | None = N
     :func:`starting_guesses`; for k > 1 also from :func:`attractor_guesses`), the stable
     ones first."""
     found: list[Cycle] = []
-    starts = list(starting_guesses(models.parameters, models.slope) if guesses is None else guesses)
+    starts = list(starting_guesses(models) if guesses is None else guesses)
     if k > 1:
         starts = attractor_guesses(models) + starts
     for z0 in starts:
@@ -265,7 +218,7 @@ class ContinuationPoint:
     cycle: Cycle | None
 
 
-def continuation(p: Parameters, start: Cycle, slopes_rad: np.ndarray) -> list[ContinuationPoint]:
+def continuation(walker: Walker, start: Cycle, slopes_rad: np.ndarray) -> list[ContinuationPoint]:
     """The period-1 gait followed over ``slopes_rad`` (natural-parameter continuation with
     a secant predictor: each Newton starts from the line through the last two points)."""
     points: list[ContinuationPoint] = []
@@ -276,9 +229,9 @@ def continuation(p: Parameters, start: Cycle, slopes_rad: np.ndarray) -> list[Co
         if len(history) >= 2:
             (s0, z0), (s1, z1) = history[-2], history[-1]
             guess = z1 + (z1 - z0) * (s - s1) / (s1 - s0)
-        cycle = newton(models_for(p, float(s)), guess)
+        cycle = newton(walker.on_slope(float(s)), guess)
         if cycle is None and len(history) >= 1:
-            cycle = newton(models_for(p, float(s)), history[-1][1])
+            cycle = newton(walker.on_slope(float(s)), history[-1][1])
         points.append(ContinuationPoint(float(s), cycle))
         if cycle is None:
             break
@@ -295,19 +248,19 @@ ARCLENGTH_STEPS, ARCLENGTH_STEP = 60, 0.004
 SLOPE_FD_STEP = 1e-6
 
 
-def _residual(p: Parameters, y: np.ndarray, jacobian: bool):
+def _residual(walker: Walker, y: np.ndarray, jacobian: bool):
     """``F(z, slope) = P(z; slope) - z`` and, with ``jacobian``, ``[dP/dz - I, dP/dslope]``
     (3, 4; the slope's column by central differences)."""
     z, slope = y[:3], float(y[3])
-    value = step_map(models_for(p, slope), z, jacobian)
+    value = step_map(walker.on_slope(slope), z, jacobian)
     if value.z_plus is None:
         return None, None, value
     r = value.z_plus - z
     if not jacobian:
         return r, None, value
     assert value.jacobian is not None
-    up = step_map(models_for(p, slope + SLOPE_FD_STEP), z).z_plus
-    down = step_map(models_for(p, slope - SLOPE_FD_STEP), z).z_plus
+    up = step_map(walker.on_slope(slope + SLOPE_FD_STEP), z).z_plus
+    down = step_map(walker.on_slope(slope - SLOPE_FD_STEP), z).z_plus
     if up is None or down is None:
         return None, None, value
     d_slope = (up - down) / (2 * SLOPE_FD_STEP)
@@ -325,13 +278,13 @@ def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
     return t
 
 
-def _arclength_corrector(p: Parameters, y_pred: np.ndarray, t: np.ndarray):
+def _arclength_corrector(walker: Walker, y_pred: np.ndarray, t: np.ndarray):
     """Newton on ``F(y) = 0, t . (y - y_pred) = 0`` from ``y_pred``; ``(y, jac, value)`` or None."""
     y = y_pred.copy()
     scale2 = np.array([1.0, 1.0, 1.0, SLOPE_WEIGHT**2])
     for _ in range(NEWTON_ITERATIONS):
         try:
-            r, jac, value = _residual(p, y, True)
+            r, jac, value = _residual(walker, y, True)
         except SwingLegError:
             return None
         if r is None or jac is None:
@@ -348,7 +301,7 @@ def _arclength_corrector(p: Parameters, y_pred: np.ndarray, t: np.ndarray):
 
 
 def around_fold(
-    p: Parameters, history: list[tuple[float, np.ndarray]], slopes_rad: np.ndarray
+    walker: Walker, history: list[tuple[float, np.ndarray]], slopes_rad: np.ndarray
 ) -> dict[str, object] | None:
     """Follow the branch past the last continuation point by pseudo-arclength continuation:
     locate the fold (the slope's turning point) and come back on the other branch. Returns
@@ -362,13 +315,13 @@ def around_fold(
     path: list[tuple[np.ndarray, object]] = []
     for _ in range(ARCLENGTH_STEPS):
         try:
-            r, jac, _ = _residual(p, y, True)
+            r, jac, _ = _residual(walker, y, True)
         except SwingLegError:
             return None
         if jac is None:
             return None
         t = _tangent(jac, previous)
-        done = _arclength_corrector(p, y + ARCLENGTH_STEP * t, t)
+        done = _arclength_corrector(walker, y + ARCLENGTH_STEP * t, t)
         if done is None:
             return None
         y_new, jac_new, value = done
@@ -393,7 +346,7 @@ def around_fold(
     lo = [pt for pt, _ in path]
     for s in passed:
         nearest = min(lo, key=lambda yy: abs(yy[3] - s))
-        cycle = newton(models_for(p, float(s)), nearest[:3])
+        cycle = newton(walker.on_slope(float(s)), nearest[:3])
         if cycle is not None and cycle.half_interleg_angle() != 0:
             other.append({"slope_rad": float(s),
                           "half_interleg_angle_rad": cycle.half_interleg_angle(),
@@ -405,7 +358,7 @@ def around_fold(
 
 
 def stability_boundary(
-    p: Parameters, points: list[ContinuationPoint], tol: float = 1e-7
+    walker: Walker, points: list[ContinuationPoint], tol: float = 1e-7
 ) -> dict[str, object] | None:
     """Where a multiplier of the continued gait leaves the unit circle: the slope (by
     bisection on ``max |lambda| = 1``), the kind (``"period-doubling"`` at -1, ``"fold"``
@@ -419,7 +372,7 @@ def stability_boundary(
         while hi.slope_rad - lo.slope_rad > tol:
             mid = 0.5 * (lo.slope_rad + hi.slope_rad)
             assert lo.cycle is not None
-            cycle = newton(models_for(p, mid), lo.cycle.z)
+            cycle = newton(walker.on_slope(mid), lo.cycle.z)
             if cycle is None:
                 break
             pt = ContinuationPoint(mid, cycle)

@@ -18,48 +18,59 @@ stop catches the shank. A step is one phase, from heel strike to the next:
 
 As the stop stiffens (with its damping critical or more) the gait approaches the plastic
 lock's (a test). The map's Jacobian: ``S dDelta Sigma Phi E`` (variational equations from
-:meth:`~swingleg_pin.leg.Leg.forward_dynamics_derivatives`).
+:meth:`~swingleg_pin.leg.Leg.forward_dynamics_derivatives`; the impact's Jacobian exact:
+the impulse's (:mod:`swingleg_pin.walking.impulse`) and the straightening's, by hand).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
-from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import InvalidStateError
-from swingleg_pin.forces import KneeStop, SelfImpactParameters
-from swingleg_pin.leg import Leg, LegJoints
-from swingleg_pin.walking.kneed import EMBED6, SELECT6, KneedModels, kneed_full_state
+from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters
+from swingleg_pin.walking.engine import (
+    Guard,
+    StanceFlow,
+    fall_guards,
+    initial_augmented,
+    run_to_heel_strike,
+    saltation_matrix,
+)
+from swingleg_pin.walking.impulse import ImpulseConstraint, ImpulseModel
+from swingleg_pin.walking.kneed import (
+    EMBED6,
+    SELECT6,
+    KneedParameters,
+    KneedWalker,
+    kneed_full_state,
+    kneed_starting_guesses,
+    unlocked_urdf,
+)
 from swingleg_pin.walking.models import (
     _inertial,
     add_foot_frame,
+    check_slope,
     floating_hip,
+    floating_model,
     revolute_joint,
-    with_slope_gravity,
+    stance_leg,
 )
-from swingleg_pin.walking.step import (
-    ATOL,
-    RTOL,
-    Impact,
-    MapValue,
-    Outcome,
-    StepResult,
-    _Event,
-    central_differences,
-    fall_events,
-    saltation_matrix,
-)
+from swingleg_pin.walking.step import LIFT_OFF_TOLERANCE
+from swingleg_pin.walking.walker import Impact, MapValue, Outcome, StepResult, step_map
+
+#: A heel strike closer to mid-stance than this stance angle (rad) is a scuff.
+SCUFF_ANGLE_RAD = 1e-3
+_WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def floating_bent_urdf(models: KneedModels) -> str:
+def floating_bent_urdf(p: KneedParameters) -> str:
     """The impact model: hip on prismatic x, z; the trailing leg straight; the leading
     thigh and shank on a knee joint."""
-    p = models.parameters
     return f"""<?xml version="1.0"?>
 <robot name="kneed_walker_floating_bent">{floating_hip(p.hip_mass)}
   <link name="trailing">{_inertial(p.leg_points(), -1.0, p.leg_inertia)}</link>
@@ -72,49 +83,14 @@ def floating_bent_urdf(models: KneedModels) -> str:
 """
 
 
-@dataclass
-class StopWalker:
-    """The kneed walker's models with the knee stop: the unlocked model as a Leg with
-    its KneeStop layer, and the impact model."""
-
-    models: KneedModels
-    leg: Leg
-    floating: pin.Model
-
-    def __post_init__(self) -> None:
-        p = self.models.parameters
-        order = list(self.floating.names)[1:]
-        if order != ["hip_x", "hip_z", "thigh", "knee", "trailing"]:
-            raise InvalidStateError(  # pragma: no cover - a change of Pinocchio's URDF parser
-                f"unexpected joint order of the impact model: {order}"
-            )
-        self.foot = add_foot_frame(self.floating, "knee", p.shank_length, "foot")
-        self.trailing_foot = add_foot_frame(self.floating, "trailing", p.leg_length,
-                                            "trailing_foot")  # fmt: skip
-        self.floating_data = self.floating.createData()
+def knee_stop_layer(p: KneedParameters) -> KneeStop:
+    """The swing knee's stop (coordinate 2, penetration ``-theta3``: hyperextension)."""
+    law = SelfImpactParameters(stiffness=p.stop_stiffness, damping=p.stop_damping,
+                               sharpness=p.stop_sharpness)  # fmt: skip
+    return KneeStop(2, -1.0, 0.0, law)
 
 
-def stop_walker(models: KneedModels) -> StopWalker:
-    """The knee-stop walker of kneed models whose parameters say ``knee="stop"``."""
-    p = models.parameters
-    stop = KneeStop(
-        2, -1.0, 0.0,
-        SelfImpactParameters(stiffness=p.stop_stiffness, damping=p.stop_damping,
-                             sharpness=p.stop_sharpness),
-    )  # fmt: skip
-    leg = Leg(
-        "kneed_walker",
-        models.unlocked,
-        LegJoints(("stance", "hip", "knee"), hip=1, knee=2),
-        AbsoluteMap(np.eye(3), np.zeros(3)),
-        layers=[stop],
-    )
-    urdf = floating_bent_urdf(models)
-    floating = with_slope_gravity(pin.buildModelFromXML(urdf), p.gravity, models.slope)
-    return StopWalker(models, leg, floating)
-
-
-def foot_height(p, x: np.ndarray) -> float:
+def foot_height(p: KneedParameters, x: np.ndarray) -> float:
     """The swing foot's height above the slope (m) in the unlocked state ``x``."""
     t1, t2, t3 = x[0], x[1], x[2]
     psi_t, psi_s = t1 + t2, t1 + t2 + t3
@@ -122,108 +98,157 @@ def foot_height(p, x: np.ndarray) -> float:
             - p.shank_length * math.cos(psi_s))  # fmt: skip
 
 
-def _foot_height_gradient(p, x: np.ndarray) -> np.ndarray:
+def foot_height_gradient(p: KneedParameters, x: np.ndarray) -> np.ndarray:
+    """``d foot_height / dx`` (6,)."""
     t1, t2, t3 = x[0], x[1], x[2]
     st, ss = math.sin(t1 + t2) * p.thigh_length, math.sin(t1 + t2 + t3) * p.shank_length
     return np.array([-p.leg_length * math.sin(t1) + st + ss, st + ss, ss, 0.0, 0.0, 0.0])
 
 
-def _rhs(walker: StopWalker, x: np.ndarray) -> np.ndarray:
-    return np.concatenate([x[3:], walker.leg.forward_dynamics(x[:3], x[3:], np.zeros(3))])
+def _foot_heights(p: KneedParameters, X: np.ndarray) -> np.ndarray:
+    psi_t = X[:, 0] + X[:, 1]
+    return (p.leg_length * np.cos(X[:, 0]) - p.thigh_length * np.cos(psi_t)
+            - p.shank_length * np.cos(psi_t + X[:, 2]))  # fmt: skip
 
 
-def _jac(walker: StopWalker, x: np.ndarray) -> np.ndarray:
-    d = walker.leg.forward_dynamics_derivatives(x[:3], x[3:], np.zeros(3))
-    out = np.zeros((6, 6))
-    out[:3, 3:] = np.eye(3)
-    out[3:, :3] = d.da_dq
-    out[3:, 3:] = d.da_dv
-    return out
+class KneeStopWalker:
+    """The kneed walker with the knee stop (module docstring; a
+    :class:`~swingleg_pin.walking.walker.Walker`): the unlocked model as a Leg with its
+    KneeStop layer (and ``layers``), and the impact model."""
+
+    embedding = EMBED6
+    selection = SELECT6
+    state_names: tuple[str, ...] = KneedWalker.state_names
+
+    def __init__(self, parameters: KneedParameters, slope: float,
+                 layers: Sequence[ForceLayer] = ()) -> None:  # fmt: skip
+        p = parameters
+        self.parameters = p
+        self.slope = check_slope(slope)
+        self.layers = tuple(layers)
+        self.leg = stance_leg("kneed_walker", unlocked_urdf(p), ("stance", "hip", "knee"),
+                              p.gravity, self.slope, [knee_stop_layer(p), *layers],
+                              knee=2)  # fmt: skip
+        floating = floating_model(floating_bent_urdf(p), p.gravity, self.slope)
+        order = list(floating.names)[1:]
+        if order != ["hip_x", "hip_z", "thigh", "knee", "trailing"]:
+            raise InvalidStateError(  # pragma: no cover - a change of Pinocchio's URDF parser
+                f"unexpected joint order of the impact model: {order}"
+            )
+        self.foot = add_foot_frame(floating, "knee", p.shank_length, "foot")
+        self.trailing_foot = add_foot_frame(floating, "trailing", p.leg_length, "trailing_foot")
+        self.impulse = ImpulseModel(floating, ImpulseConstraint(frames=((self.foot, (0, 2)),),
+                                                                joints=(3,)))  # fmt: skip
+        self._flows = {v: StanceFlow(self.leg, v) for v in (False, True)}
+
+    @property
+    def floating(self) -> pin.Model:
+        """The impact model (Pinocchio)."""
+        return self.impulse.model
+
+    def on_slope(self, slope: float) -> KneeStopWalker:
+        """The same walker on ``slope`` (rad)."""
+        return KneeStopWalker(self.parameters, slope, self.layers)
+
+    def starting_guesses(self) -> list[np.ndarray]:
+        """The kneed walkers' grid (:func:`~swingleg_pin.walking.kneed.kneed_starting_guesses`)."""
+        return kneed_starting_guesses(self.parameters)
+
+    def segment_lengths(self) -> tuple[float, float]:
+        """Thigh and shank lengths (m)."""
+        return self.parameters.thigh_length, self.parameters.shank_length
+
+    def energy(self, x: np.ndarray) -> float:
+        """Kinetic plus potential energy of the unlocked model at ``x`` (J; the stop's
+        spring energy not included)."""
+        return self.leg.energy(x[:3], x[3:])
+
+    def heel_guard(self) -> Guard:
+        """The swing foot's height crossing zero downward."""
+        p = self.parameters
+        return Guard("heel_strike", lambda X: _foot_heights(p, X), -1.0,
+                     lambda x: foot_height_gradient(p, x))  # fmt: skip
+
+    def heel(self, x6: np.ndarray, derivatives: bool = False) -> Impact:
+        """The heel strike with both knees locked at their angles, then the new stance leg
+        straightened along its hip-foot line (module docstring); ``x_plus`` the 6-state."""
+        p = self.parameters
+        t1, t2, t3, w1, w2, w3 = x6
+        length = p.leg_length
+        c, s = length * math.cos(t1), length * math.sin(t1)
+        # Pinocchio orders the hip's children depth first: (hip_x, hip_z, thigh, knee, trailing)
+        q = np.array([s, c, t1 + t2, t3, t1])
+        v = np.array([c * w1, -s * w1, w1 + w2, w3, w1])
+        hit = self.impulse.apply(q, v, derivatives)
+        vp = hit.v_plus
+        model, data = self.impulse.model, self.impulse.data
+        trailing = float(pin.getFrameJacobian(model, data, self.trailing_foot, _WORLD)[2] @ vp)
+        # the new stance leg along its hip-foot line; its rate: the hip's about the new foot
+        foot = data.oMf[self.foot].translation
+        rx, rz = q[0] - foot[0], q[1] - foot[2]
+        rho2 = rx * rx + rz * rz
+        new_t1 = math.atan2(rx, rz)
+        new_w1 = (rz * vp[0] - rx * vp[1]) / rho2
+        x_plus = np.array([new_t1, -2.0 * new_t1, 0.0, new_w1, vp[4] - new_w1, 0.0])
+        jac = None
+        if derivatives:
+            assert hit.dv_dq is not None and hit.dv_dv is not None
+            dq = np.zeros((5, 6))
+            dq[0, 0], dq[1, 0], dq[2, :2], dq[3, 2], dq[4, 0] = c, -s, 1.0, 1.0, 1.0
+            dv = np.zeros((5, 6))
+            dv[0, 0], dv[0, 3] = -s * w1, c
+            dv[1, 0], dv[1, 3] = -c * w1, -s
+            dv[2, 3] = dv[2, 4] = dv[3, 5] = dv[4, 3] = 1.0
+            dvp = hit.dv_dq @ dq + hit.dv_dv @ dv
+            j_foot = pin.getFrameJacobian(model, data, self.foot, _WORLD)  # d foot / dq
+            drx = (np.eye(5)[0] - j_foot[0]) @ dq
+            drz = (np.eye(5)[1] - j_foot[2]) @ dq
+            d_t1 = (rz * drx - rx * drz) / rho2
+            num = rz * vp[0] - rx * vp[1]
+            d_num = drz * vp[0] + rz * dvp[0] - drx * vp[1] - rx * dvp[1]
+            d_w1 = d_num / rho2 - num * (2 * rx * drx + 2 * rz * drz) / rho2**2
+            jac = np.vstack([d_t1, -2.0 * d_t1, np.zeros(6), d_w1, dvp[4] - d_w1, np.zeros(6)])
+        return Impact(x_plus, hit.impulse, trailing, hit.kinetic_energy_lost, jac)
+
+    def step(self, x0: np.ndarray, max_time: float = 10.0, variational: bool = False,
+             dense: bool = False) -> StepResult:  # fmt: skip
+        """One step from the 6-state ``x0`` just after heel strike."""
+        flow = self._flows[variational]
+        stance = run_to_heel_strike(flow, initial_augmented(flow, x0), 0.0, max_time,
+                                    self.heel_guard(), lambda x: bool(x[0] >= SCUFF_ANGLE_RAD),
+                                    fall_guards(3), dense)  # fmt: skip
+        end = stance.end
+        samples = (stance.t_samples, stance.x_samples.reshape(-1, 6))
+        if end.guard is None or end.guard.name != "heel_strike":
+            outcome = cast(Outcome, "no_heel_strike" if end.guard is None else end.guard.name)
+            return StepResult(outcome, end.t, end.x, None, end.phi, *samples)
+        hit = self.heel(end.x, variational)
+        lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
+        transition = None
+        if variational:
+            assert hit.jacobian is not None and end.phi is not None
+            sigma = saltation_matrix(flow.f(end.x), foot_height_gradient(self.parameters, end.x))
+            transition = hit.jacobian @ sigma @ end.phi
+        return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
+                          *samples, transition=transition,
+                          energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
 
 
-def stop_heel_strike(walker: StopWalker, x6: np.ndarray) -> Impact:
-    """The heel strike with both knees locked at their angles, then the new stance leg
-    straightened along its hip-foot line (module docstring); ``x_plus`` the 6-state."""
-    p = walker.models.parameters
-    model, data = walker.floating, walker.floating_data
-    t1, t2, t3, w1, w2, w3 = x6
-    length = p.leg_length
-    # Pinocchio orders the hip's children depth first: (hip_x, hip_z, thigh, knee, trailing)
-    q = np.array([length * math.sin(t1), length * math.cos(t1), t1 + t2, t3, t1])
-    v = np.array([length * math.cos(t1) * w1, -length * math.sin(t1) * w1, w1 + w2, w3, w1])
-    pin.computeJointJacobians(model, data, q)
-    pin.framesForwardKinematics(model, data, q)
-    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    jac = pin.getFrameJacobian(model, data, walker.foot, world)
-    knee_row = np.zeros((1, 5))
-    knee_row[0, 3] = 1.0
-    constraint = np.vstack([jac[[0, 2], :], knee_row])
-    ke_before = pin.computeKineticEnergy(model, data, q, v)
-    v_plus = pin.impulseDynamics(model, data, q, v, constraint, 0.0, 0.0).copy()
-    impulse = np.array(data.impulse_c).copy()
-    ke_after = pin.computeKineticEnergy(model, data, q, v_plus)
-    j_trail = pin.getFrameJacobian(model, data, walker.trailing_foot, world)
-    trailing = float(j_trail[2] @ v_plus)
-    # the new stance leg along its hip-foot line; its rate: the hip's about the new foot
-    foot = data.oMf[walker.foot].translation
-    rx, rz = q[0] - foot[0], q[1] - foot[2]
-    new_t1 = math.atan2(rx, rz)
-    new_w1 = (rz * v_plus[0] - rx * v_plus[1]) / (rx * rx + rz * rz)
-    x_plus = np.array([new_t1, -2.0 * new_t1, 0.0, new_w1, v_plus[4] - new_w1, 0.0])
-    return Impact(x_plus, impulse, trailing, float(ke_before - ke_after))
+def stop_heel_strike(walker: KneeStopWalker, x6: np.ndarray) -> Impact:
+    """:meth:`KneeStopWalker.heel`."""
+    return walker.heel(x6)
 
 
-def stop_step(walker: StopWalker, x6: np.ndarray, max_time: float = 10.0,
+def stop_step(walker: KneeStopWalker, x6: np.ndarray, max_time: float = 10.0,
               variational: bool = False) -> StepResult:  # fmt: skip
-    """One step of the knee-stop walker from the 6-state ``x6`` just after heel strike."""
-    p = walker.models.parameters
-    events = [
-        _Event(lambda y: foot_height(p, y) if y[0] > 0.0 else 1.0 + y[0], -1.0),
-        *fall_events(3),
-    ]
-
-    def rhs(t, y):
-        xd = _rhs(walker, y[:6])
-        if not variational:
-            return xd
-        return np.concatenate([xd, (_jac(walker, y[:6]) @ y[6:].reshape(6, 6)).ravel()])
-
-    y = np.concatenate([x6, np.eye(6).ravel()]) if variational else np.asarray(x6, float)
-    t0 = 0.0
-    while True:
-        sol = solve_ivp(rhs, (t0, max_time), y, method="DOP853", rtol=RTOL, atol=ATOL,
-                        events=events, first_step=1e-6)  # fmt: skip
-        if sol.status != 1:
-            return StepResult("no_heel_strike", float(sol.t[-1]), sol.y[:6, -1])
-        which = next(i for i, te in enumerate(sol.t_events) if te.size)
-        te, ye = float(sol.t_events[which][0]), sol.y_events[which][0]
-        if which == 0 and ye[0] < 1e-3:  # the foot through the slope at mid-stance: a scuff
-            t0 = te + 1e-6
-            y = solve_ivp(rhs, (te, t0), ye, method="DOP853", rtol=RTOL, atol=ATOL).y[:, -1]
-            continue
-        break
-    phi = ye[6:].reshape(6, 6) if variational else None
-    if which == 1:
-        return StepResult("fell_backward", te, ye[:6], None, phi)
-    if which == 2:
-        return StepResult("hip_below_ground", te, ye[:6], None, phi)
-    hit = stop_heel_strike(walker, ye[:6])
-    outcome: Outcome = "step" if hit.trailing_normal_velocity >= -1e-12 else "impact_needs_pull"
-    return StepResult(outcome, te, ye[:6], hit, phi, sol.t, sol.y[:6].T)
+    """:meth:`KneeStopWalker.step`."""
+    return walker.step(x6, max_time, variational)
 
 
-def stop_step_map(walker: StopWalker, z: np.ndarray, jacobian: bool = False,
+def stop_step_map(walker: KneeStopWalker, z: np.ndarray, jacobian: bool = False,
                   max_time: float = 10.0) -> MapValue:  # fmt: skip
     """The knee-stop walker's step map on the section ``z = (theta1, theta1', theta2')``."""
-    result = stop_step(walker, kneed_full_state(z), max_time, jacobian)
-    if result.outcome != "step" or result.impact is None:
-        return MapValue(None, None, result)
-    z_plus = SELECT6 @ result.impact.x_plus
-    if not jacobian:
-        return MapValue(z_plus, None, result)
-    assert result.monodromy is not None
-    xm = result.x_minus
-    d_delta = central_differences(lambda x: stop_heel_strike(walker, x).x_plus, xm)
-    h_x = _foot_height_gradient(walker.models.parameters, xm)
-    sigma = saltation_matrix(_rhs(walker, xm), h_x)
-    return MapValue(z_plus, SELECT6 @ d_delta @ sigma @ result.monodromy @ EMBED6, result)
+    return step_map(walker, z, jacobian, max_time)
+
+
+__all__ = ["KneeStopWalker", "foot_height", "kneed_full_state", "stop_step", "stop_step_map"]

@@ -26,41 +26,43 @@ Jacobians by central differences of the algebraic maps).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
 from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.forces import ForceLayer
 from swingleg_pin.leg import Leg
+from swingleg_pin.walking.engine import (
+    Guard,
+    StanceFlow,
+    fall_guards,
+    initial_augmented,
+    run_phase,
+    run_to_heel_strike,
+    saltation_matrix,
+)
+from swingleg_pin.walking.impulse import ImpulseConstraint, ImpulseModel
 from swingleg_pin.walking.models import (
     GRAVITY,
     _inertial,
-    add_foot_frame,
+    check_slope,
+    floating_model,
     revolute_joint,
+    stance_leg,
     straight_floating_urdf,
     straight_stance_urdf,
-    with_slope_gravity,
 )
 from swingleg_pin.walking.step import (
-    ATOL,
     HEEL_STRIKE_GRADIENT,
-    RTOL,
-    Impact,
-    MapValue,
-    Outcome,
-    StepResult,
-    _Event,
-    aba_jacobian,
-    aba_rhs,
-    central_differences,
-    fall_events,
-    heel_strike_event,
-    saltation_matrix,
-    straight_legs_impact,
+    LIFT_OFF_TOLERANCE,
+    StraightImpact,
+    heel_strike_guard,
 )
+from swingleg_pin.walking.walker import Impact, MapValue, Outcome, StepResult, step_map
 
 #: The section's embedding in the 6-state, ``x = E z`` (``theta2 = -2 theta1``, the swing
 #: knee straight and moving with its thigh), and the selection ``z = S x``.
@@ -135,6 +137,11 @@ class KneedParameters:
     def leg_length(self) -> float:
         """Hip to foot (m)."""
         return self.thigh_length + self.shank_length
+
+    @property
+    def walker_kind(self) -> str:
+        """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
+        return "kneed" if self.knee == "lock" else "kneed-stop"
 
     @property
     def leg_inertia(self) -> float:
@@ -256,45 +263,6 @@ def floating_urdf(p: KneedParameters) -> str:
                                   p.leg_inertia)  # fmt: skip
 
 
-@dataclass
-class KneedModels:
-    """The kneed walker's three Pinocchio models on a slope, with their data."""
-
-    parameters: KneedParameters
-    slope: float
-    unlocked: pin.Model
-    locked: pin.Model
-    floating: pin.Model
-
-    def __post_init__(self) -> None:
-        length = self.parameters.leg_length
-        self.feet = [add_foot_frame(self.floating, f"leg{i}", length, f"foot{i}") for i in (1, 2)]
-        self.unlocked_data = self.unlocked.createData()
-        self.locked_data = self.locked.createData()
-        self.floating_data = self.floating.createData()
-        #: the knee-stop variant's pieces (``knee="stop"``), set by :func:`build_kneed_models`
-        self.stop_walker: Any = None
-
-
-def build_kneed_models(p: KneedParameters, slope: float) -> KneedModels:
-    """The kneed walker's models on slope ``slope`` (rad), from their generated URDFs
-    (with ``knee="stop"`` also :mod:`swingleg_pin.walking.knee_stop`'s, as ``stop_walker``)."""
-    if not (math.isfinite(slope) and abs(slope) < math.pi / 2):
-        raise InvalidParameterError(f"slope must be in (-pi/2, pi/2) rad, got {slope!r}")
-    g = p.gravity
-    models = KneedModels(
-        p, slope,
-        with_slope_gravity(pin.buildModelFromXML(unlocked_urdf(p)), g, slope),
-        with_slope_gravity(pin.buildModelFromXML(locked_urdf(p)), g, slope),
-        with_slope_gravity(pin.buildModelFromXML(floating_urdf(p)), g, slope),
-    )  # fmt: skip
-    if p.knee == "stop":
-        from swingleg_pin.walking.knee_stop import stop_walker
-
-        models.stop_walker = stop_walker(models)
-    return models
-
-
 def kneed_full_state(z: np.ndarray) -> np.ndarray:
     """The unlocked 6-state ``(theta1, theta2, theta3, rates)`` just after heel strike."""
     return EMBED6 @ np.asarray(z, dtype=float)
@@ -306,104 +274,196 @@ def straight_knee_states(x4: np.ndarray) -> np.ndarray:
     return np.column_stack([x4[:, :2], zeros, x4[:, 2:], zeros])
 
 
-def knee_lock(models: KneedModels, x6: np.ndarray) -> np.ndarray:
+#: ``x6 = STRAIGHTEN x4``: a locked 4-state as the unlocked 6-state.
+STRAIGHTEN = straight_knee_states(np.eye(4)).T
+
+
+def knee_guard() -> Guard:
+    """The knee strike: ``theta3 = 0`` crossed downward (the shank back in line)."""
+    return Guard("knee_strike", lambda X: X[:, 2], -1.0, lambda x: KNEE_GRADIENT)
+
+
+def kneed_starting_guesses(p: Any) -> list[np.ndarray]:
+    """The kneed walkers' starting grid (their two period-one gaits need swing rates
+    against the stance leg's): 3 half angles 0.15-0.3 rad x 4 rate factors 0.8-1.7 x 2
+    swing rates."""
+    omega = math.sqrt(p.gravity / p.leg_length)
+    out = []
+    for alpha in (0.15, 0.22, 0.3):
+        for rate in (0.8, 1.0, 1.3, 1.7):
+            for swing in (-1.0, -0.3):
+                w = rate * omega * alpha
+                out.append(np.array([-alpha, w, swing * w]))
+    return out
+
+
+class KneedWalker:
+    """The kneed walker with a plastic knee lock (module docstring; a
+    :class:`~swingleg_pin.walking.walker.Walker`). ``layers`` act on the unlocked phase's
+    :class:`~swingleg_pin.leg.Leg` (coordinates stance, hip, knee)."""
+
+    embedding = EMBED6
+    selection = SELECT6
+    state_names: tuple[str, ...] = ("theta1_rad", "theta2_rad", "theta3_rad", "theta1_dot_rad_s",
+                   "theta2_dot_rad_s", "theta3_dot_rad_s")  # fmt: skip
+
+    def __init__(self, parameters: KneedParameters, slope: float,
+                 layers: Sequence[ForceLayer] = ()) -> None:  # fmt: skip
+        p = parameters
+        self.parameters = p
+        self.slope = check_slope(slope)
+        self.layers = tuple(layers)
+        self.unlocked_leg = stance_leg("kneed_walker_unlocked", unlocked_urdf(p),
+                                       ("stance", "hip", "knee"), p.gravity, self.slope,
+                                       layers, knee=2)  # fmt: skip
+        self.locked_leg = stance_leg("kneed_walker_locked", locked_urdf(p), ("stance", "hip"),
+                                     p.gravity, self.slope)  # fmt: skip
+        self.heel_strike = StraightImpact(floating_model(floating_urdf(p), p.gravity,
+                                                         self.slope), p.leg_length)  # fmt: skip
+        self.knee_lock = ImpulseModel(self.unlocked_leg.model, ImpulseConstraint(joints=(2,)))
+        self._flows = {v: (StanceFlow(self.unlocked_leg, v), StanceFlow(self.locked_leg, v))
+                       for v in (False, True)}  # fmt: skip
+
+    @property
+    def unlocked(self) -> pin.Model:
+        """The unlocked stance model (Pinocchio)."""
+        return self.unlocked_leg.model
+
+    @property
+    def locked(self) -> pin.Model:
+        """The locked stance model (Pinocchio)."""
+        return self.locked_leg.model
+
+    def on_slope(self, slope: float) -> KneedWalker:
+        """The same walker on ``slope`` (rad)."""
+        return KneedWalker(self.parameters, slope, self.layers)
+
+    def starting_guesses(self) -> list[np.ndarray]:
+        """:func:`kneed_starting_guesses`."""
+        return kneed_starting_guesses(self.parameters)
+
+    def segment_lengths(self) -> tuple[float, float]:
+        """Thigh and shank lengths (m)."""
+        return self.parameters.thigh_length, self.parameters.shank_length
+
+    def energy(self, x: np.ndarray) -> float:
+        """Kinetic plus potential energy of the unlocked model at the 6-state ``x`` (J)."""
+        return self.unlocked_leg.energy(x[:3], x[3:])
+
+    def lock(self, x6: np.ndarray, derivatives: bool = False):
+        """The plastic knee lock at the unlocked 6-state ``x6``: ``(x4, impulse, dx4/dx6)``
+        (the locked 4-state after the impulse that stops the knee)."""
+        hit = self.knee_lock.apply(x6[:3], x6[3:], derivatives)
+        x4 = np.array([x6[0], x6[1], hit.v_plus[0], hit.v_plus[1]])
+        jac = None
+        if derivatives:
+            assert hit.dv_dq is not None and hit.dv_dv is not None
+            jac = np.zeros((4, 6))
+            jac[0, 0] = jac[1, 1] = 1.0
+            jac[2:, :3] = hit.dv_dq[:2]
+            jac[2:, 3:] = hit.dv_dv[:2]
+        return x4, hit, jac
+
+    def heel(self, x4: np.ndarray, derivatives: bool = False) -> Impact:
+        """The heel strike with both knees locked; ``x_plus`` the unlocked 6-state with the
+        new swing knee straight and moving with its thigh."""
+        hit = self.heel_strike(x4, derivatives)
+        jac = STRAIGHTEN @ hit.jacobian if hit.jacobian is not None else None
+        return Impact(STRAIGHTEN @ hit.x_plus, hit.impulse, hit.trailing_normal_velocity,
+                      hit.kinetic_energy_lost, jac)  # fmt: skip
+
+    def step(self, x0: np.ndarray, max_time: float = 10.0, variational: bool = False,
+             dense: bool = False) -> StepResult:  # fmt: skip
+        """One step from the unlocked state ``x0`` (6,): the swing, the knee lock, the
+        locked phase, the heel strike; with ``variational``, ``dx+/dx0`` of it all."""
+        unlocked, locked = self._flows[variational]
+        first = run_phase(unlocked, initial_augmented(unlocked, x0), 0.0, max_time,
+                          [knee_guard(), *fall_guards(3)], dense)  # fmt: skip
+        samples_t, samples_x = [first.t_samples], [first.x_samples.reshape(-1, 6)]
+        if first.guard is None or first.guard.name != "knee_strike":
+            outcome = cast(Outcome, "no_heel_strike" if first.guard is None else first.guard.name)
+            return StepResult(outcome, first.t, first.x, None, first.phi, *_joined(samples_t,
+                                                                                samples_x))
+        x4, lock, d_lock = self.lock(first.x, variational)
+        t_knee = first.t
+        if x4[0] > 0.0 and x4[1] + 2.0 * x4[0] >= 0.0:
+            return StepResult("heel_strike_before_knee_lock", t_knee, x4, None, None,
+                              *_joined(samples_t, samples_x), knee_strike_time=t_knee,
+                              knee_strike_state=first.x)  # fmt: skip
+        second = run_to_heel_strike(locked, initial_augmented(locked, x4), t_knee, max_time,
+                                    heel_strike_guard(), lambda x: bool(x[0] > 0.0),
+                                    fall_guards(2), dense)  # fmt: skip
+        end = second.end
+        samples_t.append(second.t_samples)
+        samples_x.append(straight_knee_states(second.x_samples.reshape(-1, 4)))
+        samples = _joined(samples_t, samples_x)
+        lost = {"knee": lock.kinetic_energy_lost}
+        if end.guard is None or end.guard.name != "heel_strike":
+            outcome = cast(Outcome, "no_heel_strike" if end.guard is None else end.guard.name)
+            return StepResult(outcome, end.t, end.x, None, end.phi, *samples,
+                              knee_strike_time=t_knee,
+                              knee_strike_state=first.x,
+                              energy_lost=lost)  # fmt: skip
+        hit = self.heel(end.x, variational)
+        lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
+        transition = None
+        if variational:
+            assert hit.jacobian is not None and end.phi is not None and first.phi is not None
+            assert d_lock is not None
+            sigma_k = saltation_matrix(unlocked.f(first.x), KNEE_GRADIENT)
+            sigma_h = saltation_matrix(locked.f(end.x), HEEL_STRIKE_GRADIENT)
+            transition = hit.jacobian @ sigma_h @ end.phi @ d_lock @ sigma_k @ first.phi
+        lost["heel"] = hit.kinetic_energy_lost
+        return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
+                          *samples, transition=transition, knee_strike_time=t_knee,
+                          knee_strike_state=first.x, energy_lost=lost)  # fmt: skip
+
+
+def _joined(ts: list[np.ndarray], xs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    return np.concatenate(ts), np.vstack(xs)
+
+
+#: The former name of the kneed walker's models.
+KneedModels = KneedWalker
+
+
+def build_kneed_models(p: KneedParameters, slope: float) -> KneedWalker:
+    """The kneed walker with the knee lock of ``p`` on ``slope`` (rad) (the knee-stop
+    walker, ``knee="stop"``, is :mod:`swingleg_pin.walking.knee_stop`'s; every walker by
+    its parameters: :func:`swingleg_pin.walking.walkers.models_for`)."""
+    if p.knee != "lock":
+        raise InvalidParameterError(
+            "build_kneed_models builds the knee lock's walker; for knee='stop' use "
+            "swingleg_pin.walking.walkers.models_for"
+        )
+    return KneedWalker(p, slope)
+
+
+def knee_lock(models: KneedWalker, x6: np.ndarray) -> np.ndarray:
     """The plastic knee lock: the locked 4-state after the impulse that stops the knee."""
-    model, data = models.unlocked, models.unlocked_data
-    constraint = np.array([[0.0, 0.0, 1.0]])
-    v = pin.impulseDynamics(model, data, x6[:3], x6[3:], constraint, 0.0, 0.0).copy()
-    return np.array([x6[0], x6[1], v[0], v[1]])
+    return models.lock(x6)[0]
 
 
-def heel_strike(models: KneedModels, x4: np.ndarray) -> Impact:
-    """The heel strike with both knees locked (the floating model's
-    :func:`~swingleg_pin.walking.step.straight_legs_impact`); ``x_plus`` is the unlocked
-    6-state with the new swing knee straight and moving with its thigh."""
-    hit = straight_legs_impact(models.floating, models.floating_data, models.feet,
-                               models.parameters.leg_length, x4)  # fmt: skip
-    x_plus = straight_knee_states(hit.x_plus[None, :])[0]
-    return Impact(x_plus, hit.impulse, hit.trailing_normal_velocity, hit.kinetic_energy_lost)
+def heel_strike(models: KneedWalker, x4: np.ndarray) -> Impact:
+    """The heel strike with both knees locked (:meth:`KneedWalker.heel`)."""
+    return models.heel(x4)
 
 
-def _integrate(model, data, x0, events, max_time, variational, t_start=0.0):
-    n = x0.size
-
-    def rhs(t, y):
-        xd = aba_rhs(model, data, y[:n])
-        if not variational:
-            return xd
-        phi = y[n:].reshape(n, n)
-        return np.concatenate([xd, (aba_jacobian(model, data, y[:n]) @ phi).ravel()])
-
-    y0 = np.concatenate([x0, np.eye(n).ravel()]) if variational else x0
-    return solve_ivp(rhs, (t_start, max_time), y0, method="DOP853", rtol=RTOL, atol=ATOL,
-                     events=events, first_step=1e-6)  # fmt: skip
-
-
-def kneed_step(models: KneedModels, x6: np.ndarray, max_time: float = 10.0,
+def kneed_step(models: KneedWalker, x6: np.ndarray, max_time: float = 10.0,
                variational: bool = False) -> tuple[StepResult, dict]:  # fmt: skip
     """One step of the kneed walker from the unlocked state ``x6``; the result and the
-    Jacobian pieces (``phi1``, ``x6_minus``, ``phi2``, ``x4_minus``) for the map."""
+    states at the knee lock and the heel strike (``x6_minus``, ``x4_minus``)."""
+    result = models.step(x6, max_time, variational)
     pieces: dict = {}
-    knee = _Event(lambda y: y[2], -1.0)
-    sol = _integrate(
-        models.unlocked, models.unlocked_data, x6, [knee, *fall_events(3)], max_time, variational
-    )
-    t_knee = 0.0
-    if sol.status != 1:
-        return StepResult("no_heel_strike", float(sol.t[-1]), sol.y[:4, -1]), pieces
-    which = next(i for i, te in enumerate(sol.t_events) if te.size)
-    te, ye = float(sol.t_events[which][0]), sol.y_events[which][0]
-    if which == 1:
-        return StepResult("fell_backward", te, ye[[0, 1, 3, 4]]), pieces
-    if which == 2:
-        return StepResult("hip_below_ground", te, ye[[0, 1, 3, 4]]), pieces
-    x6_minus = ye[:6]
-    samples_t, samples_x = [sol.t], [sol.y[:6].T]
-    pieces["x6_minus"] = x6_minus
-    pieces["phi1"] = ye[6:].reshape(6, 6) if variational else None
-    t_knee = te
-    x4 = knee_lock(models, x6_minus)
-    if x4[0] > 0.0 and x4[1] + 2.0 * x4[0] >= 0.0:
-        return StepResult("heel_strike_before_knee_lock", te, x4), pieces
-    sol = _integrate(models.locked, models.locked_data, x4,
-                     [heel_strike_event(), *fall_events(2)], max_time, variational,
-                     t_start=t_knee)  # fmt: skip
-    if sol.status != 1:
-        return StepResult("no_heel_strike", float(sol.t[-1]), sol.y[:4, -1]), pieces
-    which = next(i for i, te_ in enumerate(sol.t_events) if te_.size)
-    te, ye = float(sol.t_events[which][0]), sol.y_events[which][0]
-    if which == 0 and ye[0] <= 0.0:  # pragma: no cover - a scuff after the knee locked
-        return StepResult("no_heel_strike", te, ye[:4]), pieces
-    if which == 1:
-        return StepResult("fell_backward", te, ye[:4]), pieces
-    if which == 2:
-        return StepResult("hip_below_ground", te, ye[:4]), pieces
-    x4_minus = ye[:4]
-    samples_t.append(sol.t)
-    samples_x.append(straight_knee_states(sol.y[:4].T))
-    pieces["x4_minus"] = x4_minus
-    pieces["phi2"] = ye[4:].reshape(4, 4) if variational else None
-    pieces["knee_strike_time"] = t_knee
-    hit = heel_strike(models, x4_minus)
-    outcome: Outcome = "step" if hit.trailing_normal_velocity >= -1e-12 else "impact_needs_pull"
-    t_all, x_all = np.concatenate(samples_t), np.vstack(samples_x)
-    return StepResult(outcome, te, x4_minus, hit, None, t_all, x_all), pieces
+    if result.knee_strike_state is not None:
+        pieces["x6_minus"] = result.knee_strike_state
+        pieces["knee_strike_time"] = result.knee_strike_time
+    if result.impact is not None:
+        pieces["x4_minus"] = result.x_minus
+    return result, pieces
 
 
-def kneed_step_map(models: KneedModels, z: np.ndarray, jacobian: bool = False,
+def kneed_step_map(models: KneedWalker, z: np.ndarray, jacobian: bool = False,
                    max_time: float = 10.0) -> MapValue:  # fmt: skip
     """The kneed walker's step map on the section (the compass's ``z``)."""
-    result, pieces = kneed_step(models, kneed_full_state(z), max_time, variational=jacobian)
-    if result.outcome != "step" or result.impact is None:
-        return MapValue(None, None, result)
-    z_plus = SELECT6 @ result.impact.x_plus
-    if not jacobian:
-        return MapValue(z_plus, None, result)
-    x6m, x4m = pieces["x6_minus"], pieces["x4_minus"]
-    sigma_k = saltation_matrix(aba_rhs(models.unlocked, models.unlocked_data, x6m), KNEE_GRADIENT)
-    d_lock = central_differences(lambda x: knee_lock(models, x), x6m)
-    sigma_h = saltation_matrix(aba_rhs(models.locked, models.locked_data, x4m),
-                               HEEL_STRIKE_GRADIENT)  # fmt: skip
-    d_heel = central_differences(lambda x: heel_strike(models, x).x_plus, x4m)
-    jac = SELECT6 @ d_heel @ sigma_h @ pieces["phi2"] @ d_lock @ sigma_k @ pieces["phi1"] @ EMBED6
-    return MapValue(z_plus, jac, result)
+    return step_map(models, z, jacobian, max_time)

@@ -17,6 +17,9 @@ Two Pinocchio models of one walker:
   and both legs on revolute joints at the hip, ``alpha_i`` (absolute, from the downward
   normal, as ``psi``): the model of :func:`pinocchio.impulseDynamics`.
 
+The stance model is a :class:`~swingleg_pin.leg.Leg` (:func:`stance_leg`), so that any
+force layer applies to a walker as it does to a swing leg.
+
 Garcia et al. (1998) measure the stance angle the other way (positive = leaning back):
 ``theta_Garcia = -theta1`` and ``phi_Garcia = theta2`` (and their rates likewise).
 """
@@ -24,13 +27,17 @@ Garcia et al. (1998) measure the stance angle the other way (positive = leaning 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
+from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.forces import ForceLayer
+from swingleg_pin.leg import Leg, LegJoints
 
 WalkerKind = Literal["simplest", "compass"]
 
@@ -86,6 +93,11 @@ class WalkerParameters:
                 )
         if not (math.isfinite(self.mass_ratio) and 0 < self.mass_ratio <= 1):
             raise InvalidParameterError(f"mass_ratio must be in (0, 1], got {self.mass_ratio!r}")
+
+    @property
+    def walker_kind(self) -> str:
+        """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
+        return self.kind
 
     @property
     def b(self) -> float:
@@ -220,28 +232,25 @@ def add_foot_frame(model: pin.Model, joint: str, length: float, name: str) -> in
     return model.addFrame(frame)
 
 
-@dataclass
-class WalkerModels:
-    """The two Pinocchio models of a walker on a slope, with their data (work space)."""
-
-    parameters: WalkerParameters
-    slope: float
-    stance: pin.Model
-    floating: pin.Model
-
-    def __post_init__(self) -> None:
-        length = self.parameters.leg_length
-        self.floating_feet = [
-            add_foot_frame(self.floating, f"leg{i}", length, f"foot{i}") for i in (1, 2)
-        ]
-        self.stance_data = self.stance.createData()
-        self.floating_data = self.floating.createData()
+def stance_leg(
+    name: str, urdf: str, joints: tuple[str, ...], gravity: float, slope: float,
+    layers: Sequence[ForceLayer] = (), knee: int | None = None,
+) -> Leg:  # fmt: skip
+    """A walker's stance model as a :class:`~swingleg_pin.leg.Leg` on the slope: the URDF's
+    joints (the stance joint first, then the hip), slope gravity, and the force layers."""
+    model = with_slope_gravity(pin.buildModelFromXML(urdf), gravity, slope)
+    n = model.nv
+    return Leg(name, model, LegJoints(joints, hip=1, knee=knee),
+               AbsoluteMap(np.eye(n), np.zeros(n)), layers=list(layers))  # fmt: skip
 
 
-def build_models(p: WalkerParameters, slope: float) -> WalkerModels:
-    """Both models of walker ``p`` on slope ``slope`` (rad), from their generated URDFs."""
+def floating_model(urdf: str, gravity: float, slope: float) -> pin.Model:
+    """A heel strike's floating model on the slope (the hip on prismatic x, z)."""
+    return with_slope_gravity(pin.buildModelFromXML(urdf), gravity, slope)
+
+
+def check_slope(slope: float) -> float:
+    """``slope`` (rad) if finite and inside (-pi/2, pi/2), else InvalidParameterError."""
     if not (math.isfinite(slope) and -math.pi / 2 < slope < math.pi / 2):
         raise InvalidParameterError(f"slope must be in (-pi/2, pi/2) rad, got {slope!r}")
-    stance = with_slope_gravity(pin.buildModelFromXML(stance_urdf(p)), p.gravity, slope)
-    floating = with_slope_gravity(pin.buildModelFromXML(floating_urdf(p)), p.gravity, slope)
-    return WalkerModels(p, slope, stance, floating)
+    return float(slope)

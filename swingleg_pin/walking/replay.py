@@ -16,8 +16,10 @@ import meshcat.geometry as mg
 import numpy as np
 
 from swingleg_pin.visualization.recorder import RecordingWindow, static_html
-from swingleg_pin.walking.cycles import Models, one_step, section_state
-from swingleg_pin.walking.kneed import KneedParameters, straight_knee_states
+from swingleg_pin.walking.kneed import straight_knee_states
+from swingleg_pin.walking.walker import Walker, section_state
+
+Models = Walker
 
 #: Frames per second of the replay.
 REPLAY_FPS = 30.0
@@ -76,7 +78,7 @@ def walk_trajectory(models: Models, z: np.ndarray, steps: int) -> WalkTrajectory
     ts, xs, feet, legs, starts = [], [], [], [], []
     t0, foot, leg = 0.0, 0.0, 0
     for _ in range(steps):
-        result = one_step(models, x, 10.0, dense=True)
+        result = models.step(x, 10.0, dense=True)
         starts.append(t0)
         ts.append(t0 + result.t)
         xs.append(result.x if result.x.shape[1] == 6 else straight_knee_states(result.x))
@@ -114,10 +116,7 @@ def replay_html(models: Models, trajectory: WalkTrajectory, title: str) -> str:
 
 def _segments(models: Models) -> tuple[float, float]:
     """Thigh and shank lengths (m): the kneed walker's, or half a straight leg each."""
-    p = models.parameters
-    if isinstance(p, KneedParameters):
-        return p.thigh_length, p.shank_length
-    return 0.5 * p.leg_length, 0.5 * p.leg_length
+    return models.segment_lengths()
 
 
 def draw_walk(viewer: meshcat.Visualizer, models: Models, trajectory: WalkTrajectory) -> float:

@@ -15,18 +15,15 @@ import numpy as np
 from swingleg_pin.errors import InvalidParameterError, SimulationError
 from swingleg_pin.walking.cycles import (
     Cycle,
-    Models,
-    Parameters,
     around_fold,
     continuation,
     find_cycles,
-    models_for,
-    one_step,
-    section_state,
     stability_boundary,
     starting_guesses,
 )
 from swingleg_pin.walking.models import DEFAULT_HIP_MASS_KG, WalkerKind, WalkerParameters
+from swingleg_pin.walking.walker import Walker, section_state
+from swingleg_pin.walking.walkers import Parameters, models_for
 
 #: Longest stance phase searched for a heel strike (s).
 STEP_TIME_LIMIT_S = 10.0
@@ -77,7 +74,7 @@ class WalkSetup:
             raise InvalidParameterError(f"--perturb must be finite (rad/s), got {self.perturb!r}")
 
 
-def walk(models: Models, cycle: Cycle, steps: int, perturb: float) -> dict[str, Any]:
+def walk(models: Walker, cycle: Cycle, steps: int, perturb: float) -> dict[str, Any]:
     """``steps`` steps from the gait's post-heel-strike state, the stance rate changed by
     ``perturb`` (rad/s): the summary's ``simulation`` section."""
     start = time.perf_counter()
@@ -87,7 +84,7 @@ def walk(models: Models, cycle: Cycle, steps: int, perturb: float) -> dict[str, 
     elapsed = 0.0
     fall = None
     for _ in range(steps):
-        result = one_step(models, x, STEP_TIME_LIMIT_S)
+        result = models.step(x, STEP_TIME_LIMIT_S)
         if result.outcome != "step" or result.impact is None:
             fall = {"kind": result.outcome, "time_s": elapsed + result.time}
             break
@@ -108,7 +105,7 @@ PERIOD_TWO_SLOPES = 6
 
 
 def period_two_branch(
-    p: Parameters, points: list, boundary: dict[str, Any]
+    walker: Walker, points: list, boundary: dict[str, Any]
 ) -> list[dict[str, Any]]:
     """Stable period-two gaits at up to ``PERIOD_TWO_SLOPES`` continuation slopes past a
     period doubling (from the attractor only), for the bifurcation diagram."""
@@ -119,7 +116,7 @@ def period_two_branch(
     out = []
     for i in pick:
         slope = past[int(i)]
-        two = [c for c in find_cycles(models_for(p, slope), 2, guesses=[]) if c.stable]
+        two = [c for c in find_cycles(walker.on_slope(slope), 2, guesses=[]) if c.stable]
         if not two:
             continue
         c = two[0]
@@ -135,7 +132,7 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
     """The summary of a walking run (raises :class:`NoGaitError` when no gait is found)."""
     p = setup.parameters
     models = models_for(p, setup.slope_rad)
-    guesses = starting_guesses(p, setup.slope_rad)
+    guesses = starting_guesses(models)
     cycles = find_cycles(models, setup.period, guesses)
     if not cycles:
         raise NoGaitError(
@@ -148,8 +145,8 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         "slope_rad": setup.slope_rad,
         "slope_deg": math.degrees(setup.slope_rad),
         "period": setup.period,
-        "cycle": cycles[0].as_dict(p),
-        "cycles": [c.as_dict(p) for c in cycles],
+        "cycle": cycles[0].as_dict(models),
+        "cycles": [c.as_dict(models) for c in cycles],
         "starting_guesses": len(guesses),
     }
     if setup.continue_to_deg is not None:
@@ -162,7 +159,7 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
             slopes = np.radians(
                 np.linspace(math.degrees(setup.slope_rad), setup.continue_to_deg, setup.points)
             )
-            points = continuation(p, one, slopes)
+            points = continuation(models, one, slopes)
             for pt in points:
                 if pt.cycle is None:
                     rows.append({"slope_rad": pt.slope_rad, "found": False})
@@ -175,11 +172,11 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
                     "max_abs_multiplier": c.max_abs_multiplier,
                     "stable": c.stable,
                 })  # fmt: skip
-            boundary = stability_boundary(p, points)
+            boundary = stability_boundary(models, points)
             history = [(pt.slope_rad, pt.cycle.z) for pt in points if pt.cycle is not None]
             if points[-1].cycle is None and len(history) >= 2:
                 # the branch ended inside the range: through the fold, if it is one
-                fold = around_fold(p, history, slopes)
+                fold = around_fold(models, history, slopes)
                 summary["fold"] = fold
                 if fold is not None and boundary is None and history:
                     last = points[len(history) - 1].cycle
@@ -187,7 +184,7 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
                         boundary = {"slope_rad": fold["slope_rad"], "kind": "fold",
                                     "multiplier": fold["multiplier"]}  # fmt: skip
             if boundary is not None and boundary["kind"] == "period-doubling":
-                summary["period_two_branch"] = period_two_branch(p, points, boundary)
+                summary["period_two_branch"] = period_two_branch(models, points, boundary)
         summary["continuation"] = rows
         summary["stability_boundary"] = boundary
         summary["continuation_time_s"] = time.perf_counter() - start

@@ -1,0 +1,276 @@
+"""A walker's continuous phases on the package's integrator, with their variational equations.
+
+Every stance phase is a :class:`~swingleg_pin.leg.Leg` (its force layers included) with
+zero motor torque, integrated by :func:`swingleg_pin.simulation.integrator.integrate`
+(DOP853 at rtol 1e-11, atol 1e-12) to the first of its **guards**: scalar functions of the
+state that end the phase when one crosses zero in its direction (a heel strike, a knee
+strike, a fall). The guards enter the integrator as one event function, the smallest
+of ``-direction * g_i``, which crosses zero downward exactly when the first guard fires;
+the integrator lands a step on it, so the state there is as accurate as any other.
+
+With ``variational`` the state carries the state transition matrix ``Phi`` (2 nv x 2 nv)
+beside it: ``Phi' = [[0, I], [da/dq, da/dv]] Phi`` with the exact derivatives of
+:meth:`~swingleg_pin.leg.Leg.forward_dynamics_derivatives` (Pinocchio's ABA derivatives plus
+the layers' Jacobians), integrated under the same error control as the state.
+
+The heel strike of a passive walker is a guard that counts only once the stance leg is
+past the slope normal: the swing foot passing through the slope near mid-stance (the
+scuffing that McGeer 1990 and Garcia et al. 1998 ignore) switches the phase to one that
+waits for the foot to come back out (:func:`run_to_heel_strike`); the dynamics are the
+same on both sides, so the switch changes neither the state nor ``Phi``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from swingleg_pin.leg import Leg
+from swingleg_pin.simulation.integrator import DOP853_METHOD, integrate
+
+#: Integration tolerances of the stance phases.
+RTOL, ATOL = 1e-11, 1e-12
+#: Guards are checked on each step's interpolant at least this often (s).
+GUARD_SPACING_S = 0.01
+#: Spacing of the dense samples of a phase (s), for figures and replays.
+DENSE_SPACING_S = 0.002
+#: Most phase switches (scuffs in and out) in one stance phase before it is refused.
+MAX_SWITCHES = 20
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A phase's end: ``values(X) -> (m,)`` on states ``X`` (m, n), crossing zero in
+    ``direction`` (+1 upward, -1 downward); ``gradient(x) -> (n,)``, ``dg/dx`` at one
+    state, where the surface's saltation matrix or rate is needed."""
+
+    name: str
+    values: Callable[[np.ndarray], np.ndarray]
+    direction: float
+    gradient: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def reversed(self, name: str) -> Guard:
+        """The same surface crossed the other way."""
+        return Guard(name, self.values, -self.direction, self.gradient)
+
+    def at(self, x: np.ndarray) -> float:
+        """``g(x)`` at one state."""
+        return float(self.values(x[None, :])[0])
+
+
+def fall_guards(rate: int) -> list[Guard]:
+    """The falls of a state whose stance angle is ``x[0]`` and stance rate ``x[rate]``:
+    ``fell_backward`` (the stance rate reaches 0 before the stance leg passes the slope
+    normal) and ``hip_below_ground`` (``|theta1| = pi/2``)."""
+    return [
+        Guard("fell_backward",
+              lambda X: np.where(X[:, 0] < 0.0, X[:, rate], 1.0 + X[:, 0]), -1.0),
+        Guard("hip_below_ground", lambda X: np.cos(X[:, 0]), -1.0),
+    ]  # fmt: skip
+
+
+class StanceFlow:
+    """``x' = (v, FD(q, v, 0))`` of a leg (layers included) as the integrator's right-hand
+    side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``."""
+
+    def __init__(self, leg: Leg, variational: bool = False) -> None:
+        self.leg = leg
+        self.n = leg.nv
+        self.variational = variational
+        self.size = 2 * self.n + (4 * self.n * self.n if variational else 0)
+        self._tau = np.zeros(self.n)
+        self._plain = not leg.layers  # no layer: Pinocchio's calls directly
+
+    def acceleration(self, x: np.ndarray) -> np.ndarray:
+        """``FD(q, v, 0)`` (nv,)."""
+        n, leg = self.n, self.leg
+        if self._plain:
+            return pin.aba(leg.model, leg.data, x[:n], x[n : 2 * n], self._tau)
+        return leg.forward_dynamics(x[:n], x[n : 2 * n], self._tau)
+
+    def f(self, x: np.ndarray) -> np.ndarray:
+        """``x'`` (2 nv,) at the state ``x``."""
+        n = self.n
+        return np.concatenate([x[n : 2 * n], self.acceleration(x)])
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """``dx'/dx`` (2 nv, 2 nv)."""
+        n = self.n
+        dq, dv = self._derivatives(x)
+        out = np.zeros((2 * n, 2 * n))
+        out[:n, n:] = np.eye(n)
+        out[n:, :n], out[n:, n:] = dq, dv
+        return out
+
+    def _derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n, leg = self.n, self.leg
+        q, v = x[:n], x[n : 2 * n]
+        if self._plain:
+            dq, dv, _ = pin.computeABADerivatives(leg.model, leg.data, q, v, self._tau)
+            return dq, dv
+        d = leg.forward_dynamics_derivatives(q, v, self._tau)
+        return d.da_dq, d.da_dv
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        out = np.empty(self.size)
+        self.into(t, y, out)
+        return out
+
+    def into(self, t: float, y: np.ndarray, out: np.ndarray) -> None:
+        """Write ``y'`` into ``out``."""
+        n = self.n
+        out[:n] = y[n : 2 * n]
+        if not self.variational:
+            out[n:] = self.acceleration(y)
+            return
+        dq, dv = self._derivatives(y)
+        # computeABADerivatives leaves the acceleration at the total torque in data.ddq
+        out[n : 2 * n] = self.leg.data.ddq
+        m = 2 * n
+        phi = y[m:].reshape(m, m)
+        dphi = out[m:].reshape(m, m)
+        dphi[:n] = phi[n:]
+        dphi[n:] = dq @ phi[:n] + dv @ phi[n:]
+
+
+class _FirstGuard:
+    """The integrator's one event function: ``min_i (-direction_i g_i)``, crossing zero
+    downward when the first guard fires."""
+
+    def __init__(self, guards: Sequence[Guard], n: int) -> None:
+        self.guards = list(guards)
+        self.n = n
+
+    def _signed(self, X: np.ndarray) -> np.ndarray:
+        return np.vstack([-g.direction * g.values(X) for g in self.guards])
+
+    def __call__(self, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        return self._signed(Y[:, : 2 * self.n]).min(axis=0)
+
+    def scalar(self, t: float, y: np.ndarray) -> float:
+        return float(self._signed(y[None, : 2 * self.n]).min())
+
+    def which(self, y: np.ndarray) -> Guard:
+        """The guard that fired at ``y`` (the one nearest its surface on the far side)."""
+        return self.guards[int(np.argmin(self._signed(y[None, : 2 * self.n])[:, 0]))]
+
+
+@dataclass
+class PhaseEnd:
+    """Where a phase ended.
+
+    Attributes:
+        guard: the guard that fired, or None at the time limit.
+        t: time (s); x: the state (2 nv,); phi: ``Phi`` (2 nv, 2 nv) when variational.
+        t_samples, x_samples: dense samples (m,), (m, 2 nv) (empty unless asked for).
+        last_step: the step size the integrator proposes next (s).
+    """
+
+    guard: Guard | None
+    t: float
+    x: np.ndarray
+    phi: np.ndarray | None
+    t_samples: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    x_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    last_step: float | None = None
+
+
+def initial_augmented(flow: StanceFlow, x0: np.ndarray) -> np.ndarray:
+    """``y0 = (x0, vec I)`` for a variational flow, else ``x0``."""
+    x0 = np.asarray(x0, dtype=float)
+    if not flow.variational:
+        return x0.copy()
+    return np.concatenate([x0, np.eye(x0.size).ravel()])
+
+
+def run_phase(
+    flow: StanceFlow,
+    y0: np.ndarray,
+    t0: float,
+    t_end: float,
+    guards: Sequence[Guard],
+    dense: bool = False,
+    first_step: float | None = None,
+) -> PhaseEnd:
+    """Integrate ``flow`` from ``(t0, y0)`` to the first guard or ``t_end``."""
+    m = 2 * flow.n
+    event = _FirstGuard(guards, flow.n)
+    if dense:
+        t_out = t0 + DENSE_SPACING_S * np.arange(math.floor((t_end - t0) / DENSE_SPACING_S) + 1)
+    else:
+        t_out = np.zeros(0)
+    out = np.zeros((t_out.size, y0.size))
+    end = integrate(flow, t0, y0, t_end, t_out, out, rtol=RTOL, atol=ATOL,
+                    first_step=first_step, event=event, event_direction=-1.0,
+                    event_spacing=GUARD_SPACING_S, method=DOP853_METHOD)  # fmt: skip
+    phi = end.y[m:].reshape(m, m).copy() if flow.variational else None
+    ts, xs = np.zeros(0), np.zeros((0, m))
+    if dense:
+        ts = np.append(t_out[: end.filled], end.t)
+        xs = np.vstack([out[: end.filled, :m], end.y[None, :m]])
+    guard = event.which(end.y) if end.event else None
+    return PhaseEnd(guard, end.t, end.y[:m].copy(), phi, ts, xs, end.last_step)
+
+
+def _rate_of(guard: Guard, flow: StanceFlow, x: np.ndarray) -> float:
+    """``dg/dt = g_x f`` at ``x``."""
+    assert guard.gradient is not None, f"guard {guard.name!r} needs its gradient"
+    return float(guard.gradient(x) @ flow.f(x))
+
+
+@dataclass
+class StanceEnd:
+    """The end of a stance phase: the final :class:`PhaseEnd`, the samples of all its
+    sub-phases, and the augmented state there (to continue from)."""
+
+    end: PhaseEnd
+    t_samples: np.ndarray
+    x_samples: np.ndarray
+    y: np.ndarray
+
+
+def run_to_heel_strike(
+    flow: StanceFlow,
+    y0: np.ndarray,
+    t0: float,
+    t_end: float,
+    heel: Guard,
+    armed: Callable[[np.ndarray], bool],
+    others: Sequence[Guard],
+    dense: bool = False,
+) -> StanceEnd:
+    """A stance phase to its heel strike (``heel`` firing where ``armed(x)``) or another
+    guard: a crossing of ``heel`` where it is not armed is a scuff, and the phase goes on
+    until the foot is back out (module docstring). At the start the foot is on the slope
+    (``heel`` = 0): the phase starts as a scuff if it moves to the far side at once."""
+    m = 2 * flow.n
+    out_of_ground = heel.reversed("scuff_end")
+    y = np.array(y0, dtype=float)
+    t = t0
+    scuffing = _rate_of(heel, flow, y[:m]) * heel.direction > 0.0
+    ts: list[np.ndarray] = []
+    xs: list[np.ndarray] = []
+    step = None
+    for _ in range(MAX_SWITCHES):
+        current = out_of_ground if scuffing else heel
+        end = run_phase(flow, y, t, t_end, [current, *others], dense, step)
+        ts.append(end.t_samples)
+        xs.append(end.x_samples)
+        y = np.concatenate([end.x, end.phi.ravel()]) if end.phi is not None else end.x
+        t, step = end.t, end.last_step
+        if end.guard is current and (scuffing or not armed(end.x)):
+            scuffing = not scuffing
+            continue
+        return StanceEnd(end, np.concatenate(ts), np.vstack(xs), y)
+    end = PhaseEnd(None, t, y[:m].copy(), None)  # no heel strike after so many scuffs
+    return StanceEnd(end, np.concatenate(ts), np.vstack(xs), y)
+
+
+def saltation_matrix(f: np.ndarray, h_x: np.ndarray) -> np.ndarray:
+    """``I - f h_x / (h_x f)``: the saltation matrix of the surface with gradient ``h_x``
+    hit with the flow ``f`` (the reset applied after it)."""
+    return np.eye(f.size) - np.outer(f, h_x) / (h_x @ f)
