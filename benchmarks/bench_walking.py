@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 from swingleg_pin.walking.cycles import continuation, find_cycles, newton
-from swingleg_pin.walking.models import WalkerParameters, build_models
-from swingleg_pin.walking.step import full_state, step_map, take_step
+from swingleg_pin.walking.models import WalkerParameters
+from swingleg_pin.walking.step import build_models, full_state, step_map, take_step
 
 
 def best(fn, repeat: int) -> float:
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
           f"(target <= 0.5 s)")  # fmt: skip
     slopes = np.radians(np.linspace(3.0, 4.3, 81))
     start = cycle
-    t_cont = best(lambda: continuation(p, start, slopes), 1)
+    t_cont = best(lambda: continuation(models, start, slopes), 1)
     failed |= t_cont > 30.0
     print(f"81-point continuation, 3 to 4.3 deg: {t_cont:.2f} s (target <= 30 s)")
     t_map = best(lambda: step_map(models, cycle.z), args.repeat)

@@ -79,11 +79,13 @@ class StanceFlow:
 
     def __init__(self, leg: Leg, variational: bool = False) -> None:
         self.leg = leg
-        self.n = leg.nv
+        n = self.n = leg.nv
         self.variational = variational
-        self.size = 2 * self.n + (4 * self.n * self.n if variational else 0)
-        self._tau = np.zeros(self.n)
+        self.size = 2 * n + (4 * n * n if variational else 0)
+        self._tau = np.zeros(n)
         self._plain = not leg.layers  # no layer: Pinocchio's calls directly
+        self._a = np.zeros((2 * n, 2 * n))  # dx'/dx, its top rows [0, I] fixed
+        self._a[:n, n:] = np.eye(n)
 
     def acceleration(self, x: np.ndarray) -> np.ndarray:
         """``FD(q, v, 0)`` (nv,)."""
@@ -127,14 +129,12 @@ class StanceFlow:
         if not self.variational:
             out[n:] = self.acceleration(y)
             return
-        dq, dv = self._derivatives(y)
+        a = self._a
+        a[n:, :n], a[n:, n:] = self._derivatives(y)
         # computeABADerivatives leaves the acceleration at the total torque in data.ddq
         out[n : 2 * n] = self.leg.data.ddq
         m = 2 * n
-        phi = y[m:].reshape(m, m)
-        dphi = out[m:].reshape(m, m)
-        dphi[:n] = phi[n:]
-        dphi[n:] = dq @ phi[:n] + dv @ phi[n:]
+        np.matmul(a, y[m:].reshape(m, m), out=out[m:].reshape(m, m))
 
 
 class _FirstGuard:
@@ -149,10 +149,15 @@ class _FirstGuard:
         return np.vstack([-g.direction * g.values(X) for g in self.guards])
 
     def __call__(self, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        return self._signed(Y[:, : 2 * self.n]).min(axis=0)
+        X = Y[:, : 2 * self.n]
+        first, *rest = self.guards
+        out = -first.direction * first.values(X)
+        for g in rest:
+            np.minimum(out, -g.direction * g.values(X), out=out)
+        return out
 
     def scalar(self, t: float, y: np.ndarray) -> float:
-        return float(self._signed(y[None, : 2 * self.n]).min())
+        return float(self(np.zeros(1), y[None, :])[0])
 
     def which(self, y: np.ndarray) -> Guard:
         """The guard that fired at ``y`` (the one nearest its surface on the far side)."""
@@ -195,8 +200,10 @@ def run_phase(
     guards: Sequence[Guard],
     dense: bool = False,
     first_step: float | None = None,
+    tolerance: tuple[float, float] = (RTOL, ATOL),
 ) -> PhaseEnd:
-    """Integrate ``flow`` from ``(t0, y0)`` to the first guard or ``t_end``."""
+    """Integrate ``flow`` from ``(t0, y0)`` to the first guard or ``t_end`` (``tolerance``:
+    the integrator's ``(rtol, atol)``)."""
     m = 2 * flow.n
     event = _FirstGuard(guards, flow.n)
     if dense:
@@ -204,7 +211,7 @@ def run_phase(
     else:
         t_out = np.zeros(0)
     out = np.zeros((t_out.size, y0.size))
-    end = integrate(flow, t0, y0, t_end, t_out, out, rtol=RTOL, atol=ATOL,
+    end = integrate(flow, t0, y0, t_end, t_out, out, rtol=tolerance[0], atol=tolerance[1],
                     first_step=first_step, event=event, event_direction=-1.0,
                     event_spacing=GUARD_SPACING_S, method=DOP853_METHOD)  # fmt: skip
     phi = end.y[m:].reshape(m, m).copy() if flow.variational else None
@@ -242,6 +249,7 @@ def run_to_heel_strike(
     armed: Callable[[np.ndarray], bool],
     others: Sequence[Guard],
     dense: bool = False,
+    tolerance: tuple[float, float] = (RTOL, ATOL),
 ) -> StanceEnd:
     """A stance phase to its heel strike (``heel`` firing where ``armed(x)``) or another
     guard: a crossing of ``heel`` where it is not armed is a scuff, and the phase goes on
@@ -257,7 +265,7 @@ def run_to_heel_strike(
     step = None
     for _ in range(MAX_SWITCHES):
         current = out_of_ground if scuffing else heel
-        end = run_phase(flow, y, t, t_end, [current, *others], dense, step)
+        end = run_phase(flow, y, t, t_end, [current, *others], dense, step, tolerance)
         ts.append(end.t_samples)
         xs.append(end.x_samples)
         y = np.concatenate([end.x, end.phi.ravel()]) if end.phi is not None else end.x

@@ -34,6 +34,8 @@ import pinocchio as pin
 from swingleg_pin.errors import InvalidStateError
 from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters
 from swingleg_pin.walking.engine import (
+    ATOL,
+    RTOL,
     Guard,
     StanceFlow,
     fall_guards,
@@ -121,8 +123,10 @@ class KneeStopWalker:
     state_names: tuple[str, ...] = KneedWalker.state_names
 
     def __init__(self, parameters: KneedParameters, slope: float,
-                 layers: Sequence[ForceLayer] = ()) -> None:  # fmt: skip
+                 layers: Sequence[ForceLayer] = (),
+                 tolerance: tuple[float, float] = (RTOL, ATOL)) -> None:  # fmt: skip
         p = parameters
+        self.tolerance = tolerance
         self.parameters = p
         self.slope = check_slope(slope)
         self.layers = tuple(layers)
@@ -148,7 +152,7 @@ class KneeStopWalker:
 
     def on_slope(self, slope: float) -> KneeStopWalker:
         """The same walker on ``slope`` (rad)."""
-        return KneeStopWalker(self.parameters, slope, self.layers)
+        return KneeStopWalker(self.parameters, slope, self.layers, self.tolerance)
 
     def starting_guesses(self) -> list[np.ndarray]:
         """The kneed walkers' grid (:func:`~swingleg_pin.walking.kneed.kneed_starting_guesses`)."""
@@ -216,7 +220,7 @@ class KneeStopWalker:
         flow = self._flows[variational]
         stance = run_to_heel_strike(flow, initial_augmented(flow, x0), 0.0, max_time,
                                     self.heel_guard(), lambda x: bool(x[0] >= SCUFF_ANGLE_RAD),
-                                    fall_guards(3), dense)  # fmt: skip
+                                    fall_guards(3), dense, self.tolerance)  # fmt: skip
         end = stance.end
         samples = (stance.t_samples, stance.x_samples.reshape(-1, 6))
         if end.guard is None or end.guard.name != "heel_strike":

@@ -37,6 +37,8 @@ from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import ForceLayer
 from swingleg_pin.leg import Leg
 from swingleg_pin.walking.engine import (
+    ATOL,
+    RTOL,
     Guard,
     StanceFlow,
     fall_guards,
@@ -308,8 +310,10 @@ class KneedWalker:
                    "theta2_dot_rad_s", "theta3_dot_rad_s")  # fmt: skip
 
     def __init__(self, parameters: KneedParameters, slope: float,
-                 layers: Sequence[ForceLayer] = ()) -> None:  # fmt: skip
+                 layers: Sequence[ForceLayer] = (),
+                 tolerance: tuple[float, float] = (RTOL, ATOL)) -> None:  # fmt: skip
         p = parameters
+        self.tolerance = tolerance
         self.parameters = p
         self.slope = check_slope(slope)
         self.layers = tuple(layers)
@@ -336,7 +340,7 @@ class KneedWalker:
 
     def on_slope(self, slope: float) -> KneedWalker:
         """The same walker on ``slope`` (rad)."""
-        return KneedWalker(self.parameters, slope, self.layers)
+        return KneedWalker(self.parameters, slope, self.layers, self.tolerance)
 
     def starting_guesses(self) -> list[np.ndarray]:
         """:func:`kneed_starting_guesses`."""
@@ -378,7 +382,8 @@ class KneedWalker:
         locked phase, the heel strike; with ``variational``, ``dx+/dx0`` of it all."""
         unlocked, locked = self._flows[variational]
         first = run_phase(unlocked, initial_augmented(unlocked, x0), 0.0, max_time,
-                          [knee_guard(), *fall_guards(3)], dense)  # fmt: skip
+                          [knee_guard(), *fall_guards(3)], dense,
+                          tolerance=self.tolerance)  # fmt: skip
         samples_t, samples_x = [first.t_samples], [first.x_samples.reshape(-1, 6)]
         if first.guard is None or first.guard.name != "knee_strike":
             outcome = cast(Outcome, "no_heel_strike" if first.guard is None else first.guard.name)
@@ -392,7 +397,7 @@ class KneedWalker:
                               knee_strike_state=first.x)  # fmt: skip
         second = run_to_heel_strike(locked, initial_augmented(locked, x4), t_knee, max_time,
                                     heel_strike_guard(), lambda x: bool(x[0] > 0.0),
-                                    fall_guards(2), dense)  # fmt: skip
+                                    fall_guards(2), dense, self.tolerance)  # fmt: skip
         end = second.end
         samples_t.append(second.t_samples)
         samples_x.append(straight_knee_states(second.x_samples.reshape(-1, 4)))

@@ -137,11 +137,14 @@ class StraightLegWalker:
 
     embedding = EMBED
     selection = SELECT
-    state_names: tuple[str, ...] = ("theta1_rad", "theta2_rad", "theta1_dot_rad_s", "theta2_dot_rad_s")
+    state_names: tuple[str, ...] = ("theta1_rad", "theta2_rad", "theta1_dot_rad_s",
+                                    "theta2_dot_rad_s")  # fmt: skip
 
     def __init__(self, parameters: WalkerParameters, slope: float,
-                 layers: Sequence[ForceLayer] = ()) -> None:  # fmt: skip
+                 layers: Sequence[ForceLayer] = (),
+                 tolerance: tuple[float, float] = (RTOL, ATOL)) -> None:  # fmt: skip
         p = parameters
+        self.tolerance = tolerance
         self.parameters = p
         self.slope = check_slope(slope)
         self.layers = tuple(layers)
@@ -164,7 +167,7 @@ class StraightLegWalker:
 
     def on_slope(self, slope: float) -> StraightLegWalker:
         """The same walker on ``slope`` (rad)."""
-        return StraightLegWalker(self.parameters, slope, self.layers)
+        return StraightLegWalker(self.parameters, slope, self.layers, self.tolerance)
 
     def starting_guesses(self) -> list[np.ndarray]:
         """Half angles 0.1-0.5 rad, the stance rate of a rigid pendulum swinging through
@@ -194,7 +197,8 @@ class StraightLegWalker:
         flow = self._flows[variational]
         y0 = initial_augmented(flow, x0)
         stance = run_to_heel_strike(flow, y0, 0.0, max_time, heel_strike_guard(),
-                                    _stance_past_normal, fall_guards(2), dense)  # fmt: skip
+                                    _stance_past_normal, fall_guards(2), dense,
+                                    tolerance=self.tolerance)  # fmt: skip
         end = stance.end
         samples = (stance.t_samples, stance.x_samples.reshape(-1, 4))
         if end.guard is None:

@@ -1,0 +1,238 @@
+"""The walking engine (issue 28): the impulse's exact Jacobian, the reported multipliers of
+every walker against central differences of its own step map at default and extreme
+parameters, the simplest walker's limit beta -> 0 (Garcia et al. 1998's reduced model,
+integrated independently), and the engine's phases (scuffs, layers, dense samples)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, fsolve
+
+from swingleg_pin.forces import ViscousDamping
+from swingleg_pin.walking.cycles import find_cycles, newton
+from swingleg_pin.walking.impulse import ImpulseModel
+from swingleg_pin.walking.kneed import KneedParameters
+from swingleg_pin.walking.models import WalkerParameters
+from swingleg_pin.walking.step import build_models
+from swingleg_pin.walking.walker import section_state, step_map
+from swingleg_pin.walking.walkers import WALKERS, models_for
+
+
+def _central_differences(fn, x: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    return np.column_stack(
+        [(fn(x + e) - fn(x - e)) / (2 * e[j]) for j, e in enumerate(np.diag(steps))]
+    )
+
+
+# ------------------------------------------------------------------ the impulse
+def _compass_impact_model(beta: float | None = None) -> tuple[ImpulseModel, np.ndarray, np.ndarray]:
+    p = (WalkerParameters(kind="compass") if beta is None
+         else WalkerParameters(kind="simplest", hip_mass=1.0, mass_ratio=beta))  # fmt: skip
+    walker = build_models(p, 0.05)
+    x_minus = np.array([0.25, -0.5, -1.1, 0.4])
+    q, v = walker.heel_strike.floating_state(x_minus)
+    return walker.heel_strike.impulse, q, v
+
+
+def test_impulse_jacobian_equals_central_differences() -> None:
+    """dv+/dq, dv+/dv from the differentiated KKT system against central differences of
+    the impulse (step 1e-6: the impulse is algebraic, its round-off 1e-16): a frame
+    constraint (the compass's foot), a joint constraint (the kneed walker's knee lock) and
+    both at once (the knee-stop walker's bent-leg impact)."""
+    from swingleg_pin.walking.knee_stop import KneeStopWalker
+
+    impulse, q, v = _compass_impact_model()
+    kneed = models_for(KneedParameters(), 0.04)
+    stop = KneeStopWalker(KneedParameters(knee="stop"), 0.04)
+    cases = [
+        (impulse, q, v),
+        (kneed.knee_lock, np.array([0.1, -0.3, 0.2]), np.array([0.5, -1.0, -2.0])),
+        (stop.impulse, np.array([0.2, 0.97, 0.3, 0.15, -0.25]),
+         np.array([0.9, -0.2, 1.3, -0.7, 1.1])),
+    ]  # fmt: skip
+    for model, q0, v0 in cases:
+        hit = model.apply(q0, v0, derivatives=True)
+        n = q0.size
+        h = np.full(n, 1e-6)
+        fd_q = _central_differences(lambda qq: model.apply(qq, v0).v_plus, q0, h)
+        fd_v = _central_differences(lambda vv: model.apply(q0, vv).v_plus, v0, h)
+        np.testing.assert_allclose(hit.dv_dq, fd_q, atol=1e-8 * max(1.0, np.abs(fd_q).max()))
+        np.testing.assert_allclose(hit.dv_dv, fd_v, atol=1e-8)
+        # the KKT system holds: M (v+ - v) = J^T lambda, J v+ = 0
+        J = model.jacobian(q0)
+        M = pin.crba(model.model, model.model.createData(), q0)
+        M = np.triu(M) + np.triu(M, 1).T
+        np.testing.assert_allclose(M @ (hit.v_plus - v0), J.T @ hit.impulse, atol=1e-12)
+        np.testing.assert_allclose(J @ hit.v_plus, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("beta", [1e-6, 1e-10, 1e-12])
+def test_impulse_stays_exact_with_light_feet(beta: float) -> None:
+    """With feet of beta times the hip's mass, cond(M) ~ 1/beta: the KKT solve agrees with
+    an independent solve in the constraint's null space (the new stance leg's coordinates)
+    to round-off, where Pinocchio's impulseDynamics (through the Delassus matrix) drifts."""
+    impulse, q, v = _compass_impact_model(beta)
+    ours = impulse.apply(q, v).v_plus
+    J = impulse.jacobian(q)
+    M = pin.crba(impulse.model, impulse.model.createData(), q)
+    M = np.triu(M) + np.triu(M, 1).T
+    null = np.linalg.svd(J)[2][J.shape[0]:].T  # an orthonormal basis of J's null space
+    reference = null @ np.linalg.solve(null.T @ M @ null, null.T @ M @ v)
+    np.testing.assert_allclose(ours, reference, rtol=0, atol=1e-13)
+
+
+# ---------------------------------------------- multipliers against the map's differences
+_KNEED_LOCK_GAIT = None
+
+
+def _cases():
+    lb = WalkerParameters(kind="compass")
+    return [
+        ("simplest beta 1e-2", WalkerParameters(kind="simplest", hip_mass=1.0,
+                                                mass_ratio=1e-2), 0.009),
+        ("simplest beta 1e-6 (default)", WalkerParameters(kind="simplest", hip_mass=1.0), 0.009),
+        ("simplest beta 1e-10", WalkerParameters(kind="simplest", hip_mass=1.0,
+                                                 mass_ratio=1e-10), 0.009),
+        ("compass (default)", lb, math.radians(3.0)),
+        ("compass legs 0.1 m", WalkerParameters(kind="compass", leg_length=0.1, a=0.05), 0.0525),
+        ("compass legs 10 m", WalkerParameters(kind="compass", leg_length=10.0, a=5.0), 0.0525),
+        ("compass just inside its stability boundary (4.391 deg)", lb, math.radians(4.38)),
+        ("kneed (default)", KneedParameters(), 0.04),
+        ("kneed light shank (0.02 kg)", KneedParameters(shank_mass=0.02), 0.04),
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("name, p, slope", _cases(), ids=[c[0] for c in _cases()])
+def test_reported_multipliers_equal_central_differences_of_the_map(name, p, slope) -> None:
+    """The multipliers that a run reports (the exact Jacobian's eigenvalues) against those
+    of the map's central differences. Steps of 1e-5 times each coordinate's size (at least
+    0.05): the map curves strongly along theta1 (at steps of 1e-4 relative the truncation
+    error, h^2, reaches 1e-5), while its round-off (the integration at rtol 1e-11, over h)
+    stays near 1e-6 relative at 1e-5; for legs of 0.1 m and 10 m alike (their rates scale
+    with sqrt(g/l), and so do the steps)."""
+    walker = models_for(p, slope)
+    cycle = find_cycles(walker)[0]
+    _check_against_differences(walker, cycle)
+
+
+def _check_against_differences(walker, cycle) -> None:
+    jac = step_map(walker, cycle.z, True).jacobian
+    steps = 1e-5 * np.maximum(np.abs(cycle.z), 0.05)
+    fd = _central_differences(lambda z: step_map(walker, z).z_plus, cycle.z, steps)
+    np.testing.assert_allclose(jac, fd, atol=1e-5 * np.abs(fd).max())
+    ours = np.sort_complex(cycle.multipliers)
+    theirs = np.sort_complex(np.linalg.eigvals(fd))
+    np.testing.assert_allclose(np.sort(np.abs(ours)), np.sort(np.abs(theirs)), atol=1e-5)
+
+
+def test_knee_stop_walker_multipliers_equal_central_differences() -> None:
+    lock = find_cycles(models_for(KneedParameters(), 0.04))[0]
+    walker = models_for(KneedParameters(knee="stop"), 0.04)
+    cycle = newton(walker, lock.z)
+    assert cycle is not None and cycle.stable
+    _check_against_differences(walker, cycle)
+
+
+def _garcia_step(z: np.ndarray, slope: float) -> tuple[np.ndarray, float]:
+    """Garcia et al. (1998)'s reduced map (beta = 0, g = l = 1): ``(theta, theta')`` just
+    after heel strike to the next, integrated here with scipy (independent of the package)."""
+
+    def rhs(t, y):
+        th, thd, ph, phd = y
+        return [thd, math.sin(th - slope), phd,
+                math.sin(ph) * (thd**2 - math.cos(th - slope)) + math.sin(th - slope)]  # fmt: skip
+
+    th, thd = z
+    sol = solve_ivp(rhs, (0, 6), [th, thd, 2 * th, (1 - math.cos(2 * th)) * thd],
+                    rtol=1e-13, atol=1e-14, dense_output=True)  # fmt: skip
+    t = np.linspace(0, 6, 6001)
+    y = sol.sol(t)
+    g = y[2] - 2 * y[0]
+    k = next(i for i in range(1, t.size) if y[0, i] < -0.05 and g[i - 1] * g[i] <= 0)
+    te = brentq(lambda tt: sol.sol(tt)[2] - 2 * sol.sol(tt)[0], t[k - 1], t[k], xtol=1e-15)
+    thm, thdm = sol.sol(te)[:2]
+    return np.array([-thm, math.cos(2 * thm) * thdm]), float(te)
+
+
+def test_simplest_walker_multipliers_converge_to_garcias_reduced_model() -> None:
+    """As beta -> 0 the two multipliers of the gait equal those of Garcia's two-dimensional
+    reduced map (its Jacobian by central differences of the independent integration, step
+    1e-5): within 1e-5 at beta = 1e-8. The third is zero at every beta, not only in the
+    limit: the swing foot's point mass sits where the impulse acts, so its velocity before
+    the heel strike (the swing rate) is absorbed by the impulse and changes nothing after."""
+    slope = 0.009
+    z0 = fsolve(lambda z: _garcia_step(z, slope)[0] - z, [0.2003, -0.1998], xtol=1e-13)
+    jac = _central_differences(lambda z: _garcia_step(z, slope)[0], z0, np.full(2, 1e-5))
+    garcia = np.sort(np.abs(np.linalg.eigvals(jac)))
+    gaps = []
+    for beta in (1e-4, 1e-6, 1e-8):
+        p = WalkerParameters(kind="simplest", hip_mass=1.0, mass_ratio=beta)
+        cycle = find_cycles(build_models(p, slope))[0]
+        moduli = np.sort(np.abs(cycle.multipliers))
+        assert moduli[0] < 1e-12
+        gaps.append(float(np.max(np.abs(moduli[1:] - garcia))))
+    assert gaps[-1] < 1e-5
+    assert gaps[0] > gaps[-1]  # closer as beta falls
+
+
+# ------------------------------------------------------------------ the engine
+def test_every_walker_is_in_the_table_and_builds_from_its_parameters() -> None:
+    for p in (WalkerParameters(kind="simplest"), WalkerParameters(kind="compass"),
+              KneedParameters(), KneedParameters(knee="stop")):  # fmt: skip
+        walker = models_for(p, 0.04)
+        assert type(walker) is WALKERS[p.walker_kind]
+        x = section_state(walker, np.array([-0.2, 1.0, -0.3]))
+        assert x.shape == (len(walker.state_names),)
+        assert walker.on_slope(0.05).slope == 0.05
+
+
+def test_a_force_layer_on_a_walker_applies_as_on_a_leg() -> None:
+    """Viscous damping at the compass's hip: the stance phase dissipates exactly the
+    damper's work (energy at the heel strike = energy after the start - int c w2^2 dt)."""
+    p = WalkerParameters(kind="compass")
+    c = 0.5
+    damped = build_models(p, math.radians(3.0), layers=[ViscousDamping((1,), (c,))])
+    plain = build_models(p, math.radians(3.0))
+    z = find_cycles(plain)[0].z
+    x0 = section_state(damped, z)
+    result = damped.step(x0, dense=True)
+    assert result.outcome == "step"
+    t, x = result.t, result.x
+    keep = np.concatenate([[True], np.diff(t) > 0])  # phase joins repeat a sample
+    t, x = t[keep], x[keep]
+    from scipy.interpolate import CubicSpline
+
+    rate = CubicSpline(t, x[:, 3])
+    fine = np.linspace(t[0], t[-1], 20001)
+    work = np.trapezoid(c * rate(fine) ** 2, fine)
+    lost = damped.energy(x0) - damped.energy(result.x_minus)
+    assert lost == pytest.approx(work, rel=1e-5)
+    assert plain.step(x0).time != pytest.approx(result.time, abs=1e-6)  # the layer acts
+
+
+def test_dense_samples_lie_on_the_solution_and_scuffs_are_passed() -> None:
+    """The compass's swing foot scuffs through the slope at mid-stance: the step goes on
+    past it to the heel strike; its dense samples agree with scipy's DOP853 at the same
+    times (an independent integration of the same Pinocchio right-hand side)."""
+    walker = build_models(WalkerParameters(kind="compass"), math.radians(3.0))
+    z = find_cycles(walker)[0].z
+    x0 = section_state(walker, z)
+    result = walker.step(x0, dense=True)
+    h = result.x[:, 1] + 2 * result.x[:, 0]
+    mid = result.x[:, 0] <= 0
+    assert np.any(h[mid] > 0)  # the scuff: the swing foot below the slope before mid-stance
+    assert result.outcome == "step" and result.x_minus[0] > 0
+
+    def rhs(t, y):
+        return np.concatenate([y[2:], pin.aba(walker.stance, walker.stance.createData(), y[:2],
+                                              y[2:], np.zeros(2))])  # fmt: skip
+
+    keep = np.concatenate([[True], np.diff(result.t) > 0])
+    ts = result.t[keep]
+    ref = solve_ivp(rhs, (0, ts[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-13, t_eval=ts)
+    np.testing.assert_allclose(result.x[keep], ref.y.T, atol=1e-8)
