@@ -59,8 +59,8 @@ def test_impulse_jacobian_equals_central_differences() -> None:
         hit = model.apply(q0, v0, derivatives=True)
         n = q0.size
         h = np.full(n, 1e-6)
-        fd_q = _central_differences(lambda qq: model.apply(qq, v0).v_plus, q0, h)
-        fd_v = _central_differences(lambda vv: model.apply(q0, vv).v_plus, v0, h)
+        fd_q = _central_differences(lambda qq, m=model, v=v0: m.apply(qq, v).v_plus, q0, h)
+        fd_v = _central_differences(lambda vv, m=model, q=q0: m.apply(q, vv).v_plus, v0, h)
         np.testing.assert_allclose(hit.dv_dq, fd_q, atol=1e-8 * max(1.0, np.abs(fd_q).max()))
         np.testing.assert_allclose(hit.dv_dv, fd_v, atol=1e-8)
         # the KKT system holds: M (v+ - v) = J^T lambda, J v+ = 0
@@ -87,9 +87,6 @@ def test_impulse_stays_exact_with_light_feet(beta: float) -> None:
 
 
 # ---------------------------------------------- multipliers against the map's differences
-_KNEED_LOCK_GAIT = None
-
-
 def _cases():
     lb = WalkerParameters(kind="compass")
     return [
