@@ -522,3 +522,90 @@ def test_continuation_goes_through_the_kneed_walkers_fold(kneed_cycles) -> None:
     unstable = cycles[-1]
     assert back[KNEED_SLOPE]["step_period_s"] == pytest.approx(unstable.step_periods_s[0], abs=1e-6)
     assert not back[KNEED_SLOPE]["stable"]
+
+
+# ------------------------------------------------------------------ what the browser shows
+def _recorded_poses(models, trajectory):
+    """The animation's transforms as recorded (the HTML replay's commands): per frame, the
+    walk root's pose and each node's pose under it (4, 4), as meshcat's viewer composes them."""
+    import meshcat
+    import umsgpack
+    from scipy.spatial.transform import Rotation
+
+    from swingleg_pin.visualization.recorder import RecordingWindow
+    from swingleg_pin.walking.replay import WALK_ROOT, draw_walk
+
+    window = RecordingWindow()
+    draw_walk(meshcat.Visualizer(window=window), models, trajectory)
+    anim = [c for c in map(umsgpack.unpackb, window.commands) if c["type"] == "set_animation"]
+    clips = {e["path"].removeprefix("/meshcat/"): e["clip"] for e in anim[-1]["animations"]}
+
+    def track(clip, name):
+        return {k["time"]: np.asarray(k["value"], float) for t in clip["tracks"]
+                if t["name"] == f".{name}" for k in t["keys"]}  # fmt: skip
+
+    def poses(path):
+        pos, quat = track(clips[path], "position"), track(clips[path], "quaternion")
+        out = {}
+        for k in sorted(pos):
+            T = np.eye(4)
+            T[:3, :3] = Rotation.from_quat(quat[k]).as_matrix()  # meshcat: (x, y, z, w)
+            T[:3, 3] = pos[k]
+            out[k] = T
+        return out
+
+    nodes = {p.removeprefix(f"{WALK_ROOT}/"): poses(p) for p in clips
+             if p.startswith(WALK_ROOT + "/")}  # fmt: skip
+    return poses(WALK_ROOT), nodes
+
+
+def _feet(poses, thigh_l: float, shank_l: float, straight: bool) -> list[np.ndarray]:
+    """Each leg's foot (3,) from its segments' poses; asserts that the segments meet."""
+    tip = np.array([0.0, 0.0, -1.0, 0.0])
+    feet = []
+    for leg in (0, 1):
+        thigh, shank = poses[f"walker/thigh{leg}"], poses[f"walker/shank{leg}"]
+        knee = thigh[:3, 3] + thigh_l * (thigh @ tip)[:3]
+        np.testing.assert_allclose(knee, shank[:3, 3], atol=1e-6)  # the segments meet
+        if straight:  # a straight leg: thigh and shank in line
+            np.testing.assert_allclose(thigh[:3, :3], shank[:3, :3], atol=1e-6)
+        feet.append(shank[:3, 3] + shank_l * (shank @ tip)[:3])
+    return feet
+
+
+@pytest.mark.parametrize("kind", ["compass", "kneed"])
+def test_the_replay_draws_the_walk_from_its_recorded_poses(kind) -> None:
+    """From the replay's recorded transforms: each leg's thigh ends where its shank starts
+    (a compass leg stays straight: no diamond), the lower foot is on the slope in every
+    frame, the hip stays at the camera's target (the view follows it), and at every heel
+    strike both feet are on the slope."""
+    from swingleg_pin.walking.kneed import KneedParameters
+    from swingleg_pin.walking.replay import frame_samples, segment_poses, walk_trajectory
+    from swingleg_pin.walking.walkers import models_for
+
+    p = COMPASS if kind == "compass" else KneedParameters()
+    slope = GOSWAMI_SLOPE if kind == "compass" else KNEED_SLOPE
+    models = models_for(p, slope)
+    trajectory = walk_trajectory(models, find_cycles(models)[0].z, 3)
+    thigh_l, shank_l = models.segment_lengths()
+    root, nodes = _recorded_poses(models, trajectory)
+    # the slope's plane (under the walk root): slope-frame z = 0, normal (sin, 0, cos) of it
+    normal = np.array([math.sin(slope), 0.0, math.cos(slope)])
+    frames = sorted(root)
+    samples = frame_samples(trajectory)
+    assert len(frames) == len(samples) > 30
+    for k, i in zip(frames, samples, strict=True):
+        poses = {name: track[k] for name, track in nodes.items()}
+        hip = root[k] @ poses["walker/hip"]
+        np.testing.assert_allclose(hip[:3, 3], 0.0, atol=1e-9)  # at the camera's target
+        heights = [float(f @ normal) for f in _feet(poses, thigh_l, shank_l, kind == "compass")]
+        # the stance foot on the slope (the swing foot may scuff through it at mid-stance)
+        assert heights[int(trajectory.stance_leg[i])] == pytest.approx(0.0, abs=1e-9)
+    # at each heel strike (the last sample of each step, at the next one's start) both feet
+    # are on the slope
+    ends = [int(np.searchsorted(trajectory.t, t0)) for t0 in trajectory.step_starts[1:]]
+    assert len(ends) == 2 and all(trajectory.stance_leg[i] != trajectory.stance_leg[i + 1]
+                                  for i in ends)  # fmt: skip
+    for i in ends:
+        feet = _feet(segment_poses(models, trajectory, i), thigh_l, shank_l, kind == "compass")
+        assert [float(f @ normal) for f in feet] == pytest.approx([0.0, 0.0], abs=1e-9)

@@ -46,7 +46,7 @@ def walking_figures(
         ax.plot(np.degrees(swing), np.degrees(swing_rate), label="swing leg (thigh)", **DESIRED)
         ax.set_xlabel("angle (deg)")
         ax.set_ylabel("angular rate (deg/s)")
-        ax.set_title("limit cycle (one step; the impact closes it)")
+        ax.set_title("limit cycle (one step, dense output; the impact closes it)")
         ax.legend(loc="best")
         files += save_figure(fig, out / "walk_phase_portrait", formats)
 
@@ -62,10 +62,13 @@ def walking_figures(
                     label="period 1, stable", color="tab:blue")  # fmt: skip
             ax.plot(s[~stable], np.degrees(2 * a[~stable]), "x", markersize=4,
                     label="period 1, unstable", color="tab:red")  # fmt: skip
-            for branch in summary.get("period_two_branch") or []:
-                for angle in branch["half_interleg_angles_rad"]:
-                    ax.plot(math.degrees(branch["slope_rad"]), math.degrees(2 * angle), "s",
-                            markersize=3, color="tab:green")  # fmt: skip
+            branch = summary.get("period_two_branch") or []
+            if branch:
+                s2 = [math.degrees(b["slope_rad"]) for b in branch for _ in
+                      b["half_interleg_angles_rad"]]  # fmt: skip
+                a2 = [math.degrees(2 * x) for b in branch for x in b["half_interleg_angles_rad"]]
+                ax.plot(s2, a2, "s", markersize=3, color="tab:green",
+                        label="period 2, stable (both steps)")  # fmt: skip
             fold = summary.get("fold")
             if fold:
                 other = fold["other_branch"]

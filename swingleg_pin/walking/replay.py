@@ -15,6 +15,7 @@ import meshcat.animation as manim
 import meshcat.geometry as mg
 import numpy as np
 
+from swingleg_pin.visualization.labels import facing_minus_y, text_label
 from swingleg_pin.visualization.recorder import RecordingWindow, static_html
 from swingleg_pin.walking.kneed import straight_knee_states
 from swingleg_pin.walking.walker import Walker, section_state
@@ -119,57 +120,122 @@ def _segments(models: Models) -> tuple[float, float]:
     return models.segment_lengths()
 
 
+def segment_poses(models: Models, trajectory: WalkTrajectory, i: int) -> dict[str, np.ndarray]:
+    """The poses (4, 4) of sample ``i`` under :data:`WALK_ROOT`: ``walker/hip``,
+    ``walker/thigh{0,1}`` (at the hip), ``walker/shank{0,1}`` (at the knee). A segment's rod
+    hangs along its frame's -z; a segment at angle ``a`` from the downward normal (positive =
+    its far end behind, toward -x: :mod:`swingleg_pin.walking.models`) is the rotation by
+    ``+a`` about y."""
+    slope = models.slope
+    thigh_l, _ = _segments(models)
+    hx, hz = trajectory.hip(models.parameters.leg_length)[i]
+    thigh, shank = trajectory.segment_angles()
+    poses = {"walker/hip": _transform(hx, hz, 0.0, slope)}
+    for leg in (0, 1):
+        a, b = thigh[i, leg], shank[i, leg]
+        poses[f"walker/thigh{leg}"] = _transform(hx, hz, a, slope)
+        kx, kz = hx - thigh_l * math.sin(a), hz - thigh_l * math.cos(a)
+        poses[f"walker/shank{leg}"] = _transform(kx, kz, b, slope)
+    return poses
+
+
+def frame_samples(trajectory: WalkTrajectory) -> np.ndarray:
+    """The sample shown in each replay frame (:data:`REPLAY_FPS`), (frames,)."""
+    t = trajectory.t
+    n = max(2, int((t[-1] - t[0]) * REPLAY_FPS) + 1)
+    return np.clip(np.searchsorted(t, np.linspace(t[0], t[-1], n)), 0, len(t) - 1)
+
+
+#: The node that holds the slope and the walker (moved to keep the hip in view).
+WALK_ROOT = "walk"
+
+
+def following(models: Models, trajectory: WalkTrajectory, i: int) -> np.ndarray:
+    """The pose (4, 4) of :data:`WALK_ROOT` at sample ``i``: the scene shifted so that the
+    hip is at the viewer's origin (the camera's target)."""
+    hx, hz = trajectory.hip(models.parameters.leg_length)[i]
+    T = np.eye(4)
+    T[:3, 3] = -_transform(hx, hz, 0.0, models.slope)[:3, 3]
+    return T
+
+
+#: The step-and-time label's resolution (s).
+LABEL_SPACING_S = 0.1
+
+
+def _label_texts(trajectory: WalkTrajectory) -> list[tuple[float, str]]:
+    """``(from time s, text)`` of the labels: the step and the time, every 0.1 s."""
+    t0, t1 = float(trajectory.t[0]), float(trajectory.t[-1])
+    starts = trajectory.step_starts
+    out = []
+    for k in range(int(math.floor((t1 - t0) / LABEL_SPACING_S)) + 1):
+        at = t0 + k * LABEL_SPACING_S
+        step = int(np.searchsorted(starts, at, side="right"))
+        out.append((at, f"step {step}   t = {at - t0:.1f} s"))
+    return out
+
+
 def draw_walk(viewer: meshcat.Visualizer, models: Models, trajectory: WalkTrajectory) -> float:
     """Draw the walker, its slope and the animation of ``trajectory`` in ``viewer`` (a live
-    one, or one recording for :func:`replay_html`); returns the animation's length (s)."""
+    one, or one recording for :func:`replay_html`): the slope and the walker under
+    :data:`WALK_ROOT`, shifted to keep the hip at the camera's target, and a label of the
+    step and the time; returns the animation's length (s)."""
     length = models.parameters.leg_length
     slope = models.slope
     colors = (0x3366CC, 0xCC6633)
     thigh_l, shank_l = _segments(models)
+    scene = viewer[WALK_ROOT]
     for i in (0, 1):
         # each segment: a thin cylinder along its own -z, hanging from its joint
         for part, seg in (("thigh", thigh_l), ("shank", shank_l)):
-            node = viewer[f"walker/{part}{i}/rod"]
+            node = scene[f"walker/{part}{i}/rod"]
             material = mg.MeshLambertMaterial(color=colors[i])
             node.set_object(mg.Cylinder(seg, 0.015 * length), material)
             rod = np.eye(4)
             rod[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # three.js cylinders lie along y
             rod[2, 3] = -0.5 * seg
             node.set_transform(rod)
-    viewer["walker/hip"].set_object(
+    scene["walker/hip"].set_object(
         mg.Sphere(0.05 * length), mg.MeshLambertMaterial(color=0x333333)
     )
     hips = trajectory.hip(length)
     extent = float(hips[-1, 0] - hips[0, 0]) + 2 * length
-    viewer["slope"].set_object(mg.Box([extent + 2 * length, 0.3, 0.01]),
-                               mg.MeshLambertMaterial(color=0x999999))  # fmt: skip
-    viewer["slope"].set_transform(_transform(0.5 * extent - length, -0.005, 0.0, slope))
+    scene["slope"].set_object(mg.Box([extent + 4 * length, 0.3, 0.01]),
+                              mg.MeshLambertMaterial(color=0x999999))  # fmt: skip
+    scene["slope"].set_transform(_transform(0.5 * extent - length, -0.005, 0.0, slope))
     viewer["/Grid"].set_property("visible", False)
     viewer["/Axes"].set_property("visible", False)
     viewer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
     viewer["/Background"].set_property("bottom_color", [1.0, 1.0, 1.0])
-    # a side view (from -y) framing the whole walk, as the leg replays frame theirs
-    center = _transform(0.5 * (hips[0, 0] + hips[-1, 0]), 0.5 * length, 0.0, slope)[:3, 3]
-    camera = np.eye(4)
-    camera[:3, 3] = [center[0], 0.0, center[2]]
-    viewer["/Cameras/default"].set_transform(camera)
+    # a side view (from -y) of about three leg lengths of the origin, where the hip is kept
+    # (the scene moves under the camera: meshcat's camera turns to look at the origin)
     viewer["/Cameras/default/rotated/<object>"].set_property(
-        "position", [0.0, 0.0, float(0.9 * extent + 0.5)]
+        "position", [0.0, 0.0, float(3.0 * length)]
     )
+    labels = _label_texts(trajectory)
+    above = np.eye(4)
+    above[:3, 3] = [0.0, -0.3 * length, 0.55 * length]
+    viewer["label"].set_transform(above)
+    for k, (_, text) in enumerate(labels):
+        plane, material = text_label(text, 0.1 * length)
+        viewer[f"label/{k}"].set_object(plane, material)
+        viewer[f"label/{k}"].set_transform(facing_minus_y())
+        viewer[f"label/{k}"].set_property("visible", k == 0)
     t = trajectory.t
-    n = max(2, int((t[-1] - t[0]) * REPLAY_FPS) + 1)
-    idx = np.clip(np.searchsorted(t, np.linspace(t[0], t[-1], n)), 0, len(t) - 1)
-    thigh, shank = trajectory.segment_angles()
     anim = manim.Animation(default_framerate=REPLAY_FPS)
-    for k, i in enumerate(idx):
+    shown = -1
+    for k, i in enumerate(frame_samples(trajectory)):
         with anim.at_frame(viewer, k) as frame:
-            hx, hz = hips[i]
-            frame["walker/hip"].set_transform(_transform(hx, hz, 0.0, slope))
-            for leg in (0, 1):
-                # a segment's angle from the downward normal: rotation by -angle about y
-                a, b = thigh[i, leg], shank[i, leg]
-                frame[f"walker/thigh{leg}"].set_transform(_transform(hx, hz, -a, slope))
-                kx, kz = hx - thigh_l * math.sin(a), hz - thigh_l * math.cos(a)
-                frame[f"walker/shank{leg}"].set_transform(_transform(kx, kz, -b, slope))
+            for path, pose in segment_poses(models, trajectory, int(i)).items():
+                frame[f"{WALK_ROOT}/{path}"].set_transform(pose)
+            frame[WALK_ROOT].set_transform(following(models, trajectory, int(i)))
+            now = int(np.searchsorted([at for at, _ in labels], t[i] - t[0] + 1e-9)) - 1
+            # a label shows from its time on: discrete visibility keys, every label's at the
+            # first frame (a track holds its first key's value before it), then the changes
+            changed = range(len(labels)) if k == 0 else {now, shown} - {-1}
+            if now != shown:
+                for j in changed:
+                    frame[f"label/{j}"].set_property("visible", "boolean", j == now)
+                shown = now
     viewer.set_animation(anim, play=True, repetitions=100000)
     return float(t[-1] - t[0])
