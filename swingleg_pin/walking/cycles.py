@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +65,8 @@ class Cycle:
     map_residual: float
     solve_time_s: float
     steps: list[MapValue] = field(default_factory=list, repr=False)
+    #: ``dP^k/dz`` (3, 3) at the fixed point.
+    jacobian: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def max_abs_multiplier(self) -> float:
@@ -121,28 +124,44 @@ def k_fold_map(models: Models, z: np.ndarray, k: int, jacobian: bool = True):
     return z, jac, steps
 
 
-def newton(models: Models, z0: np.ndarray, k: int = 1) -> Cycle | None:
-    """A fixed point of ``P^k`` from ``z0`` by Newton, or None (a fall or no convergence)."""
+def newton(models: Models, z0: np.ndarray, k: int = 1,
+           jacobian_guess: np.ndarray | None = None) -> Cycle | None:  # fmt: skip
+    """A fixed point of ``P^k`` from ``z0`` by Newton, or None (a fall or no convergence).
+
+    With ``jacobian_guess`` (a nearby gait's ``dP^k/dz``, as in a continuation) the first
+    iterations are chord steps with it, on the map alone (a third of the cost); the
+    fixed point is confirmed, and its multipliers taken, with the exact Jacobian there.
+    """
     start = time.perf_counter()
     z = np.asarray(z0, dtype=float)
+    chord = jacobian_guess
     for _ in range(NEWTON_ITERATIONS):
         try:
-            zk, jac, steps = k_fold_map(models, z, k)
+            zk, jac, steps = k_fold_map(models, z, k, jacobian=chord is None)
         except SwingLegError:  # a wild trial state (a non-finite acceleration): no gait here
             return None
-        if zk is None or jac is None:
+        if zk is None:
             return None
         r = zk - z
         res = float(np.max(np.abs(r)))
-        if res < NEWTON_TOL:
+        if chord is not None:
+            if res < NEWTON_TOL:  # converged on the chord: now the exact Jacobian
+                chord = None
+                continue
+            jac = chord
+        elif res < NEWTON_TOL:
+            assert jac is not None
             return Cycle(z, k, [s.step.time for s in steps], np.linalg.eigvals(jac), res,
-                         time.perf_counter() - start, steps)  # fmt: skip
+                         time.perf_counter() - start, steps, jac)  # fmt: skip
+        assert jac is not None
         try:
             dz = np.linalg.solve(jac - np.eye(3), r)
         except np.linalg.LinAlgError:
             return None
         # a damped step: no more than 0.1 rad (rad/s) at once
         scale = max(1.0, float(np.max(np.abs(dz))) / 0.1)
+        if chord is not None and scale > 1.0:
+            chord = None  # far off: the chord's Jacobian is no guide, go on with Newton's
         z = z - dz / scale
         if not np.all(np.isfinite(z)) or abs(z[0]) > 1.2 or z[0] >= 0.0:
             return None
@@ -154,32 +173,44 @@ def starting_guesses(walker: Walker) -> list[np.ndarray]:
     return walker.starting_guesses()
 
 
+def kicked_attractor(models: Models, one: Cycle, steps: int = 80) -> Iterator[np.ndarray]:
+    """Period-k starting guesses from the period-1 gait ``one``, cheapest first: the gait
+    kicked along the eigenvector of its multiplier nearest -1 (amplitudes 1e-3, 1e-2,
+    3e-2, both signs), then, where the walker does not fall, each kick ``steps`` steps later
+    (a stable period-k gait attracts it)."""
+    jac = k_fold_map(models, one.z, 1)[1]
+    if jac is None:
+        return
+    lam, vec = np.linalg.eig(jac)
+    i = int(np.argmin(np.abs(lam + 1.0)))
+    direction = np.real(vec[:, i])
+    direction /= max(float(np.max(np.abs(direction))), 1e-300)
+    kicks = [one.z + sign * amplitude * direction for amplitude in (1e-3, 1e-2, 3e-2)
+             for sign in (1.0, -1.0)]  # fmt: skip
+    yield from (z.copy() for z in kicks)
+    for z in kicks:
+        for _ in range(steps):
+            nxt = step_map(models, z).z_plus
+            if nxt is None:
+                break
+            z = nxt
+        else:
+            yield z
+
+
 def attractor_guesses(models: Models, steps: int = 80) -> list[np.ndarray]:
-    """Period-k starting guesses: the states after ``steps`` steps from each period-1 gait
-    kicked along its multipliers' eigenvectors (a stable period-k gait attracts them), and
-    the period-1 gait pushed along the eigenvector of its multiplier nearest -1."""
-    out: list[np.ndarray] = []
-    for one in find_cycles(models, 1):
-        value = k_fold_map(models, one.z, 1)
-        jac = value[1]
-        if jac is None:
-            continue
-        lam, vec = np.linalg.eig(jac)
-        i = int(np.argmin(np.abs(lam + 1.0)))
-        direction = np.real(vec[:, i])
-        direction /= max(float(np.max(np.abs(direction))), 1e-300)
-        for amplitude in (1e-3, 1e-2, 3e-2):
-            for sign in (1.0, -1.0):
-                z = one.z + sign * amplitude * direction
-                out.append(z.copy())
-                for _ in range(steps):
-                    nxt = step_map(models, z).z_plus
-                    if nxt is None:
-                        break
-                    z = nxt
-                else:
-                    out.append(z)
-    return out
+    """:func:`kicked_attractor` of each period-1 gait found."""
+    return [z for one in find_cycles(models, 1) for z in kicked_attractor(models, one, steps)]
+
+
+def stable_period_k(models: Models, k: int, guesses: Iterable[np.ndarray]) -> Cycle | None:
+    """The first stable period-k gait (not a period-1 gait repeated) that Newton reaches
+    from ``guesses`` (tried lazily, in order), or None."""
+    for z0 in guesses:
+        cycle = newton(models, z0, k)
+        if cycle is not None and cycle.stable and not _is_lower_period(models, cycle):
+            return cycle
+    return None
 
 
 def find_cycles(models: Models, k: int = 1, guesses: list[np.ndarray] | None = None) -> list[Cycle]:
@@ -219,25 +250,35 @@ class ContinuationPoint:
 
 
 def continuation(walker: Walker, start: Cycle, slopes_rad: np.ndarray) -> list[ContinuationPoint]:
-    """The period-1 gait followed over ``slopes_rad`` (natural-parameter continuation with
-    a secant predictor: each Newton starts from the line through the last two points)."""
+    """The period-1 gait followed over ``slopes_rad`` (natural-parameter continuation: each
+    Newton starts from the polynomial through the last three points, or two, and takes its
+    first steps with the last gait's Jacobian: :func:`newton`'s chord steps)."""
     points: list[ContinuationPoint] = []
     history: list[tuple[float, np.ndarray]] = []
-    z = start.z
+    z, jac = start.z, start.jacobian
     for s in slopes_rad:
-        guess = z
-        if len(history) >= 2:
-            (s0, z0), (s1, z1) = history[-2], history[-1]
-            guess = z1 + (z1 - z0) * (s - s1) / (s1 - s0)
-        cycle = newton(walker.on_slope(float(s)), guess)
+        guess = _extrapolate(history[-3:], float(s)) if len(history) >= 2 else z
+        cycle = newton(walker.on_slope(float(s)), guess, jacobian_guess=jac)
         if cycle is None and len(history) >= 1:
             cycle = newton(walker.on_slope(float(s)), history[-1][1])
         points.append(ContinuationPoint(float(s), cycle))
         if cycle is None:
             break
         history.append((float(s), cycle.z))
-        z = cycle.z
+        z, jac = cycle.z, cycle.jacobian
     return points
+
+
+def _extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarray:
+    """The Lagrange polynomial through ``history``'s ``(slope, z)`` points, at ``s``."""
+    out = np.zeros_like(history[0][1])
+    for i, (si, zi) in enumerate(history):
+        weight = 1.0
+        for j, (sj, _) in enumerate(history):
+            if j != i:
+                weight *= (s - sj) / (si - sj)
+        out += weight * zi
+    return out
 
 
 #: Weight of the slope (rad) against the section state in the arclength norm.
@@ -372,7 +413,7 @@ def stability_boundary(
         while hi.slope_rad - lo.slope_rad > tol:
             mid = 0.5 * (lo.slope_rad + hi.slope_rad)
             assert lo.cycle is not None
-            cycle = newton(walker.on_slope(mid), lo.cycle.z)
+            cycle = newton(walker.on_slope(mid), lo.cycle.z, jacobian_guess=lo.cycle.jacobian)
             if cycle is None:
                 break
             pt = ContinuationPoint(mid, cycle)

@@ -44,22 +44,25 @@ MAX_SWITCHES = 20
 
 @dataclass(frozen=True)
 class Guard:
-    """A phase's end: ``values(X) -> (m,)`` on states ``X`` (m, n), crossing zero in
-    ``direction`` (+1 upward, -1 downward); ``gradient(x) -> (n,)``, ``dg/dx`` at one
-    state, where the surface's saltation matrix or rate is needed."""
+    """A phase's end: ``values(X) -> (m,)`` on states ``X`` (m, n) and ``scalar(x) ->
+    float`` on one state (the same function: the integrator samples the first and its root
+    search calls the second), crossing zero in ``direction`` (+1 upward, -1 downward);
+    ``gradient(x) -> (n,)``, ``dg/dx`` at one state, where the surface's saltation matrix
+    or rate is needed."""
 
     name: str
     values: Callable[[np.ndarray], np.ndarray]
+    scalar: Callable[[np.ndarray], float]
     direction: float
     gradient: Callable[[np.ndarray], np.ndarray] | None = None
 
     def reversed(self, name: str) -> Guard:
         """The same surface crossed the other way."""
-        return Guard(name, self.values, -self.direction, self.gradient)
+        return Guard(name, self.values, self.scalar, -self.direction, self.gradient)
 
     def at(self, x: np.ndarray) -> float:
         """``g(x)`` at one state."""
-        return float(self.values(x[None, :])[0])
+        return float(self.scalar(x))
 
 
 def fall_guards(rate: int) -> list[Guard]:
@@ -67,9 +70,9 @@ def fall_guards(rate: int) -> list[Guard]:
     ``fell_backward`` (the stance rate reaches 0 before the stance leg passes the slope
     normal) and ``hip_below_ground`` (``|theta1| = pi/2``)."""
     return [
-        Guard("fell_backward",
-              lambda X: np.where(X[:, 0] < 0.0, X[:, rate], 1.0 + X[:, 0]), -1.0),
-        Guard("hip_below_ground", lambda X: np.cos(X[:, 0]), -1.0),
+        Guard("fell_backward", lambda X: np.where(X[:, 0] < 0.0, X[:, rate], 1.0 + X[:, 0]),
+              lambda x: x[rate] if x[0] < 0.0 else 1.0 + x[0], -1.0),
+        Guard("hip_below_ground", lambda X: np.cos(X[:, 0]), lambda x: math.cos(x[0]), -1.0),
     ]  # fmt: skip
 
 
@@ -144,6 +147,7 @@ class _FirstGuard:
     def __init__(self, guards: Sequence[Guard], n: int) -> None:
         self.guards = list(guards)
         self.n = n
+        self._scalars = [(-g.direction, g.scalar) for g in self.guards]
 
     def _signed(self, X: np.ndarray) -> np.ndarray:
         return np.vstack([-g.direction * g.values(X) for g in self.guards])
@@ -157,7 +161,7 @@ class _FirstGuard:
         return out
 
     def scalar(self, t: float, y: np.ndarray) -> float:
-        return float(self(np.zeros(1), y[None, :])[0])
+        return float(min(sign * g(y) for sign, g in self._scalars))
 
     def which(self, y: np.ndarray) -> Guard:
         """The guard that fired at ``y`` (the one nearest its surface on the far side)."""

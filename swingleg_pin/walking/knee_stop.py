@@ -170,8 +170,8 @@ class KneeStopWalker:
     def heel_guard(self) -> Guard:
         """The swing foot's height crossing zero downward."""
         p = self.parameters
-        return Guard("heel_strike", lambda X: _foot_heights(p, X), -1.0,
-                     lambda x: foot_height_gradient(p, x))  # fmt: skip
+        return Guard("heel_strike", lambda X: _foot_heights(p, X), lambda x: foot_height(p, x),
+                     -1.0, lambda x: foot_height_gradient(p, x))  # fmt: skip
 
     def heel(self, x6: np.ndarray, derivatives: bool = False) -> Impact:
         """The heel strike with both knees locked at their angles, then the new stance leg

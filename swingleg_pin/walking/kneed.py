@@ -282,7 +282,7 @@ STRAIGHTEN = straight_knee_states(np.eye(4)).T
 
 def knee_guard() -> Guard:
     """The knee strike: ``theta3 = 0`` crossed downward (the shank back in line)."""
-    return Guard("knee_strike", lambda X: X[:, 2], -1.0, lambda x: KNEE_GRADIENT)
+    return Guard("knee_strike", lambda X: X[:, 2], lambda x: x[2], -1.0, lambda x: KNEE_GRADIENT)
 
 
 def kneed_starting_guesses(p: Any) -> list[np.ndarray]:

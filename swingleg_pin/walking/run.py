@@ -18,7 +18,10 @@ from swingleg_pin.walking.cycles import (
     around_fold,
     continuation,
     find_cycles,
+    kicked_attractor,
+    newton,
     stability_boundary,
+    stable_period_k,
     starting_guesses,
 )
 from swingleg_pin.walking.models import DEFAULT_HIP_MASS_KG, WalkerKind, WalkerParameters
@@ -108,24 +111,42 @@ def period_two_branch(
     walker: Walker, points: list, boundary: dict[str, Any]
 ) -> list[dict[str, Any]]:
     """Stable period-two gaits at up to ``PERIOD_TWO_SLOPES`` continuation slopes past a
-    period doubling (from the attractor only), for the bifurcation diagram."""
-    past = [pt.slope_rad for pt in points if pt.slope_rad > boundary["slope_rad"]]
+    period doubling, for the bifurcation diagram: at the first, Newton from the continued
+    period-one gait kicked along its multiplier near -1 and left to settle
+    (:func:`~swingleg_pin.walking.cycles.kicked_attractor`); at the next, from the last
+    period-two gait; where that Newton finds the branch unstable (its own period
+    doubling, toward period four) or loses it, the stable branch has ended there and the
+    search stops."""
+    past = [pt for pt in points if pt.slope_rad > boundary["slope_rad"]]
     if not past:
         return []
     pick = np.unique(np.linspace(0, len(past) - 1, min(PERIOD_TWO_SLOPES, len(past))).astype(int))
     out = []
+    previous: np.ndarray | None = None
     for i in pick:
-        slope = past[int(i)]
-        two = [c for c in find_cycles(walker.on_slope(slope), 2, guesses=[]) if c.stable]
-        if not two:
+        pt = past[int(i)]
+        models = walker.on_slope(pt.slope_rad)
+        if previous is not None:
+            c = newton(models, previous, 2)
+            if c is None or not c.stable or _lower_period(c):
+                break  # the stable period-two branch ended
+        else:
+            c = stable_period_k(models, 2, kicked_attractor(models, pt.cycle)) if pt.cycle else None
+        if c is None:
             continue
-        c = two[0]
+        previous = c.z
         angles = [c.half_interleg_angle()]
         angles += [abs(float(st.z_plus[0])) for st in c.steps[:-1] if st.z_plus is not None]
-        out.append({"slope_rad": slope, "half_interleg_angles_rad": angles,
+        out.append({"slope_rad": pt.slope_rad, "half_interleg_angles_rad": angles,
                     "step_periods_s": c.step_periods_s,
                     "max_abs_multiplier": c.max_abs_multiplier})  # fmt: skip
     return out
+
+
+def _lower_period(c: Cycle) -> bool:
+    """A period-two fixed point that is the period-one gait repeated."""
+    z1 = c.steps[0].z_plus
+    return z1 is not None and float(np.max(np.abs(z1 - c.z))) < 1e-6
 
 
 def run_walk(setup: WalkSetup) -> dict[str, Any]:

@@ -77,8 +77,8 @@ LIFT_OFF_TOLERANCE = -1e-12
 
 def heel_strike_guard() -> Guard:
     """The straight legs' heel strike, ``theta2 + 2 theta1`` crossed upward."""
-    return Guard("heel_strike", lambda X: X[:, 1] + 2.0 * X[:, 0], 1.0,
-                 lambda x: HEEL_STRIKE_GRADIENT)  # fmt: skip
+    return Guard("heel_strike", lambda X: X[:, 1] + 2.0 * X[:, 0],
+                 lambda x: x[1] + 2.0 * x[0], 1.0, lambda x: HEEL_STRIKE_GRADIENT)  # fmt: skip
 
 
 def _stance_past_normal(x: np.ndarray) -> bool:
@@ -222,11 +222,11 @@ class StraightLegWalker:
 WalkerModels = StraightLegWalker
 
 
-def build_models(p: WalkerParameters, slope: float,
-                 layers: Sequence[ForceLayer] = ()) -> StraightLegWalker:  # fmt: skip
+def build_models(p: WalkerParameters, slope: float, layers: Sequence[ForceLayer] = (),
+                 tolerance: tuple[float, float] = (RTOL, ATOL)) -> StraightLegWalker:  # fmt: skip
     """Walker ``p`` on slope ``slope`` (rad), from its generated URDFs, with ``layers`` on
-    its stance model."""
-    return StraightLegWalker(p, slope, layers)
+    its stance model and the integrator's ``tolerance`` ``(rtol, atol)``."""
+    return StraightLegWalker(p, slope, layers, tolerance)
 
 
 # ------------------------------------------------- functions of a walker, by their names
