@@ -63,3 +63,12 @@ CONSENSUS_BETA_RANGE = (1e-6, 1e7)  # Laplacian scale
 #: first a warning, above the second a refusal unless ``accept_poor_fit`` (--accept-poor-fit).
 RESIDUAL_WARN_DEG = 2.0
 RESIDUAL_REFUSE_DEG = 10.0
+
+#: Walking (``swingleg walk``): the largest basin grid a side (a 2000 x 2000 slice, 4
+#: million cells, some hours on 2 cores; bigger on the Dask engine), the longest period-k
+#: sought, the most continuation points and replay steps (each step a few ms to draw).
+BASIN_MAX_CELLS_PER_SIDE = 2000
+WALK_MAX_PERIOD = 16
+WALK_MAX_POINTS = 2001
+WALK_MAX_REPLAY_STEPS = 1000
+WALK_MAX_STEPS = 100_000

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from swingleg_pin.pools import ModelPools
+
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -163,3 +165,30 @@ class ImpulseModel:
     @staticmethod
     def _lost(M: np.ndarray, v: np.ndarray, v_plus: np.ndarray) -> float:
         return 0.5 * float(v @ M @ v - v_plus @ M @ v_plus)
+
+
+def mass_matrices(pool: ModelPools, Q: np.ndarray) -> np.ndarray:
+    """``M(q)`` (m, nv, nv) of the rows of ``Q`` at once, from batched RNEA over ``pool``:
+    ``M e_i = RNEA(q, 0, e_i) - RNEA(q, 0, 0)``."""
+    m, n = Q.shape
+    members = np.arange(m)
+    zero = np.zeros_like(Q)
+    gravity = pool.rnea(members, Q, zero, zero)
+    M = np.empty((m, n, n))
+    for i in range(n):
+        unit = np.zeros_like(Q)
+        unit[:, i] = 1.0
+        M[:, :, i] = pool.rnea(members, Q, zero, unit) - gravity
+    return M
+
+
+def plastic_velocities(M: np.ndarray, J: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``v+`` (m, nv) of many plastic impulses at once: the KKT system of the module
+    docstring for each row (``M`` (m, nv, nv), ``J`` (m, k, nv), ``V`` (m, nv))."""
+    m, n = V.shape
+    k = J.shape[1]
+    kkt = np.zeros((m, n + k, n + k))
+    kkt[:, :n, :n], kkt[:, :n, n:], kkt[:, n:, :n] = M, -np.swapaxes(J, 1, 2), J
+    rhs = np.zeros((m, n + k, 1))
+    rhs[:, :n, 0] = np.einsum("mij,mj->mi", M, V)
+    return np.linalg.solve(kkt, rhs)[:, :n, 0]

@@ -33,6 +33,13 @@ import pinocchio as pin
 
 from swingleg_pin.errors import InvalidStateError
 from swingleg_pin.forces import ForceLayer, KneeStop, SelfImpactParameters
+from swingleg_pin.walking.batch import (
+    BatchFlow,
+    heel_strike_modes,
+    heel_strike_switch,
+    run_phase_batch,
+    starting_modes,
+)
 from swingleg_pin.walking.engine import (
     ATOL,
     RTOL,
@@ -63,7 +70,14 @@ from swingleg_pin.walking.models import (
     stance_leg,
 )
 from swingleg_pin.walking.step import LIFT_OFF_TOLERANCE
-from swingleg_pin.walking.walker import Impact, MapValue, Outcome, StepResult, step_map
+from swingleg_pin.walking.walker import (
+    BatchSteps,
+    Impact,
+    MapValue,
+    Outcome,
+    StepResult,
+    step_map,
+)
 
 #: A heel strike closer to mid-stance than this stance angle (rad) is a scuff.
 SCUFF_ANGLE_RAD = 1e-3
@@ -236,6 +250,28 @@ class KneeStopWalker:
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition,
                           energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
+
+
+    def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,
+                   rtol: float = 1e-9, atol: float = 1e-11) -> BatchSteps:  # fmt: skip
+        """One step of each row of ``X0`` (m, 6) in lockstep (the stop through the layers'
+        batched form), then each heel strike (one by one)."""
+        X0 = np.atleast_2d(np.asarray(X0, dtype=float))
+        flow = BatchFlow(self.leg, X0.shape[0], threads)
+        heel = self.heel_guard()
+        end = run_phase_batch(flow, X0, 0.0, max_time, heel_strike_modes(heel, fall_guards(3)),
+                              starting_modes(heel, flow, X0),
+                              heel_strike_switch(lambda X: X[:, 0] >= SCUFF_ANGLE_RAD), rtol,
+                              atol)  # fmt: skip
+        outcome = [g or "no_heel_strike" for g in end.guard]
+        x_plus = np.full(X0.shape, np.nan)
+        for j, g in enumerate(end.guard):
+            if g == "heel_strike":
+                hit = self.heel(end.x[j])
+                lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
+                outcome[j] = "step" if lifts else "impact_needs_pull"
+                x_plus[j] = hit.x_plus
+        return BatchSteps(outcome, end.t, x_plus)
 
 
 def stop_heel_strike(walker: KneeStopWalker, x6: np.ndarray) -> Impact:

@@ -36,6 +36,14 @@ import pinocchio as pin
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import ForceLayer
 from swingleg_pin.leg import Leg
+from swingleg_pin.pools import ModelPools
+from swingleg_pin.walking.batch import (
+    BatchFlow,
+    heel_strike_modes,
+    heel_strike_switch,
+    run_phase_batch,
+    starting_modes,
+)
 from swingleg_pin.walking.engine import (
     ATOL,
     RTOL,
@@ -47,7 +55,12 @@ from swingleg_pin.walking.engine import (
     run_to_heel_strike,
     saltation_matrix,
 )
-from swingleg_pin.walking.impulse import ImpulseConstraint, ImpulseModel
+from swingleg_pin.walking.impulse import (
+    ImpulseConstraint,
+    ImpulseModel,
+    mass_matrices,
+    plastic_velocities,
+)
 from swingleg_pin.walking.models import (
     GRAVITY,
     _inertial,
@@ -63,8 +76,16 @@ from swingleg_pin.walking.step import (
     LIFT_OFF_TOLERANCE,
     StraightImpact,
     heel_strike_guard,
+    straight_impacts,
 )
-from swingleg_pin.walking.walker import Impact, MapValue, Outcome, StepResult, step_map
+from swingleg_pin.walking.walker import (
+    BatchSteps,
+    Impact,
+    MapValue,
+    Outcome,
+    StepResult,
+    step_map,
+)
 
 #: The section's embedding in the 6-state, ``x = E z`` (``theta2 = -2 theta1``, the swing
 #: knee straight and moving with its thigh), and the selection ``z = S x``.
@@ -422,6 +443,49 @@ class KneedWalker:
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition, knee_strike_time=t_knee,
                           knee_strike_state=first.x, energy_lost=lost)  # fmt: skip
+
+
+    def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,
+                   rtol: float = 1e-9, atol: float = 1e-11) -> BatchSteps:  # fmt: skip
+        """One step of each row of ``X0`` (m, 6) in lockstep: the swings together, the knee
+        locks together (batched KKT), the locked phases together, the heel strikes."""
+        X0 = np.atleast_2d(np.asarray(X0, dtype=float))
+        m = X0.shape[0]
+        unlocked = BatchFlow(self.unlocked_leg, m, threads)
+        first = run_phase_batch(unlocked, X0, 0.0, max_time, [[knee_guard(), *fall_guards(3)]],
+                                np.zeros(m, dtype=np.intp), None, rtol, atol)  # fmt: skip
+        outcome = [g or "no_heel_strike" for g in first.guard]
+        time = first.t.copy()
+        x_plus = np.full((m, 6), np.nan)
+        knee = np.array([j for j, g in enumerate(first.guard) if g == "knee_strike"], dtype=int)
+        if knee.size == 0:
+            return BatchSteps(outcome, time, x_plus)
+        x6 = first.x[knee]
+        J = np.zeros((knee.size, 1, 3))
+        J[:, 0, 2] = 1.0
+        pool = ModelPools([self.unlocked] * knee.size, threads)
+        vp = plastic_velocities(mass_matrices(pool, x6[:, :3]), J, x6[:, 3:])
+        x4 = np.column_stack([x6[:, 0], x6[:, 1], vp[:, 0], vp[:, 1]])
+        early = (x4[:, 0] > 0.0) & (x4[:, 1] + 2.0 * x4[:, 0] >= 0.0)
+        for j in knee[early].tolist():
+            outcome[j] = "heel_strike_before_knee_lock"
+        go, x4 = knee[~early], x4[~early]
+        if go.size == 0:
+            return BatchSteps(outcome, time, x_plus)
+        locked = BatchFlow(self.locked_leg, go.size, threads)
+        heel = heel_strike_guard()
+        second = run_phase_batch(locked, x4, first.t[go], max_time,
+                                 heel_strike_modes(heel, fall_guards(2)),
+                                 starting_modes(heel, locked, x4),
+                                 heel_strike_switch(lambda X: X[:, 0] > 0.0), rtol,
+                                 atol)  # fmt: skip
+        steps = straight_impacts(second, self.heel_strike,
+                                 ModelPools([self.heel_strike.impulse.model] * go.size, threads),
+                                 STRAIGHTEN)  # fmt: skip
+        for r, j in enumerate(go.tolist()):
+            outcome[j], time[j] = steps.outcome[r], steps.time[r]
+        x_plus[go] = steps.x_plus
+        return BatchSteps(outcome, time, x_plus)
 
 
 def _joined(ts: list[np.ndarray], xs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

@@ -34,7 +34,16 @@ import pinocchio as pin
 
 from swingleg_pin.forces import ForceLayer
 from swingleg_pin.leg import Leg
+from swingleg_pin.pools import ModelPools
 from swingleg_pin.walking import walker as _walker
+from swingleg_pin.walking.batch import (
+    BatchFlow,
+    BatchPhaseEnd,
+    heel_strike_modes,
+    heel_strike_switch,
+    run_phase_batch,
+    starting_modes,
+)
 from swingleg_pin.walking.engine import (
     ATOL,
     RTOL,
@@ -45,7 +54,12 @@ from swingleg_pin.walking.engine import (
     run_to_heel_strike,
     saltation_matrix,
 )
-from swingleg_pin.walking.impulse import ImpulseConstraint, ImpulseModel
+from swingleg_pin.walking.impulse import (
+    ImpulseConstraint,
+    ImpulseModel,
+    mass_matrices,
+    plastic_velocities,
+)
 from swingleg_pin.walking.models import (
     WalkerParameters,
     add_foot_frame,
@@ -55,7 +69,7 @@ from swingleg_pin.walking.models import (
     stance_leg,
     stance_urdf,
 )
-from swingleg_pin.walking.walker import Impact, MapValue, Outcome, StepResult
+from swingleg_pin.walking.walker import BatchSteps, Impact, MapValue, Outcome, StepResult
 
 __all__ = [
     "ATOL", "RTOL", "EMBED", "SELECT", "HEEL_STRIKE_GRADIENT", "Impact", "MapValue", "Outcome",
@@ -128,6 +142,27 @@ class StraightImpact:
             dvp = hit.dv_dq @ dq + hit.dv_dv @ dv
             jac = np.vstack([dq[3], dq[2] - dq[3], dvp[3], dvp[2] - dvp[3]])
         return Impact(x_plus, hit.impulse, float(trail @ vp), hit.kinetic_energy_lost, jac)
+
+
+    def batch(self, X: np.ndarray, pool: ModelPools) -> tuple[np.ndarray, np.ndarray]:
+        """The heel strikes of the rows of ``X`` (m, 4) at once: ``(x_plus (m, 4), the
+        trailing feet's normal velocities (m,))``. The same KKT system as :meth:`__call__`,
+        ``M`` from batched RNEA (``M e_i = RNEA(q, 0, e_i) - RNEA(q, 0, 0)``) over ``pool``
+        (the floating model's), the feet's Jacobians written out (a straight leg's foot is
+        ``l (-sin alpha, -cos alpha)`` from the hip; a test holds them to Pinocchio's)."""
+        m = X.shape[0]
+        t1, t2, w1, w2 = X.T
+        length = self.length
+        a1, a2 = t1, t1 + t2
+        Q = np.column_stack([length * np.sin(t1), length * np.cos(t1), a1, a2])
+        V = np.column_stack([length * np.cos(t1) * w1, -length * np.sin(t1) * w1, w1, w1 + w2])
+        J = np.zeros((m, 2, 4))
+        J[:, 0, 0] = J[:, 1, 1] = 1.0
+        J[:, 0, 3], J[:, 1, 3] = -length * np.cos(a2), length * np.sin(a2)
+        vp = plastic_velocities(mass_matrices(pool, Q), J, V)
+        trailing = vp[:, 1] + length * np.sin(a1) * vp[:, 2]  # foot 1: z_hip - l cos(alpha1)
+        x_plus = np.column_stack([a2, a1 - a2, vp[:, 3], vp[:, 2] - vp[:, 3]])
+        return x_plus, trailing
 
 
 class StraightLegWalker:
@@ -216,6 +251,38 @@ class StraightLegWalker:
             transition = hit.jacobian @ sigma @ end.phi
         return StepResult(outcome, end.t, end.x, hit, end.phi, *samples, transition=transition,
                           energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
+
+
+    def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,
+                   rtol: float = 1e-9, atol: float = 1e-11) -> BatchSteps:  # fmt: skip
+        """One step of each row of ``X0`` (m, 4) in lockstep, then each heel strike."""
+        X0 = np.atleast_2d(np.asarray(X0, dtype=float))
+        flow = BatchFlow(self.leg, X0.shape[0], threads)
+        heel = heel_strike_guard()
+        modes = heel_strike_modes(heel, fall_guards(2))
+        end = run_phase_batch(flow, X0, 0.0, max_time, modes, starting_modes(heel, flow, X0),
+                              heel_strike_switch(lambda X: X[:, 0] > 0.0), rtol, atol)  # fmt: skip
+        return straight_impacts(end, self.heel_strike, self._floating_pool(X0.shape[0], threads))
+
+    def _floating_pool(self, members: int, threads: int) -> ModelPools:
+        return ModelPools([self.floating] * members, threads)
+
+
+def straight_impacts(end: BatchPhaseEnd, heel_strike: StraightImpact, pool: ModelPools,
+                     embed: np.ndarray | None = None) -> BatchSteps:  # fmt: skip
+    """The heel strikes of a batch's members that reached one, at once
+    (:meth:`StraightImpact.batch`; ``embed``: the post-impact state's embedding, for
+    walkers whose stance model after the impact is larger)."""
+    n = end.x.shape[1] if embed is None else embed.shape[0]
+    x_plus = np.full((end.x.shape[0], n), np.nan)
+    outcome = [guard or "no_heel_strike" for guard in end.guard]
+    rows = np.array([j for j, guard in enumerate(end.guard) if guard == "heel_strike"], dtype=int)
+    if rows.size:
+        xp, trailing = heel_strike.batch(end.x[rows], pool)
+        for r, j in enumerate(rows.tolist()):
+            outcome[j] = "step" if trailing[r] >= LIFT_OFF_TOLERANCE else "impact_needs_pull"
+        x_plus[rows] = xp if embed is None else xp @ embed.T
+    return BatchSteps(outcome, end.t, x_plus)
 
 
 #: The former name of the straight-legged walker's models.

@@ -81,6 +81,21 @@ class StepResult:
     energy_lost: dict[str, float] = field(default_factory=dict)
 
 
+@dataclass
+class BatchSteps:
+    """One step of many walkers (:meth:`Walker.step_batch`).
+
+    Attributes:
+        outcome: each member's outcome (as :attr:`StepResult.outcome`), (m,).
+        time: the step's duration or the time of the fall (s), (m,).
+        x_plus: the state after the heel strike (m, 2 nv); NaN rows for falls.
+    """
+
+    outcome: list[str]
+    time: np.ndarray
+    x_plus: np.ndarray
+
+
 @dataclass(frozen=True)
 class MapValue:
     """The step map at ``z``: ``z+``, its Jacobian (3, 3) or None, the step and the outcome."""
@@ -121,6 +136,12 @@ class Walker(Protocol):
         dense: bool = False,
     ) -> StepResult:  # fmt: skip
         """One step from ``x0`` (just after heel strike) to the next heel strike or a fall."""
+        ...
+
+    def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,
+                   rtol: float = 1e-9, atol: float = 1e-11) -> BatchSteps:  # fmt: skip
+        """One step of each row of ``X0`` (m, 2 nv), in lockstep
+        (:mod:`swingleg_pin.walking.batch`)."""
         ...
 
     def on_slope(self, slope: float) -> Walker:
