@@ -609,3 +609,48 @@ def test_the_replay_draws_the_walk_from_its_recorded_poses(kind) -> None:
     for i in ends:
         feet = _feet(segment_poses(models, trajectory, i), thigh_l, shank_l, kind == "compass")
         assert [float(f @ normal) for f in feet] == pytest.approx([0.0, 0.0], abs=1e-9)
+
+
+def test_walk_basin_writes_its_table_figure_and_summary(tmp_path: Path) -> None:
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "basin"
+    assert main(["walk", "--model", "compass", "--slope-deg", "3", "--basin", "--grid", "9",
+                 "--max-steps", "15", "--replay-steps", "1", "--out", str(out)]) == 0  # fmt: skip
+    b = _summary(out)["basin"]
+    assert b["axes"] == ["theta1", "theta1_dot"] and b["units"] == ["rad", "rad/s"]
+    assert b["grid"] == 9 and b["cells"] == 81 and sum(b["counts"].values()) == 81
+    assert b["area_fraction"] == pytest.approx(b["counts"]["converged"] / 81)
+    assert 0 < b["area_fraction"] < 1
+    table = pq.read_table(out / "basin.parquet").to_pandas()
+    assert list(table.columns) == ["theta1_rad", "theta1_dot_rad_s", "outcome", "steps"]
+    assert len(table) == 81 and (table.outcome == "converged").sum() == b["counts"]["converged"]
+    lo, hi = b["ranges"][0]
+    assert (table.theta1_rad.min(), table.theta1_rad.max()) == pytest.approx((lo, hi))
+    with np.load(out / "basin.npz") as arrays:
+        assert arrays["outcome"].shape == (9, 9)
+    assert {"basin.npz", "basin.parquet", "figures/walk_basin.png"} <= set(b["files"])
+    assert (out / "figures" / "walk_basin.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--basin", "--grid", "0"], "--grid"),
+        (["--basin", "--grid", "100000"], "from 2 to 2000"),
+        (["--basin", "theta1,theta3"], "unknown axis 'theta3'"),
+        (["--basin", "theta1,theta1"], "two different axes"),
+        (["--basin", "--range", "0.1,0.3,0.5,1.5"], "outside the section"),
+        (["--basin", "--range", "1,2,3"], "four numbers"),
+        (["--grid", "9"], "--grid needs --basin"),
+        (["--max-steps", "9"], "--max-steps needs --basin"),
+    ],
+)
+def test_walk_basin_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args,
+                                                             message) -> None:  # fmt: skip
+    out = tmp_path / "bad"
+    code = main(["walk", "--model", "compass", "--slope-deg", "3", *args, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and message in err[0], err
+    assert not out.exists()

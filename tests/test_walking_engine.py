@@ -233,3 +233,119 @@ def test_dense_samples_lie_on_the_solution_and_scuffs_are_passed() -> None:
     ts = result.t[keep]
     ref = solve_ivp(rhs, (0, ts[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-13, t_eval=ts)
     np.testing.assert_allclose(result.x[keep], ref.y.T, atol=1e-8)
+
+
+# ------------------------------------------------------------------ batches and basins
+@pytest.fixture(scope="module")
+def compass_gait():
+    walker = build_models(WalkerParameters(kind="compass"), math.radians(3.0))
+    return walker, find_cycles(walker)[0]
+
+
+def test_a_batch_of_steps_equals_the_steps_one_by_one(compass_gait) -> None:
+    """Lockstep steps of perturbed states (walks and every kind of fall) against the scalar
+    engine's steps from the same states: the same outcomes, the post-impact states and
+    times to the batch's tolerance (dopri5 at rtol 1e-9 against DOP853 at 1e-11)."""
+    walker, cycle = compass_gait
+    rng = np.random.default_rng(4)
+    Z = cycle.z + rng.normal(scale=[0.02, 0.2, 0.5], size=(60, 3))
+    X = Z @ walker.embedding.T
+    batch = walker.step_batch(X)
+    alone = [walker.step(x) for x in X]
+    assert batch.outcome == [r.outcome for r in alone]
+    assert {"step", "fell_backward", "hip_below_ground"} <= set(batch.outcome)
+    for j, r in enumerate(alone):
+        if r.outcome == "step":
+            np.testing.assert_allclose(batch.x_plus[j], r.impact.x_plus, atol=1e-7)
+        assert batch.time[j] == pytest.approx(r.time, abs=1e-7)
+    # a member's result does not depend on the batch it is in
+    one = walker.step_batch(X[5:6])
+    np.testing.assert_array_equal(one.x_plus[0], batch.x_plus[5])
+
+
+@pytest.mark.parametrize("kind", ["kneed", "kneed-stop"])
+def test_kneed_batches_equal_their_steps_one_by_one(kind) -> None:
+    p = KneedParameters(knee="lock" if kind == "kneed" else "stop")
+    walker = models_for(p, 0.04)
+    lock = find_cycles(models_for(KneedParameters(), 0.04))[0]
+    rng = np.random.default_rng(5)
+    Z = lock.z + rng.normal(scale=[0.01, 0.1, 0.2], size=(12, 3))
+    X = Z @ walker.embedding.T
+    batch = walker.step_batch(X)
+    alone = [walker.step(x) for x in X]
+    assert batch.outcome == [r.outcome for r in alone]
+    for j, r in enumerate(alone):
+        if r.outcome == "step":
+            np.testing.assert_allclose(batch.x_plus[j], r.impact.x_plus, atol=1e-7)
+
+
+def test_batched_heel_strikes_equal_pinocchios(compass_gait) -> None:
+    """The batched impact (batched RNEA for M, the foot's Jacobian written out) against the
+    scalar one (Pinocchio's CRBA and frame Jacobians)."""
+    from swingleg_pin.pools import ModelPools
+
+    walker, cycle = compass_gait
+    rng = np.random.default_rng(6)
+    t1 = rng.uniform(0.1, 0.4, 20)
+    X = np.column_stack([t1, -2 * t1, rng.uniform(-2, 2, 20), rng.uniform(-3, 3, 20)])
+    pool = ModelPools([walker.floating] * 20)
+    x_plus, trailing = walker.heel_strike.batch(X, pool)
+    for j, x in enumerate(X):
+        hit = walker.heel_strike(x)
+        np.testing.assert_allclose(x_plus[j], hit.x_plus, atol=1e-12)
+        assert trailing[j] == pytest.approx(hit.trailing_normal_velocity, abs=1e-12)
+
+
+def test_the_basin_holds_a_neighbourhood_of_the_gait_and_converges_at_its_rate(
+    compass_gait,
+) -> None:
+    """A slice 2e-3 wide about the gait: every cell converges, and in the number of steps
+    that the linearization (the exact Jacobian's powers) predicts, to within one."""
+    from swingleg_pin.walking.basin import BasinSpec, basin, cell_states
+
+    walker, cycle = compass_gait
+    z = cycle.z
+    spec = BasinSpec(grid=7, ranges=((z[0] - 1e-3, z[0] + 1e-3), (z[1] - 1e-3, z[1] + 1e-3)),
+                     tolerance=1e-5, max_steps=60)  # fmt: skip
+    result = basin(walker, z, spec)
+    assert result.area_fraction == 1.0
+    assert result.steps[3, 3] == 0  # the centre is the gait
+    J = cycle.jacobian
+    _, Z = cell_states(spec, z)
+    for (i, j), steps in np.ndenumerate(result.steps):
+        d = Z[i * 7 + j] - z
+        k = 0
+        while np.max(np.abs(d)) >= spec.tolerance:
+            d, k = J @ d, k + 1
+        assert abs(int(steps) - k) <= 1, (i, j, steps, k)
+    # and at the multipliers' rate: the deviation shrinks by max |lambda| a step, on average
+    far = Z[0] - z
+    rate = (np.max(np.abs(np.linalg.matrix_power(J, 20) @ far)) / np.max(np.abs(far))) ** (1 / 20)
+    assert rate == pytest.approx(cycle.max_abs_multiplier, rel=0.1)
+
+
+def test_a_cells_outcome_equals_its_steps_one_by_one(compass_gait) -> None:
+    """Every cell of a coarse, wide slice: its outcome and step count equal those of the
+    scalar engine stepping the same state (walking.run.walk's loop)."""
+    from swingleg_pin.walking.basin import OUTCOMES, BasinSpec, basin, cell_states
+
+    walker, cycle = compass_gait
+    spec = BasinSpec(grid=6, max_steps=12, tolerance=1e-3)
+    result = basin(walker, cycle.z, spec)
+    _, Z = cell_states(spec, cycle.z)
+    seen = set()
+    for (i, j), code in np.ndenumerate(result.outcome):
+        x = section_state(walker, Z[i * 6 + j])
+        outcome, steps = "max_steps", spec.max_steps
+        for k in range(1, spec.max_steps + 1):
+            r = walker.step(x)
+            if r.outcome != "step":
+                outcome, steps = r.outcome, k
+                break
+            x = r.impact.x_plus
+            if np.max(np.abs(walker.selection @ x - cycle.z)) < spec.tolerance:
+                outcome, steps = "converged", k
+                break
+        assert (OUTCOMES[code], result.steps[i, j]) == (outcome, steps), (i, j)
+        seen.add(outcome)
+    assert {"converged", "fell_backward", "hip_below_ground"} <= seen

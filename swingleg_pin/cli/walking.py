@@ -1,8 +1,10 @@
 """The ``walk`` command: passive walkers' gaits, stability and falls.
 
-``swingleg walk --model simplest|compass (--slope-deg X | --slope-rad X) [--cycle
-[--period K]] [--continue-to-deg X --points N] [--steps N [--perturb D]] [model options]
---out DIR`` writes ``DIR/summary.json`` (docs/walking.md). Exit codes: 0 done; 1 no gait
+``swingleg walk --model simplest|compass|kneed (--slope-deg X | --slope-rad X) [--cycle
+[--period K]] [--continue-to-deg X --points N] [--steps N [--perturb D]] [--basin [A,B]
+[--grid N] [--range LO,HI,LO,HI] [--max-steps K]] [model options] --out DIR`` writes
+``DIR/summary.json`` (docs/walking.md), with ``--basin`` also ``basin.npz`` and
+``basin.parquet``. Exit codes: 0 done; 1 no gait
 found at the slope (one line, no summary); 2 bad input (one line, nothing written).
 """
 
@@ -64,6 +66,28 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
         ("--stop-sharpness", 1e6, "--knee stop: r (1/rad)"),
     ):
         kneed.add_argument(flag, type=number(positive=True), default=default, help=text)
+    basin = p.add_argument_group(
+        "basin of attraction (docs/walking.md): a 2-D slice of the section around the gait, "
+        "every cell stepped until it converges, falls or reaches --max-steps"
+    )
+    basin.add_argument("--basin", nargs="?", const="theta1,theta1_dot", default=None,
+                       metavar="A,B",
+                       help="the slice's two axes among theta1 (rad), theta1_dot, "
+                       "theta2_dot (rad/s); the third at the gait's value (default "
+                       "theta1,theta1_dot)")  # fmt: skip
+    basin.add_argument("--grid", type=number(positive=True, integer=True), default=None,
+                       help="--basin: cells a side (default 51, at most 2000)")  # fmt: skip
+    basin.add_argument("--range", default=None, metavar="LO,HI,LO,HI",
+                       help="--basin: the axes' ranges (rad, rad/s; default the gait's value "
+                       "+- half of it, at least 0.05)")  # fmt: skip
+    basin.add_argument("--max-steps", type=number(positive=True, integer=True), default=None,
+                       help="--basin: steps at most per cell (default 30)")  # fmt: skip
+    basin.add_argument("--basin-tolerance", type=number(positive=True), default=None,
+                       help="--basin: converged within this of the gait (max norm, rad and "
+                       "rad/s; default 1e-4)")  # fmt: skip
+    basin.add_argument("--threads", type=number(positive=True, integer=True), default=None,
+                       help="--basin: threads of Pinocchio's batched calls (default 2)",
+                       )  # fmt: skip
     p.add_argument("--replay-steps", type=number(positive=True, integer=True), default=6,
                    help="steps in DIR/walk_replay.html (default 6)")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="no figures, no HTML replay")
@@ -83,6 +107,29 @@ def _section(summary: dict):
     return np.array([values["theta1_rad"], values["theta1_dot_rad_s"], values["theta2_dot_rad_s"]])
 
 
+def _basin(setup, summary: dict, spec, out: Path, args: argparse.Namespace) -> dict:
+    """The basin slice around the period-one gait: ``basin.npz``, ``basin.parquet`` and,
+    with figures, ``figures/walk_basin.png``; the summary's ``basin`` section."""
+    import numpy as np
+
+    from swingleg_pin.walking.basin import basin, save_basin
+    from swingleg_pin.walking.cycles import models_for
+
+    models = models_for(setup.parameters, setup.slope_rad)
+    threads = 2 if args.threads is None else int(args.threads)
+    result = basin(models, _section(summary), spec, threads=threads)
+    files = save_basin(result, out)
+    if not args.no_figures:
+        from swingleg_pin.figures.walking import basin_figure
+
+        with np.load(files[0]) as arrays:
+            files += basin_figure(dict(arrays), out / "figures",
+                                  f"{summary['model']} walker, {summary['slope_deg']:.3g} deg")
+    doc = result.summary()
+    doc["files"] = [str(Path(f).relative_to(out)) for f in files]
+    return doc
+
+
 def _draw(setup, summary: dict, out: Path, replay_steps: int) -> list[str]:
     """The figures and the HTML replay beside the summary; their paths relative to ``out``."""
     from swingleg_pin.figures.walking import walking_figures
@@ -98,6 +145,37 @@ def _draw(setup, summary: dict, out: Path, replay_steps: int) -> list[str]:
     html = write_html(replay_html(models, walk_trajectory(models, z, replay_steps), title),
                       out / "walk_replay.html")  # fmt: skip
     return [str(p.relative_to(out)) for p in [*files, html]]
+
+
+def basin_spec(args: argparse.Namespace):
+    """The ``--basin`` options as a :class:`~swingleg_pin.walking.basin.BasinSpec`, or None
+    (refusing the basin's options without ``--basin``)."""
+    from swingleg_pin.errors import InvalidParameterError
+    from swingleg_pin.walking.basin import BasinSpec
+
+    given = [f"--{name.replace('_', '-')}" for name in
+             ("grid", "range", "max_steps", "basin_tolerance", "threads")
+             if getattr(args, name) is not None]  # fmt: skip
+    if args.basin is None:
+        if given:
+            raise InvalidParameterError(f"{given[0]} needs --basin")
+        return None
+    axes = tuple(a.strip() for a in args.basin.split(","))
+    ranges = None
+    if args.range is not None:
+        parts = args.range.split(",")
+        try:
+            values = [float(v) for v in parts]
+        except ValueError:
+            values = []
+        if len(values) != 4:
+            raise InvalidParameterError(
+                f"--range must be four numbers LO,HI,LO,HI (rad, rad/s), got {args.range!r}"
+            )
+        ranges = ((values[0], values[1]), (values[2], values[3]))
+    fields = {"grid": args.grid, "max_steps": args.max_steps, "tolerance": args.basin_tolerance}
+    return BasinSpec(axes=axes, ranges=ranges,
+                     **{k: v for k, v in fields.items() if v is not None})  # fmt: skip
 
 
 def walk(args: argparse.Namespace) -> int:
@@ -139,6 +217,7 @@ def walk(args: argparse.Namespace) -> int:
                                   gravity=args.gravity)  # fmt: skip
     setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, int(args.points),
                       None if args.steps is None else int(args.steps), args.perturb)  # fmt: skip
+    spec = basin_spec(args)
     try:
         summary = run_walk(setup)
     except NoGaitError as exc:
@@ -146,6 +225,8 @@ def walk(args: argparse.Namespace) -> int:
         return 1
     out = Path(args.out)
     with RunDirectory(out, "walk"):
+        if spec is not None:
+            summary["basin"] = _basin(setup, summary, spec, out, args)
         if not args.no_figures:
             summary["figures"] = _draw(setup, summary, out, int(args.replay_steps))
         write_json(out / "summary.json", summary)
@@ -159,6 +240,11 @@ def walk(args: argparse.Namespace) -> int:
     if "stability_boundary" in summary and summary["stability_boundary"]:
         b = summary["stability_boundary"]
         print(f"stability boundary: {b['kind']} at {math.degrees(b['slope_rad']):.5g} deg")
+    if "basin" in summary:
+        b = summary["basin"]
+        print(f"basin ({' x '.join(b['axes'])}, {b['grid']} x {b['grid']}): "
+              f"{100 * b['area_fraction']:.2f} % converge within {b['max_steps']} steps "
+              f"({b['wall_s']:.1f} s)")  # fmt: skip
     if "simulation" in summary:
         s = summary["simulation"]
         fall = s["fall"]

@@ -94,3 +94,49 @@ def walking_figures(
             ax.set_title("stability of the period-one gait")
             files += save_figure(fig, out / "walk_multipliers", formats)
     return files
+
+
+#: The cells' colours by outcome (converged cells: shaded by steps to converge instead).
+OUTCOME_COLORS = {"fell_backward": "#e08080", "hip_below_ground": "#8080e0",
+                  "no_heel_strike": "#e0b060", "impact_needs_pull": "#80c060",
+                  "heel_strike_before_knee_lock": "#c080e0", "max_steps": "#a0a0a0"}  # fmt: skip
+
+
+def basin_figure(basin: Mapping[str, Any], out_dir: str | Path, title: str,
+                 formats: Sequence[str] = ("png",)) -> list[Path]:  # fmt: skip
+    """The basin slice: falls coloured by how they fall, converged cells shaded by the
+    steps they took to converge, the gait marked. ``basin``: the arrays of ``basin.npz``."""
+    from matplotlib.colors import ListedColormap
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [str(n) for n in basin["outcomes"]]
+    outcome, steps = np.asarray(basin["outcome"]), np.asarray(basin["steps"])
+    v0, v1 = np.asarray(basin["values_0"]), np.asarray(basin["values_1"])
+    axes = [str(a) for a in basin["axes"]]
+    fixed = np.asarray(basin["fixed_point"])
+    index = {"theta1_rad": 0, "theta1_dot_rad_s": 1, "theta2_dot_rad_s": 2}
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(6.5, 5))
+        extent = (v1[0], v1[-1], v0[0], v0[-1])
+        falls = np.where(outcome == 0, np.nan, outcome.astype(float))
+        colors = ["white"] + [OUTCOME_COLORS.get(n, "#999999") for n in names[1:]]
+        ax.imshow(falls, origin="lower", extent=extent, aspect="auto",
+                  cmap=ListedColormap(colors), vmin=-0.5, vmax=len(names) - 0.5,
+                  interpolation="nearest")  # fmt: skip
+        converged = np.where(outcome == 0, steps.astype(float), np.nan)
+        image = ax.imshow(converged, origin="lower", extent=extent, aspect="auto",
+                          cmap="viridis_r", interpolation="nearest")  # fmt: skip
+        fig.colorbar(image, ax=ax, label="steps to converge")
+        ax.plot(fixed[index[axes[1]]], fixed[index[axes[0]]], "*", color="red", markersize=12,
+                markeredgecolor="black", label="the gait")  # fmt: skip
+        for k, name in enumerate(names[1:], start=1):
+            if np.any(outcome == k):
+                ax.plot([], [], "s", color=OUTCOME_COLORS.get(name, "#999999"), markersize=8,
+                        linestyle="none", label=name)  # fmt: skip
+        ax.set_xlabel(axes[1].replace("_rad_s", " (rad/s)").replace("_rad", " (rad)"))
+        ax.set_ylabel(axes[0].replace("_rad_s", " (rad/s)").replace("_rad", " (rad)"))
+        share = float(np.mean(outcome == 0))
+        ax.set_title(f"{title}: basin of attraction ({100 * share:.1f} % of the slice)")
+        ax.legend(loc="best", fontsize=7)
+        return save_figure(fig, out / "walk_basin", formats)

@@ -213,3 +213,31 @@ def basin(walker: Walker, z_fixed: np.ndarray, spec: BasinSpec, threads: int = 1
                          outcome.reshape(g, g), steps.reshape(g, g), spec)  # fmt: skip
     result.wall_s = time.perf_counter() - start
     return result
+
+
+def save_basin(result: BasinResult, out_dir: Any) -> list[Any]:
+    """Write ``basin.npz`` (the axes' values, each cell's outcome code and steps, the
+    outcomes' names, the gait) and ``basin.parquet`` (one row a cell: the two axes' values
+    with their units in the column names, ``outcome``, ``steps``); their paths."""
+    from pathlib import Path
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from swingleg_pin.writing import atomic_write, save_npz
+
+    out = Path(out_dir)
+    a, b = result.axes
+    names = [f"{a}_{AXIS_UNITS[a].replace('/', '_')}", f"{b}_{AXIS_UNITS[b].replace('/', '_')}"]
+    npz = save_npz(out / "basin.npz", axes=np.array(names), values_0=result.values[0],
+                   values_1=result.values[1], outcome=result.outcome, steps=result.steps,
+                   outcomes=np.array(OUTCOMES), fixed_point=result.z_fixed)  # fmt: skip
+    g0, g1 = np.meshgrid(result.values[0], result.values[1], indexing="ij")
+    table = pa.table({
+        names[0]: g0.ravel(),
+        names[1]: g1.ravel(),
+        "outcome": [OUTCOMES[k] for k in result.outcome.ravel()],
+        "steps": result.steps.ravel().astype(np.int32),
+    })  # fmt: skip
+    parquet = atomic_write(out / "basin.parquet", lambda f: pq.write_table(table, f))
+    return [npz, parquet]
