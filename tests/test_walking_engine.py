@@ -349,3 +349,63 @@ def test_a_cells_outcome_equals_its_steps_one_by_one(compass_gait) -> None:
         assert (OUTCOMES[code], result.steps[i, j]) == (outcome, steps), (i, j)
         seen.add(outcome)
     assert {"converged", "fell_backward", "hip_below_ground"} <= seen
+
+
+# ------------------------------------------------------------------ robustness
+def test_gait_sensitivity_norm_equals_the_nonlinear_response(compass_gait) -> None:
+    """The norm from the linearized map against the walker itself: one step on a slope
+    steeper by e = 1e-6 rad, then the nominal slope; the step periods' and lengths'
+    deviations summed over 200 steps, over e (agreement to O(e) and the deviations'
+    round-off, 1e-3)."""
+    from swingleg_pin.walking.robustness import gait_sensitivity_norm
+
+    walker, cycle = compass_gait
+    gsn = gait_sensitivity_norm(walker, cycle.z, cycle.jacobian)
+    assert gsn["indicators"] == ["step_period_s", "step_length_m"]
+    e = 1e-6
+    length = walker.parameters.leg_length
+    period, step_length = cycle.step_periods_s[0], 2 * length * math.sin(-cycle.z[0])
+    x = section_state(walker, cycle.z)
+    total = 0.0
+    for k in range(200):
+        r = (walker.on_slope(walker.slope + e) if k == 0 else walker).step(x)
+        x = r.impact.x_plus
+        total += (r.time - period) ** 2 + (2 * length * math.sin(-x[0]) - step_length) ** 2
+    assert gsn["value"] == pytest.approx(math.sqrt(total) / e, rel=1e-3)
+
+
+def test_an_unstable_gait_has_no_sensitivity_norm() -> None:
+    from swingleg_pin.walking.robustness import gait_sensitivity_norm
+
+    walker = build_models(WalkerParameters(kind="compass"), math.radians(3.0))
+    unstable = [c for c in find_cycles(walker) if not c.stable][0]
+    assert gait_sensitivity_norm(walker, unstable.z, unstable.jacobian)["value"] is None
+
+
+def test_the_largest_push_is_the_first_failure_bracket(compass_gait) -> None:
+    """Each way: the reported push survives 20 steps of the scalar engine, the first
+    failure falls within them, at most the resolution apart; a '+' push makes the walker
+    faster (its next step shorter in time), a '-' push slower."""
+    from swingleg_pin.walking.robustness import largest_push
+
+    walker, cycle = compass_gait
+    doc = largest_push(walker, cycle.z, steps=20, resolution=1e-3)
+
+    def walks(push: float) -> tuple[bool, float]:
+        x = section_state(walker, cycle.z)
+        x[2] += push  # the stance rate theta1'
+        first = None
+        for _ in range(20):
+            r = walker.step(x)
+            if r.outcome != "step":
+                return False, first if first is not None else r.time
+            first = r.time if first is None else first
+            x = r.impact.x_plus
+        return True, first
+
+    for key, sign in (("faster", 1.0), ("slower", -1.0)):
+        ok, survived = doc[f"{key}_rad_s"], doc[f"{key}_first_failure_rad_s"]
+        assert 0 < ok < survived <= ok + 1e-3 + 1e-12
+        assert walks(sign * ok)[0] and not walks(sign * survived)[0]
+    t_fast, t_slow = walks(0.5 * doc["faster_rad_s"])[1], walks(-0.5 * doc["slower_rad_s"])[1]
+    assert t_fast < cycle.step_periods_s[0] < t_slow

@@ -35,6 +35,9 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
                    help="simulate this many steps from the period-one gait")  # fmt: skip
     p.add_argument("--perturb", type=number(), default=0.0,
                    help="stance rate change after heel strike (rad/s, + = faster)")  # fmt: skip
+    p.add_argument("--largest-push", action="store_true",
+                   help="find the largest push each way (a stance rate change after heel "
+                   "strike, rad/s) that the gait survives for 20 steps")  # fmt: skip
     p.add_argument("--leg-length", type=number(positive=True), default=1.0, help="l (m)")
     p.add_argument("--hip-mass", type=number(positive=True), default=None,
                    help="hip mass (kg; default 10 compass, 1 simplest)")  # fmt: skip
@@ -216,7 +219,8 @@ def walk(args: argparse.Namespace) -> int:
                                   leg_mass=args.leg_mass, a=a, mass_ratio=args.mass_ratio,
                                   gravity=args.gravity)  # fmt: skip
     setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, int(args.points),
-                      None if args.steps is None else int(args.steps), args.perturb)  # fmt: skip
+                      None if args.steps is None else int(args.steps), args.perturb,
+                      largest_push=args.largest_push)  # fmt: skip
     spec = basin_spec(args)
     try:
         summary = run_walk(setup)
@@ -240,6 +244,14 @@ def walk(args: argparse.Namespace) -> int:
     if "stability_boundary" in summary and summary["stability_boundary"]:
         b = summary["stability_boundary"]
         print(f"stability boundary: {b['kind']} at {math.degrees(b['slope_rad']):.5g} deg")
+    gsn = (summary.get("gait_sensitivity_norm") or {}).get("value")
+    if gsn is not None:
+        print(f"gait sensitivity norm {gsn:.4g} {summary['gait_sensitivity_norm']['units']} "
+              f"(disturbance: {summary['gait_sensitivity_norm']['disturbance']})")  # fmt: skip
+    if "largest_push_survived" in summary:
+        lp = summary["largest_push_survived"]
+        print(f"largest push survived ({lp['steps']} steps): faster {lp['faster_rad_s']:.4g}, "
+              f"slower {lp['slower_rad_s']:.4g} rad/s")  # fmt: skip
     if "basin" in summary:
         b = summary["basin"]
         print(f"basin ({' x '.join(b['axes'])}, {b['grid']} x {b['grid']}): "

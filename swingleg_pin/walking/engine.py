@@ -282,6 +282,12 @@ def run_to_heel_strike(
     return StanceEnd(end, np.concatenate(ts), np.vstack(xs), y)
 
 
+def event_time_gradient(f: np.ndarray, h_x: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``dt_e/dx0 = -h_x Phi / (h_x f)``: how the time of the event on the surface with
+    gradient ``h_x`` (hit with the flow ``f``) moves with the phase's start, (2 nv,)."""
+    return -(h_x @ phi) / (h_x @ f)
+
+
 def saltation_matrix(f: np.ndarray, h_x: np.ndarray) -> np.ndarray:
     """``I - f h_x / (h_x f)``: the saltation matrix of the surface with gradient ``h_x``
     hit with the flow ``f`` (the reset applied after it)."""

@@ -45,6 +45,7 @@ from swingleg_pin.walking.engine import (
     RTOL,
     Guard,
     StanceFlow,
+    event_time_gradient,
     fall_guards,
     initial_augmented,
     run_to_heel_strike,
@@ -242,13 +243,14 @@ class KneeStopWalker:
             return StepResult(outcome, end.t, end.x, None, end.phi, *samples)
         hit = self.heel(end.x, variational)
         lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
-        transition = None
+        transition = time_gradient = None
         if variational:
             assert hit.jacobian is not None and end.phi is not None
-            sigma = saltation_matrix(flow.f(end.x), foot_height_gradient(self.parameters, end.x))
-            transition = hit.jacobian @ sigma @ end.phi
+            f, h_x = flow.f(end.x), foot_height_gradient(self.parameters, end.x)
+            transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
+            time_gradient = event_time_gradient(f, h_x, end.phi)
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
-                          *samples, transition=transition,
+                          *samples, transition=transition, time_gradient=time_gradient,
                           energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
 
 

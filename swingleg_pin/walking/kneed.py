@@ -49,6 +49,7 @@ from swingleg_pin.walking.engine import (
     RTOL,
     Guard,
     StanceFlow,
+    event_time_gradient,
     fall_guards,
     initial_augmented,
     run_phase,
@@ -432,16 +433,23 @@ class KneedWalker:
                               energy_lost=lost)  # fmt: skip
         hit = self.heel(end.x, variational)
         lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
-        transition = None
+        transition = time_gradient = None
         if variational:
             assert hit.jacobian is not None and end.phi is not None and first.phi is not None
             assert d_lock is not None
-            sigma_k = saltation_matrix(unlocked.f(first.x), KNEE_GRADIENT)
-            sigma_h = saltation_matrix(locked.f(end.x), HEEL_STRIKE_GRADIENT)
-            transition = hit.jacobian @ sigma_h @ end.phi @ d_lock @ sigma_k @ first.phi
+            f_k, f_h = unlocked.f(first.x), locked.f(end.x)
+            sigma_k = saltation_matrix(f_k, KNEE_GRADIENT)
+            sigma_h = saltation_matrix(f_h, HEEL_STRIKE_GRADIENT)
+            to_lock = d_lock @ sigma_k @ first.phi  # d x4 / d x0
+            transition = hit.jacobian @ sigma_h @ end.phi @ to_lock
+            # the step's duration: the knee strike's time, then the locked phase's
+            locked_time = event_time_gradient(f_h, HEEL_STRIKE_GRADIENT, end.phi)
+            knee_time = event_time_gradient(f_k, KNEE_GRADIENT, first.phi)
+            time_gradient = knee_time + locked_time @ to_lock
         lost["heel"] = hit.kinetic_energy_lost
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
-                          *samples, transition=transition, knee_strike_time=t_knee,
+                          *samples, transition=transition, time_gradient=time_gradient,
+                          knee_strike_time=t_knee,
                           knee_strike_state=first.x, energy_lost=lost)  # fmt: skip
 
 

@@ -25,6 +25,7 @@ from swingleg_pin.walking.cycles import (
     starting_guesses,
 )
 from swingleg_pin.walking.models import DEFAULT_HIP_MASS_KG, WalkerKind, WalkerParameters
+from swingleg_pin.walking.robustness import gait_sensitivity_norm, largest_push
 from swingleg_pin.walking.walker import Walker, section_state
 from swingleg_pin.walking.walkers import Parameters, models_for
 
@@ -48,6 +49,8 @@ class WalkSetup:
         points: continuation slopes (>= 2, ``linspace`` in degrees).
         steps: simulate this many steps from the period-one gait, or None.
         perturb: change of the stance leg's rate just after heel strike (rad/s, + = faster).
+        largest_push: find the largest push each way that the period-one gait survives
+            (:func:`~swingleg_pin.walking.robustness.largest_push`).
     """
 
     parameters: Parameters
@@ -57,6 +60,7 @@ class WalkSetup:
     points: int = 21
     steps: int | None = None
     perturb: float = 0.0
+    largest_push: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.slope_rad) and abs(self.slope_rad) < math.pi / 2):
@@ -209,8 +213,12 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         summary["continuation"] = rows
         summary["stability_boundary"] = boundary
         summary["continuation_time_s"] = time.perf_counter() - start
+    one = cycles[0] if setup.period == 1 else (find_cycles(models, 1) or [cycles[0]])[0]
+    if one.jacobian is not None and one.period == 1:
+        summary["gait_sensitivity_norm"] = gait_sensitivity_norm(models, one.z, one.jacobian)
+    if setup.largest_push:
+        summary["largest_push_survived"] = largest_push(models, one.z)
     if setup.steps is not None:
-        one = cycles[0] if setup.period == 1 else (find_cycles(models, 1) or [cycles[0]])[0]
         summary["simulation"] = walk(models, one, setup.steps, setup.perturb)
     return summary
 
@@ -233,6 +241,7 @@ class WalkCell:
     a: float | None = None
     mass_ratio: float = 1e-6
     gravity: float = 9.81
+    largest_push: bool = False
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell
@@ -251,7 +260,7 @@ class WalkCell:
         if not math.isfinite(self.slope_deg):
             raise InvalidParameterError(f"slope_deg must be finite, got {self.slope_deg!r}")
         return WalkSetup(self.parameters(), math.radians(self.slope_deg), steps=self.steps,
-                         perturb=self.perturb)  # fmt: skip
+                         perturb=self.perturb, largest_push=self.largest_push)  # fmt: skip
 
 
 @dataclass
@@ -263,11 +272,19 @@ class WalkCellRun:
 
     def row(self) -> dict[str, Any]:
         """The sweep's columns: ``outcome`` ("walking", "fell" or "no_gait"), ``steps_taken``,
-        ``last_step_period_s``, ``max_abs_multiplier`` (of the period-one gait)."""
+        ``last_step_period_s``, ``max_abs_multiplier`` (of the period-one gait),
+        ``gait_sensitivity_norm`` (None when unstable), ``largest_push_faster_rad_s`` and
+        ``largest_push_slower_rad_s`` (None unless the cell's ``largest_push``)."""
         s = self.summary
+        push = s.get("largest_push_survived") or {}
+        robust = {
+            "gait_sensitivity_norm": (s.get("gait_sensitivity_norm") or {}).get("value"),
+            "largest_push_faster_rad_s": push.get("faster_rad_s"),
+            "largest_push_slower_rad_s": push.get("slower_rad_s"),
+        }
         if "cycle" not in s:
             return {"outcome": "no_gait", "steps_taken": 0, "last_step_period_s": None,
-                    "max_abs_multiplier": None}  # fmt: skip
+                    "max_abs_multiplier": None, **robust}  # fmt: skip
         sim = s["simulation"]
         periods = sim["step_periods_s"]
         return {
@@ -275,6 +292,7 @@ class WalkCellRun:
             "steps_taken": int(sim["steps_taken"]),
             "last_step_period_s": float(periods[-1]) if periods else None,
             "max_abs_multiplier": float(s["cycle"]["max_abs_multiplier"]),
+            **robust,
         }
 
     def save(self, out_dir: Any) -> None:

@@ -49,6 +49,7 @@ from swingleg_pin.walking.engine import (
     RTOL,
     Guard,
     StanceFlow,
+    event_time_gradient,
     fall_guards,
     initial_augmented,
     run_to_heel_strike,
@@ -244,12 +245,14 @@ class StraightLegWalker:
         hit = self.heel_strike(end.x, derivatives=variational)
         lifts = hit.trailing_normal_velocity >= LIFT_OFF_TOLERANCE
         outcome = "step" if lifts else "impact_needs_pull"
-        transition = None
+        transition = time_gradient = None
         if variational:
             assert hit.jacobian is not None and end.phi is not None
-            sigma = saltation_matrix(flow.f(end.x), HEEL_STRIKE_GRADIENT)
-            transition = hit.jacobian @ sigma @ end.phi
+            f = flow.f(end.x)
+            transition = hit.jacobian @ saltation_matrix(f, HEEL_STRIKE_GRADIENT) @ end.phi
+            time_gradient = event_time_gradient(f, HEEL_STRIKE_GRADIENT, end.phi)
         return StepResult(outcome, end.t, end.x, hit, end.phi, *samples, transition=transition,
+                          time_gradient=time_gradient,
                           energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
 
 

@@ -61,7 +61,8 @@ class StepResult:
         time: the step's duration, or the time of the fall (s).
         x_minus: the state at the event; impact: the heel strike (None for a fall).
         monodromy: ``Phi`` of the last phase at its event, when variational.
-        transition: ``dx+/dx0`` (2 nv, 2 nv) of the whole step, when variational.
+        transition: ``dx+/dx0`` (2 nv, 2 nv) of the whole step, when variational;
+        time_gradient: ``dT/dx0`` (2 nv,) of the step's duration, when variational.
         t, x: the dense samples of the stance phases (for figures), (m,), (m, 2 nv).
         knee_strike_time: when the swing knee locked (s; walkers with a knee lock);
         knee_strike_state: the state just before the lock, (2 nv,).
@@ -76,6 +77,7 @@ class StepResult:
     t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     x: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     transition: np.ndarray | None = None
+    time_gradient: np.ndarray | None = None
     knee_strike_time: float | None = None
     knee_strike_state: np.ndarray | None = None
     energy_lost: dict[str, float] = field(default_factory=dict)
