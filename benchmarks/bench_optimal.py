@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from swingleg_pin import load_leg
-from swingleg_pin.optimal import differential_model
+from swingleg_pin.optimal.dynamics import differential_model
 from swingleg_pin.optimal.solve import solve_swing
 from swingleg_pin.optimal.swing import OptimalSetup, plan_swing
 

@@ -150,3 +150,30 @@ def test_at_most_ten_type_ignores_each_with_its_reason():
     # a reason follows on the line: "# type: ignore[code]  # why"
     unexplained = [i for i in ignores if not re.search(r"# type: ignore\[[\w-]+\]\s+#\s*\S", i[2])]
     assert not unexplained, unexplained
+
+
+def test_commands_load_crocoddyl_only_where_a_solve_runs(tmp_path):
+    """``swingleg --help``, every other command's help and a track sweep's dry run never
+    import Crocoddyl (a plain install has it, but a track sweep should not pay for it);
+    the optimal floor does (issue 30)."""
+    spec = tmp_path / "track.toml"
+    spec.write_text('kind = "track"\n[base]\nstrides = 1\n[grid]\nstop_k = [10.0, 20.0]\n')
+    code = f"""
+import contextlib, io, sys
+sys.modules["crocoddyl"] = None  # any import of crocoddyl now fails
+from swingleg_pin.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    for args in (["--help"], ["walk", "--help"], ["sweep", "--help"], ["optimal", "--help"]):
+        try:
+            main(args)
+        except SystemExit:
+            pass
+    assert main(["sweep", {str(spec)!r}, "--dry-run"]) == 0
+from swingleg_pin.optimal import setup  # plain data, no solver
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+    solver = "import swingleg_pin.optimal.swing, sys; print('crocoddyl' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", solver], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "True", out.stderr[-2000:]

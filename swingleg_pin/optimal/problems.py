@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import crocoddyl
 import numpy as np
@@ -30,37 +29,9 @@ import numpy as np
 from swingleg_pin.errors import InfeasibleProblemError, InvalidParameterError
 from swingleg_pin.leg import Leg
 from swingleg_pin.optimal.dynamics import differential_model
+from swingleg_pin.optimal.setup import CostWeights, ProblemKind
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.validation import positive
-
-ProblemKind = Literal["effort", "track"]
-
-
-@dataclass(frozen=True)
-class CostWeights:
-    """Weights of the swing problems' costs (see the module docstring).
-
-    Attributes:
-        terminal: of ``1/2 |x_N - x_target|^2`` (effort problem; large: a soft equality).
-        tracking: ``w_q`` of ``1/2 |q - q_ref(t)|^2`` (track problem), per s of the swing.
-        tracking_velocity: ``w_v`` of ``1/2 |v - v_ref(t)|^2`` (track problem): light, since
-            at the stop's impact the velocity cannot follow a reference that passes into it.
-        effort: ``w_tau`` of ``sum tau^2`` in the track problem (the effort problem's is 1).
-
-    Measured on Case A (44 knots): ``w_q = w_v = 1e3`` with the heavy terminal cost stalls
-    at r >= 1e5; ``w_q = 1e4, w_v = 1`` without it converges (97 iterations).
-    """
-
-    terminal: float = 1e6
-    tracking: float = 1e4
-    tracking_velocity: float = 1.0
-    effort: float = 1e-2
-
-    def __post_init__(self) -> None:
-        positive(self.terminal, "terminal weight")
-        positive(self.tracking, "tracking weight")
-        positive(self.tracking_velocity, "tracking velocity weight")
-        positive(self.effort, "effort weight")
 
 
 @dataclass(frozen=True)

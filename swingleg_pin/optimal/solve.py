@@ -34,46 +34,11 @@ import numpy as np
 from swingleg_pin.errors import InvalidParameterError, OptimalControlError
 from swingleg_pin.leg import Leg
 from swingleg_pin.models.leg_layers import with_knee_stop
-from swingleg_pin.optimal.problems import CostWeights, ProblemKind, SwingTask, shooting_problem
-from swingleg_pin.validation import positive
+from swingleg_pin.optimal.problems import SwingTask, shooting_problem
+from swingleg_pin.optimal.setup import CostWeights, ProblemKind, SolverOptions
 
 #: ``progress(stage, iteration, cost, stop_criterion, step)`` of each solver iteration.
 Progress = Callable[[int, int, float, float, float], None]
-
-
-@dataclass(frozen=True)
-class SolverOptions:
-    """How to solve (every default here).
-
-    Attributes:
-        max_iterations: per attempt.
-        threshold: Crocoddyl's stopping criterion (``th_stop``, on the squared norm of the
-            control gradient). 1e-7: where the optimum presses on the stop (the track
-            problem of Case B) the criterion oscillates between 1e-6 and 1e-8 at full steps
-            with the cost settled to 7 digits, and never meets 1e-9.
-        r_start: the stop's sharpness of the first stage (1/rad); ``None`` = no
-            continuation (one stage at the leg's own r).
-        factor: sharpening per stage (> 1).
-        regularization: initial regularization of the backward pass.
-    """
-
-    max_iterations: int = 200
-    threshold: float = 1e-7
-    r_start: float | None = 1e4
-    factor: float = 10.0
-    regularization: float = 1e-9
-
-    def __post_init__(self) -> None:
-        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
-            raise InvalidParameterError(
-                f"max_iterations must be a whole number >= 1, got {self.max_iterations!r}"
-            )
-        positive(self.threshold, "solver threshold")
-        if self.r_start is not None:
-            positive(self.r_start, "first stage's stop sharpness r_start (1/rad)")
-        if not (math.isfinite(self.factor) and self.factor > 1.0):
-            raise InvalidParameterError(f"continuation factor must be > 1, got {self.factor!r}")
-        positive(self.regularization, "regularization")
 
 
 @dataclass(frozen=True)

@@ -23,31 +23,28 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from swingleg_pin.control.computed_torque import ComputedTorque, TrackingGains
 from swingleg_pin.control.feedforward import FeedForward
-from swingleg_pin.conventions import stop_angle_from_flexion_deg
-from swingleg_pin.errors import InvalidParameterError
-from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
 from swingleg_pin.leg import Leg
-from swingleg_pin.limits import STOP_DAMPING_RANGE, STOP_STIFFNESS_RANGE
 from swingleg_pin.models.loader import load_leg
 from swingleg_pin.optimal.problems import (
-    CostWeights,
-    ProblemKind,
     SwingTask,
     check_reachable,
     effort,
     knots_for,
 )
-from swingleg_pin.optimal.solve import Progress, SolverOptions, SwingSolution, solve_swing
+from swingleg_pin.optimal.setup import (
+    KNOT_SPACING_S,
+    OptimalSetup,
+)
+from swingleg_pin.optimal.solve import Progress, SwingSolution, solve_swing
 from swingleg_pin.reference.gait import (
-    DEFAULT_SPEED,
     DEFAULT_STRIDE_S,
     ClinicalGait,
     JointReference,
@@ -58,93 +55,6 @@ from swingleg_pin.reference.gait import (
 from swingleg_pin.results.result_file import save_simulated_run
 from swingleg_pin.simulation.records import IntegratorOptions, SimulationResult
 from swingleg_pin.simulation.simulate import simulate
-from swingleg_pin.validation import finite, in_range, positive
-
-Case = Literal["A", "B"]
-
-#: Toe-off as a fraction of the gait cycle (heel strike = 0): swing is the last 40 %
-#: of a normal walking cycle (Perry & Burnfield 2010, Gait Analysis, ch. 1).
-TOE_OFF_FRACTION = 0.60
-#: Default knot spacing (s).
-KNOT_SPACING_S = 0.01
-#: The knee stop's default engagement, deg of knee flexion (the tracking runs').
-DEFAULT_STOP_DEG = 3.0
-
-
-@dataclass(frozen=True)
-class OptimalSetup:
-    """Everything that defines an optimal swing (every default here).
-
-    Attributes:
-        case: ``"A"`` (fixed hip, leg ``fixed``) or ``"B"`` (moving hip origin, ``movable``).
-        problem: ``"effort"`` (least effort) or ``"track"`` (follow the reference).
-        gait: ``"normal"``, a gait file or a coefficient ``.json`` (its mean cycle).
-        knots: knot intervals over the swing; ``None`` = one per ``KNOT_SPACING_S``.
-        torque_limit: symmetric limit on every coordinate (N m, N); ``None`` = none.
-        stride_s: the stride (s); ``None`` = the gait's own, else 1.1 s.
-        speed: the hip origin's speed in case B (m/s).
-        toe_off_fraction: where in the cycle the swing starts (heel strike = 0, 1).
-        stop_deg: knee flexion at which the stop engages (deg).
-        stop_stiffness, stop_damping, sharpness: the stop's k (N m/rad), c (N m s/rad), r (1/rad).
-        weights, solver: the costs' weights and the solver's options.
-        duration: the swing time (s); ``None`` = the reference's (the frequency sweep sets it).
-        rest_to_rest: start and end at rest at the toe-off and heel-strike postures
-            (the frequency sweep's swings); else the reference's states.
-    """
-
-    case: Case = "A"
-    problem: ProblemKind = "effort"
-    gait: str = "normal"
-    knots: int | None = None
-    torque_limit: float | None = None
-    stride_s: float | None = None
-    speed: float = DEFAULT_SPEED
-    toe_off_fraction: float = TOE_OFF_FRACTION
-    stop_deg: float = DEFAULT_STOP_DEG
-    stop_stiffness: float = DEFAULT_STOP.stiffness
-    stop_damping: float = DEFAULT_STOP.damping
-    sharpness: float = DEFAULT_STOP.sharpness
-    weights: CostWeights = field(default_factory=CostWeights)
-    solver: SolverOptions = field(default_factory=SolverOptions)
-    duration: float | None = None
-    rest_to_rest: bool = False
-
-    def __post_init__(self) -> None:
-        if self.case not in ("A", "B"):
-            raise InvalidParameterError(f"case must be 'A' or 'B', got {self.case!r}")
-        if self.problem not in ("effort", "track"):
-            raise InvalidParameterError(
-                f"problem must be 'effort' or 'track', got {self.problem!r}"
-            )
-        if self.knots is not None and (int(self.knots) != self.knots or self.knots < 1):
-            raise InvalidParameterError(f"knots must be a whole number >= 1, got {self.knots!r}")
-        if self.torque_limit is not None:
-            positive(self.torque_limit, "torque limit (N m)")
-        if self.stride_s is not None:
-            positive(self.stride_s, "stride duration (s)")
-        finite(self.speed, "walking speed (m/s)")
-        if not (0.0 < self.toe_off_fraction < 1.0):
-            raise InvalidParameterError(
-                f"toe-off fraction must be in (0, 1), got {self.toe_off_fraction!r}"
-            )
-        finite(self.stop_deg, "stop angle (deg of knee flexion)")
-        in_range(self.stop_stiffness, STOP_STIFFNESS_RANGE, "stop stiffness k (N m/rad)")
-        in_range(self.stop_damping, STOP_DAMPING_RANGE, "stop damping c (N m s/rad)")
-        positive(self.sharpness, "stop sharpness r (1/rad)")
-        if self.duration is not None:
-            positive(self.duration, "swing duration (s)")
-
-    @property
-    def leg_name(self) -> str:
-        """The leg of the case."""
-        return "fixed" if self.case == "A" else "movable"
-
-    def leg_options(self) -> dict[str, Any]:
-        """The ``load_leg`` options of the case's leg."""
-        stop = SelfImpactParameters(
-            stiffness=self.stop_stiffness, damping=self.stop_damping, sharpness=self.sharpness
-        )
-        return {"knee_stop": stop, "stop_angle": stop_angle_from_flexion_deg(self.stop_deg)}
 
 
 @dataclass(frozen=True)

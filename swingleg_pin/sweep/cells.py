@@ -19,7 +19,7 @@ from swingleg_pin.errors import SwingLegError
 from swingleg_pin.experiments.consensus import ConsensusSetup, run_consensus_batch
 from swingleg_pin.experiments.passive import PassiveSetup, run_passive_batch
 from swingleg_pin.experiments.tracking import TrackingSetup, run_tracking_batch
-from swingleg_pin.optimal.swing import OptimalSetup, run_optimal_swing
+from swingleg_pin.optimal.setup import OptimalSetup
 from swingleg_pin.sweep.rows import metrics
 from swingleg_pin.sweep.spec import Setup
 from swingleg_pin.walking.run import WalkCell, run_walk_cell
@@ -33,7 +33,9 @@ def _run_batch(kind: str, setups: list[Setup]) -> list[Any]:
         return run_consensus_batch(cast(list[ConsensusSetup], setups))
     if kind == "walk":  # one walker per cell
         return [run_walk_cell(cell) for cell in cast(list[WalkCell], setups)]
-    if kind == "optimal":  # one solve per cell (no batch)
+    if kind == "optimal":  # one solve per cell (no batch); Crocoddyl loaded only here
+        from swingleg_pin.optimal.swing import run_optimal_swing
+
         outcomes: list[Any] = []
         for setup in cast(list[OptimalSetup], setups):
             try:

@@ -8,13 +8,16 @@ in the table, never NaN). :data:`UNITS` gives each column's unit by suffix.
 
 from __future__ import annotations
 
-from typing import Any
+import sys
+from typing import TYPE_CHECKING, Any
 
 from swingleg_pin.experiments.consensus import ConsensusRun
 from swingleg_pin.experiments.passive import PassiveRun
 from swingleg_pin.experiments.tracking import TrackingRun
-from swingleg_pin.optimal.swing import OptimalSwingRun
 from swingleg_pin.walking.run import WalkCellRun
+
+if TYPE_CHECKING:  # the optimal floor loads Crocoddyl: only where a solve runs
+    from swingleg_pin.optimal.swing import OptimalSwingRun
 
 #: Units of the metric columns, by suffix (longest match first); others are unitless.
 UNITS = {
@@ -103,7 +106,8 @@ def metrics(
     if isinstance(run, WalkCellRun):
         return run.row()
     s: dict[str, Any] = dict(run.summary)
-    if isinstance(run, OptimalSwingRun):
+    optimal = sys.modules.get("swingleg_pin.optimal.swing")  # loaded if a solve ran here
+    if optimal is not None and isinstance(run, optimal.OptimalSwingRun):
         return _optimal_metrics(s)
     out: dict[str, Any] = {"duration_s": float(s["duration_s"])}
     if isinstance(run, TrackingRun):
@@ -126,7 +130,7 @@ def metrics(
         out["peak_stop_torque"] = float(stop["peak_stop_torque"])
         out["max_penetration_rad"] = _optional(stop["max_penetration_rad"])
         out["energy_lost_j"] = float(s["energy_j"]["lost"])
-    else:
+    elif isinstance(run, ConsensusRun):
         for i, agent in enumerate(s["agents"]):
             out[f"{agent}_max_error"] = float(s["max_error"][i])
             out[f"{agent}_rms_error"] = float(s["rms_error"][i])

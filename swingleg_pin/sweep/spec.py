@@ -51,7 +51,7 @@ from swingleg_pin.experiments.options import KIND_OPTIONS, sweep_aliases
 from swingleg_pin.experiments.passive import PassiveSetup
 from swingleg_pin.experiments.tracking import TrackingSetup
 from swingleg_pin.limits import MAX_SPEC_BYTES
-from swingleg_pin.optimal.swing import OptimalSetup
+from swingleg_pin.optimal.setup import OptimalSetup
 from swingleg_pin.simulation.records import IntegratorOptions
 from swingleg_pin.validation import read_text_file
 from swingleg_pin.walking.run import WalkCell
