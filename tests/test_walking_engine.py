@@ -409,3 +409,31 @@ def test_the_largest_push_is_the_first_failure_bracket(compass_gait) -> None:
         assert walks(sign * ok)[0] and not walks(sign * survived)[0]
     t_fast, t_slow = walks(0.5 * doc["faster_rad_s"])[1], walks(-0.5 * doc["slower_rad_s"])[1]
     assert t_fast < cycle.step_periods_s[0] < t_slow
+
+
+def test_a_basin_sweep_equals_the_basin_slice(tmp_path, compass_gait) -> None:
+    """kind = "basin" on the sweep engine: each cell's outcome and steps equal the slice's
+    (walk --basin's computation) at the same section states; a cell outside the section
+    is refused when the spec is read."""
+    from swingleg_pin.errors import InvalidParameterError
+    from swingleg_pin.sweep.execute import run_in_process
+    from swingleg_pin.sweep.spec import read_spec
+    from swingleg_pin.walking.basin import OUTCOMES, BasinSpec, basin
+
+    walker, cycle = compass_gait
+    ranges = ((-0.35, -0.2), (0.9, 1.3))
+    result = basin(walker, cycle.z, BasinSpec(grid=4, ranges=ranges, max_steps=20))
+    spec = tmp_path / "basin.toml"
+    spec.write_text('kind = "basin"\n[base]\nmodel = "compass"\nslope_deg = 3.0\n'
+                    "max_steps = 20\n[grid]\ntheta1 = { linspace = [-0.35, -0.2, 4] }\n"
+                    "theta1_dot = { linspace = [0.9, 1.3, 4] }\n")  # fmt: skip
+    rows = run_in_process(read_spec(spec))
+    assert len(rows) == 16 and all(r["status"] == "ok" for r in rows)
+    for r in rows:
+        i = int(np.argmin(np.abs(result.values[0] - r["theta1"])))
+        j = int(np.argmin(np.abs(result.values[1] - r["theta1_dot"])))
+        assert (r["outcome"], r["steps"]) == (OUTCOMES[result.outcome[i, j]], result.steps[i, j])
+    assert {r["outcome"] for r in rows} >= {"converged"}
+    spec.write_text('kind = "basin"\n[grid]\ntheta1 = [0.1, -0.2]\n')
+    with pytest.raises(InvalidParameterError, match="outside the section"):
+        read_spec(spec)

@@ -22,6 +22,7 @@ from swingleg_pin.experiments.tracking import TrackingSetup, run_tracking_batch
 from swingleg_pin.optimal.setup import OptimalSetup
 from swingleg_pin.sweep.rows import metrics
 from swingleg_pin.sweep.spec import Setup
+from swingleg_pin.walking.basin import BasinCell, run_basin_cells
 from swingleg_pin.walking.run import WalkCell, run_walk_cell
 
 
@@ -33,6 +34,8 @@ def _run_batch(kind: str, setups: list[Setup]) -> list[Any]:
         return run_consensus_batch(cast(list[ConsensusSetup], setups))
     if kind == "walk":  # one walker per cell
         return [run_walk_cell(cell) for cell in cast(list[WalkCell], setups)]
+    if kind == "basin":  # a group's cells share a walker: stepped together
+        return run_basin_cells(cast(list[BasinCell], setups))
     if kind == "optimal":  # one solve per cell (no batch); Crocoddyl loaded only here
         from swingleg_pin.optimal.swing import run_optimal_swing
 
@@ -56,6 +59,8 @@ def _structures(kind: str, setups: list[Setup]) -> list[list[int]]:
             key = (s.leg_name,)
         elif isinstance(s, WalkCell):
             key = (s.model,)
+        elif isinstance(s, BasinCell):
+            key = s.walker_key()
         else:
             key = (s.leg, getattr(s, "ankle", False))
         groups.setdefault(key, []).append(i)

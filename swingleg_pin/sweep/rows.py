@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 from swingleg_pin.experiments.consensus import ConsensusRun
 from swingleg_pin.experiments.passive import PassiveRun
 from swingleg_pin.experiments.tracking import TrackingRun
+from swingleg_pin.walking.basin import BasinCellRun
 from swingleg_pin.walking.run import WalkCellRun
 
 if TYPE_CHECKING:  # the optimal floor loads Crocoddyl: only where a solve runs
@@ -100,10 +101,10 @@ def _optimal_metrics(s: dict[str, Any]) -> dict[str, Any]:
 
 
 def metrics(
-    run: TrackingRun | ConsensusRun | PassiveRun | OptimalSwingRun | WalkCellRun,
+    run: TrackingRun | ConsensusRun | PassiveRun | OptimalSwingRun | WalkCellRun | BasinCellRun,
 ) -> dict[str, Any]:
     """A run's metrics as flat columns (errors and torques per coordinate, the stop, solver)."""
-    if isinstance(run, WalkCellRun):
+    if isinstance(run, WalkCellRun | BasinCellRun):
         return run.row()
     s: dict[str, Any] = dict(run.summary)
     optimal = sys.modules.get("swingleg_pin.optimal.swing")  # loaded if a solve ran here

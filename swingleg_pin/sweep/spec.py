@@ -54,6 +54,7 @@ from swingleg_pin.limits import MAX_SPEC_BYTES
 from swingleg_pin.optimal.setup import OptimalSetup
 from swingleg_pin.simulation.records import IntegratorOptions
 from swingleg_pin.validation import read_text_file
+from swingleg_pin.walking.basin import BasinCell
 from swingleg_pin.walking.run import WalkCell
 
 if sys.version_info >= (3, 11):
@@ -61,7 +62,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-Setup = TrackingSetup | ConsensusSetup | PassiveSetup | OptimalSetup | WalkCell
+Setup = TrackingSetup | ConsensusSetup | PassiveSetup | OptimalSetup | WalkCell | BasinCell
 KINDS: dict[str, type] = {
     "track": TrackingSetup,
     "consensus": ConsensusSetup,
@@ -70,6 +71,9 @@ KINDS: dict[str, type] = {
     "optimal": OptimalSetup,
     # passive walkers: keys model, slope_deg, steps, perturb and every walker parameter
     "walk": WalkCell,
+    # basins of attraction: keys model, slope_deg, theta1, theta1_dot, theta2_dot (the cell's
+    # section state), max_steps, tolerance and every walker parameter
+    "basin": BasinCell,
 }
 
 #: The command options of each kind, as sweep keys: option dest -> setup field

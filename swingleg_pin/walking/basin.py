@@ -241,3 +241,106 @@ def save_basin(result: BasinResult, out_dir: Any) -> list[Any]:
     })  # fmt: skip
     parquet = atomic_write(out / "basin.parquet", lambda f: pq.write_table(table, f))
     return [npz, parquet]
+
+
+# ------------------------------------------------------------ the basin on the sweep engine
+@dataclass(frozen=True)
+class BasinCell:
+    """One cell of a ``kind = "basin"`` sweep: a walker, its slope (deg) and one section
+    state (rad, rad/s) stepped until it converges to the walker's stable period-one gait,
+    falls or reaches ``max_steps`` (every default here; a coordinate left None is the
+    gait's own). A sweep's grid over ``theta1`` and ``theta1_dot`` is a basin slice as
+    large as the Dask engine can hold, resumable (docs/sweeps.md)."""
+
+    model: str = "compass"
+    slope_deg: float = 3.0
+    theta1: float | None = None
+    theta1_dot: float | None = None
+    theta2_dot: float | None = None
+    max_steps: int = 30
+    tolerance: float = 1e-4
+    leg_length: float = 1.0
+    hip_mass: float | None = None
+    leg_mass: float = 5.0
+    a: float | None = None
+    mass_ratio: float = 1e-6
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        BasinSpec(max_steps=self.max_steps, tolerance=self.tolerance)  # refused with the cell
+        if self.theta1 is not None and not (-math.pi / 2 < self.theta1 < 0.0):
+            raise InvalidParameterError(
+                f"theta1 = {self.theta1!r} rad is outside the section: just after heel strike "
+                "-pi/2 < theta1 < 0"
+            )
+        for name in ("theta1_dot", "theta2_dot"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise InvalidParameterError(f"{name} must be finite (rad/s), got {value!r}")
+        self.walker_key()  # the walker's parameters checked
+
+    def walker_key(self) -> tuple:
+        """What defines the walker and its gait (cells that share it share one batch)."""
+        from swingleg_pin.walking.run import WalkCell
+
+        cell = WalkCell(self.model, self.slope_deg, 1, 0.0, self.leg_length, self.hip_mass,
+                        self.leg_mass, self.a, self.mass_ratio, self.gravity)  # fmt: skip
+        return (cell.parameters(), math.radians(self.slope_deg))
+
+
+@dataclass
+class BasinCellRun:
+    """A basin cell's result: its outcome (:data:`OUTCOMES`, or ``"no_gait"``) and steps."""
+
+    cell: BasinCell
+    outcome: str
+    steps: int
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    def row(self) -> dict[str, Any]:
+        """The sweep's columns: ``outcome``, ``steps``, ``converged``."""
+        return {"outcome": self.outcome, "steps": self.steps,
+                "converged": self.outcome == "converged"}  # fmt: skip
+
+    def save(self, out_dir: Any) -> None:
+        """Write ``summary.json`` (a sweep's ``keep_runs``)."""
+        from pathlib import Path
+
+        from swingleg_pin.writing import write_json
+
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_json(Path(out_dir) / "summary.json", self.row() | {"cell": self.summary})
+
+
+def run_basin_cells(cells: list[BasinCell], threads: int = 1) -> list[BasinCellRun]:
+    """Cells of one walker, stepped together; the walker's gait found once (no stable
+    period-one gait: every cell's outcome is ``"no_gait"``)."""
+    from swingleg_pin.walking.cycles import find_cycles
+    from swingleg_pin.walking.walkers import models_for
+
+    parameters, slope = cells[0].walker_key()
+    walker = models_for(parameters, slope)
+    stable = [c for c in find_cycles(walker) if c.stable and c.period == 1]
+    if not stable:
+        return [BasinCellRun(c, "no_gait", 0) for c in cells]
+    z = stable[0].z
+    Z = np.tile(z, (len(cells), 1))
+    for i, c in enumerate(cells):
+        for name, k in AXES.items():
+            value = getattr(c, name)
+            if value is not None:
+                Z[i, k] = value
+    out: list[BasinCellRun] = []
+    # cells of one max_steps and tolerance step together
+    groups: dict[tuple[int, float], list[int]] = {}
+    for i, c in enumerate(cells):
+        groups.setdefault((c.max_steps, c.tolerance), []).append(i)
+    results: dict[int, BasinCellRun] = {}
+    for (max_steps, tolerance), rows in groups.items():
+        spec = BasinSpec(max_steps=max_steps, tolerance=tolerance)
+        outcome, steps = step_cells(walker, Z[rows], z, spec, threads)
+        for r, i in enumerate(rows):
+            results[i] = BasinCellRun(cells[i], OUTCOMES[outcome[r]], int(steps[r]),
+                                      {"fixed_point": [float(v) for v in z]})  # fmt: skip
+    out = [results[i] for i in range(len(cells))]
+    return out
