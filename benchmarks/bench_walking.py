@@ -8,7 +8,11 @@
 - ``swingleg walk --model compass --slope-deg 1 --continue-to-deg 5 --points 81`` (the
   continuation, its stability boundary and period-two branch, figures and replay), the
   whole command as a user runs it: <= 10 s;
-- the step map with its Jacobian against the map alone: <= 2x.
+- the step map with its Jacobian against the map alone: <= 2x;
+- one step of 10^4 compass walkers (the gait perturbed) in lockstep
+  (:meth:`~swingleg_pin.walking.step.StraightLegWalker.step_batch`, 2 threads, rtol 1e-6)
+  against Drake stepping them one by one (estimated from 200 of them): >= 20x;
+- a 200 x 200 basin of the compass at 3 deg (``--basin --grid 200``, 2 threads): <= 60 s.
 
 Best of ``--repeat`` runs each; exits non-zero when a target is missed.
 
@@ -72,6 +76,14 @@ def main(argv: list[str] | None = None) -> int:
             Simulator(plant, context).AdvanceTo(until)
             return np.array(context.get_continuous_state_vector().CopyToVector())
 
+        def state_of_drake(x: np.ndarray) -> None:  # one step from our state x, in Drake
+            context = plant.CreateDefaultContext()
+            context.SetAccuracy(1e-10)
+            t1, t2, r1, r2 = x
+            context.get_mutable_continuous_state_vector().SetFromVector(
+                np.array([t1 + slope, t1 + t2 + slope, r1, r1 + r2]))
+            Simulator(plant, context).AdvanceTo(period + 1e-7)
+
         # Drake's state at mid-step in our coordinates: theta1 = a1 - slope, theta2 = a2 - a1
         d = drake_step(t_mid)
         drake_x = np.array([d[0] - slope, d[1] - d[0], d[2], d[3] - d[2]])
@@ -87,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{theirs * 1e3:.2f} ms, ratio {ratio:.2f} (target <= 1); error at mid-step: ours "
               f"{ours_err:.1e}, Drake's {drake_err:.1e} rad or rad/s")  # fmt: skip
     except ImportError:
+        state_of_drake = None
         ours = best(lambda: at_1e10.step(x0), args.repeat, 10)
         print(f"one compass step at rtol 1e-10: ours {ours * 1e3:.2f} ms (error at mid-step "
               f"{ours_err:.1e}); Drake not installed (pip install drake)")  # fmt: skip
@@ -111,7 +124,42 @@ def main(argv: list[str] | None = None) -> int:
     failed |= ratio > 2.0
     print(f"step map {min(t_map) * 1e3:.2f} ms, with its Jacobian {min(t_jac) * 1e3:.2f} ms: "
           f"ratio {ratio:.2f} (target <= 2)")  # fmt: skip
+    failed |= batch_and_basin(models, cycle, x0, slope, state_of_drake)
     return 1 if failed else 0
+
+
+def batch_and_basin(models, cycle, x0, slope, drake) -> bool:
+    """The batched step against Drake one by one, and the 200 x 200 basin; True if missed."""
+    from swingleg_pin.walking.basin import BasinSpec, basin
+
+    failed = False
+    rng = np.random.default_rng(0)
+    Z = cycle.z + rng.normal(scale=[0.002, 0.02, 0.05], size=(10_000, 3))
+    X = Z @ models.embedding.T
+    start = time.perf_counter()
+    models.step_batch(X, threads=2, rtol=1e-6, atol=1e-8)
+    t_batch = time.perf_counter() - start
+    if drake is not None:
+        start = time.perf_counter()
+        for x in X[:200]:
+            drake(x)
+        t_drake = (time.perf_counter() - start) / 200 * len(X)
+        ratio = t_drake / t_batch
+        failed |= ratio < 20.0
+        print(f"one step of 10^4 compass walkers: lockstep {t_batch:.2f} s, Drake one by one "
+              f"{t_drake:.2f} s (from 200): {ratio:.1f}x (target >= 20x)")  # fmt: skip
+    else:
+        print(f"one step of 10^4 compass walkers: lockstep {t_batch:.2f} s (Drake not installed)")
+    walker = models.on_slope(np.radians(3.0))
+    gait = find_cycles(walker)[0]
+    start = time.perf_counter()
+    result = basin(walker, gait.z, BasinSpec(grid=200), threads=2)
+    t_basin = time.perf_counter() - start
+    failed |= t_basin > 60.0
+    share = 100 * result.area_fraction
+    print(f"200 x 200 basin of the compass at 3 deg: {t_basin:.1f} s, {share:.2f} % converge "
+          "(target <= 60 s)")  # fmt: skip
+    return failed
 
 
 if __name__ == "__main__":
