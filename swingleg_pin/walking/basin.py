@@ -100,7 +100,7 @@ class BasinSpec:
 def axis_ranges(spec: BasinSpec, z_fixed: np.ndarray) -> list[tuple[float, float]]:
     """The slice's ranges: the spec's, or the default about the gait ``z_fixed``."""
     if spec.ranges is not None:
-        return [tuple(map(float, r)) for r in spec.ranges]  # type: ignore[misc]
+        return [(float(lo), float(hi)) for lo, hi in spec.ranges]
     out = []
     for name in spec.axes:
         c = float(z_fixed[AXES[name]])
