@@ -13,12 +13,14 @@ also derive from the matching built-in (``ValueError``, ``FileNotFoundError``,
     ├── InvalidParameterError (ValueError)
     │   ├── GraphError
     │   ├── UnderactuatedError
+    │   ├── SpecError
     │   └── ResourceLimitError
     ├── InvalidStateError (ValueError)
     ├── InputFileError (ValueError)
     │   ├── GaitDataError
     │   └── ResultFileError (also a VisualizationError)
     ├── SimulationError (RuntimeError)
+    │   ├── NoGaitError
     │   └── IntegrationError
     │       ├── StepSizeUnderflowError
     │       ├── DivergenceError
@@ -66,6 +68,10 @@ class UnderactuatedError(InvalidParameterError):
     """The input cannot move every agent independently (``B_v`` not invertible)."""
 
 
+class SpecError(InvalidParameterError):
+    """A sweep spec is malformed or one of its values is refused."""
+
+
 class ResourceLimitError(InvalidParameterError):
     """A run would need more samples, frames, bytes or work than a stated limit allows."""
 
@@ -84,6 +90,10 @@ class GaitDataError(InputFileError):
 
 class SimulationError(SwingLegError, RuntimeError):
     """A simulation diverged or could not reach its end time."""
+
+
+class NoGaitError(SimulationError):
+    """No period-k gait was found at a slope (an outcome of the search, not bad input)."""
 
 
 class IntegrationError(SimulationError):

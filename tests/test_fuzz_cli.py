@@ -138,6 +138,12 @@ NUMERIC = {
     "consensus": ["--alpha", "--beta", "--duration", "--control-period", "--torque-limit"]
     + ["--stop-deg", "--max-samples", "--max-rhs", "--fps", "--replay-speed"],
     "view": ["--fps", "--speed", "--max-frames", "--port", "--serve-s"],
+    # the walking and optimal floors (issue 30): options whose every value is refused or
+    # cheap (--period and --steps are bounded, but at their bounds a run takes minutes)
+    "walk": ["--slope-deg", "--slope-rad", "--leg-length", "--hip-mass", "--leg-mass", "--a"]
+    + ["--gravity", "--continue-to-deg", "--points", "--perturb", "--grid", "--max-steps"]
+    + ["--basin-tolerance", "--replay-steps", "--serve-s", "--mass-ratio", "--thigh-mass"],
+    "optimal": ["--torque-limit", "--knots", "--frequencies", "--stiffness-grid"],
 }
 _runs = count()
 
@@ -148,6 +154,10 @@ def base_argv(command: str, workdir: Path) -> list[str]:
         return [command, "--no-figures", "--quiet", "--out", out]
     if command == "consensus":
         return [command, "--mode", "linear", "--no-figures", "--out", out]
+    if command == "walk":
+        return [command, "--model", "compass", "--no-figures", "--out", out]
+    if command == "optimal":
+        return [command, "--case", "A", "--no-figures", "--out", out]
     return [command, "--leg", "fixed", "--html", out + ".html"]
 
 
@@ -167,6 +177,8 @@ def check(answer: dict, argv: list[str]) -> None:
 def test_numeric_options_at_their_edges(worker, workdir, command, data, value):
     option = data.draw(st.sampled_from(NUMERIC[command]))
     argv = base_argv(command, workdir) + [option, value]
+    if command == "walk" and not option.startswith("--slope"):
+        argv += ["--slope-deg", "3"]
     if option in ("--fps", "--replay-speed", "--max-frames") and command != "view":
         argv += ["--html", str(workdir / f"replay{next(_runs)}.html")]
     check(worker.run(argv), argv)
@@ -245,3 +257,39 @@ def test_the_worker_enforces_its_memory_limit(worker, workdir):
                          "2000000000", "--out", str(workdir / "big")])  # fmt: skip
     check(answer, ["track", "--dt", "1e-8"])
     assert answer["code"] in (1, 2) and "memory" in answer["stderr"].lower()
+
+
+#: Keys of the walk, basin and optimal sweep kinds, fuzzed in generated specs.
+SPEC_KEYS = {
+    "walk": ["model", "slope_deg", "steps", "perturb", "leg_length", "hip_mass", "leg_mass", "a",
+             "mass_ratio", "gravity", "largest_push", "no_such_key"],
+    "basin": ["model", "slope_deg", "theta1", "theta1_dot", "theta2_dot", "max_steps",
+              "tolerance", "mass_ratio"],
+    "optimal": ["case", "problem", "gait", "knots", "torque_limit", "stop_stiffness",
+                "stop_damping", "sharpness", "toe_off_fraction"],
+}  # fmt: skip
+TOML_VALUES = st.one_of(
+    st.sampled_from(['"many"', "true", "false", "nan", "inf", "-inf", "0", "-1", "1e308", "[]",
+                     '"compass"', '"simplest"', '"A"', "3.0", "-0.2", "1.5", "{}", '""']),
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.integers(-(10**6), 10**6).map(str),
+)  # fmt: skip
+
+
+@given(kind=st.sampled_from(sorted(SPEC_KEYS)), data=st.data(), value=TOML_VALUES)
+def test_generated_walk_and_optimal_specs_are_refused_in_one_line(tmp_path_factory, kind, data,
+                                                                  value):  # fmt: skip
+    """A walk, basin or optimal spec with one generated value: read (and expanded) or refused
+    as a SpecError / InvalidParameterError naming the spec, never another exception."""
+    from swingleg_pin.errors import InvalidParameterError
+    from swingleg_pin.sweep.spec import read_spec
+
+    key = data.draw(st.sampled_from(SPEC_KEYS[kind]))
+    section = data.draw(st.sampled_from(["base", "grid"]))
+    shown = f"[{value}]" if section == "grid" and not value.startswith(("[", "{")) else value
+    path = tmp_path_factory.mktemp("spec") / "spec.toml"
+    path.write_text(f'kind = "{kind}"\n[{section}]\n{key} = {shown}\n')
+    try:
+        read_spec(path)
+    except InvalidParameterError as exc:
+        assert "\n" not in str(exc) and str(path) in str(exc), str(exc)

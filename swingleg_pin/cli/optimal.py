@@ -5,9 +5,10 @@
 contract: docs/optimal.md), ``DIR/result.npz`` (the replay of the optimal torques in
 ``simulate``, for ``swingleg view --result``) and the figures in ``DIR/figures``.
 
-Exit codes: 0 converged (or ``--accept-unconverged``); 1 the solver stopped without
-converging (the summary is written, ``converged: false``); 2 bad input or a swing the
-torque limit cannot reach (one line, nothing written).
+Exit codes: 0 converged and replayed within 0.05 of the target (or
+``--accept-unconverged``); 1 the solver stopped without converging, or the replay of its
+torques ends farther (the summary is written, ``success: false`` and ``failure`` says
+why); 2 bad input or a swing the torque limit cannot reach (one line, nothing written).
 """
 
 from __future__ import annotations
@@ -46,27 +47,58 @@ def add_optimal_options(p: argparse.ArgumentParser) -> None:
                    help="effort (least effort), track, frequency (0.4-1.2 Hz sweep) or "
                    "codesign (stop k x c grid on Dask); default effort")  # fmt: skip
     p.add_argument("--knots", type=number(positive=True, integer=True), default=None,
-                   help="knot intervals over the swing (default: one per 10 ms)")  # fmt: skip
+                   help="knot intervals over the swing (default: one per 10 ms; at most 5000)",
+                   )  # fmt: skip
     p.add_argument("--torque-limit", type=number(positive=True), default=None,
                    help="symmetric limit on every torque (N m; N on the hip origin)")  # fmt: skip
     p.add_argument("--gait", default="normal",
-                   help="'normal', a gait file (.mot, .sto, .csv) or coefficients")  # fmt: skip
+                   help="'normal', a gait file (.mot, .sto, .csv) or a coefficient file "
+                   "(.json, as the package ships)")  # fmt: skip
     p.add_argument("--max-iterations", type=number(positive=True, integer=True), default=None,
                    help="solver iterations per stage (default 200)")  # fmt: skip
     p.add_argument("--frequencies", type=_numbers, default=None,
-                   help="frequency problem: swing frequencies in Hz, comma-separated "
-                   "(default 0.4,0.5,...,1.2)")  # fmt: skip
-    p.add_argument("--stiffness-grid", type=_numbers, default=DEFAULT_STIFFNESS_GRID,
-                   help="codesign: stop stiffness values k (N m/rad), comma-separated")  # fmt: skip
-    p.add_argument("--damping-grid", type=_numbers, default=DEFAULT_DAMPING_GRID,
-                   help="codesign: stop damping values c (N m s/rad), comma-separated")  # fmt: skip
+                   help="--problem frequency: swing frequencies in Hz (0.05 to 10), "
+                   "comma-separated (default 0.4,0.5,...,1.2)")  # fmt: skip
+    p.add_argument("--stiffness-grid", type=_numbers, default=None,
+                   help="--problem codesign: stop stiffness values k (N m/rad), comma-separated "
+                   "(default 10,42,150)")  # fmt: skip
+    p.add_argument("--damping-grid", type=_numbers, default=None,
+                   help="--problem codesign: stop damping values c (N m s/rad), comma-separated "
+                   "(default 0.5,2.4,8)")  # fmt: skip
     p.add_argument("--workers", type=number(positive=True, integer=True), default=None,
-                   help="codesign: local Dask worker processes (default: the cores)")  # fmt: skip
+                   help="--problem codesign: local Dask worker processes (default: the cores)",
+                   )  # fmt: skip
     p.add_argument("--accept-unconverged", action="store_true",
-                   help="exit 0 even when the solver stops without converging")  # fmt: skip
+                   help="exit 0 even when the solver stops without converging or its replay "
+                   "ends more than 0.05 (rad, rad/s) from the target")  # fmt: skip
     p.add_argument("--verbose", action="store_true", help="a line per solver iteration")
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--out", type=out_dir, required=True, help="output directory")
+
+
+def check_optimal_args(args: argparse.Namespace) -> None:
+    """Refuse options the problem does not use, and values past their bounds (one line)."""
+    from swingleg_pin.errors import InvalidParameterError
+    from swingleg_pin.limits import OPTIMAL_MAX_KNOTS, SWING_FREQUENCY_RANGE_HZ
+
+    for name, problem in (("frequencies", "frequency"), ("stiffness_grid", "codesign"),
+                          ("damping_grid", "codesign"), ("workers", "codesign")):  # fmt: skip
+        if getattr(args, name) is not None and args.problem != problem:
+            raise InvalidParameterError(
+                f"--{name.replace('_', '-')} needs --problem {problem} (got --problem "
+                f"{args.problem})"
+            )
+    if args.knots is not None and args.knots > OPTIMAL_MAX_KNOTS:
+        raise InvalidParameterError(
+            f"--knots must be at most {OPTIMAL_MAX_KNOTS}, got {args.knots:g}"
+        )
+    lo, hi = SWING_FREQUENCY_RANGE_HZ
+    for f in args.frequencies or ():
+        if not lo <= f <= hi:
+            raise InvalidParameterError(
+                f"--frequencies: {f:g} Hz is outside {lo:g} to {hi:g} Hz (a swing of "
+                f"{1 / f:.3g} s)"
+            )
 
 
 def _setup(args: argparse.Namespace, problem: str) -> Any:
@@ -94,6 +126,14 @@ def _progress(stage: int, iteration: int, cost: float, stop: float, step: float)
     )
 
 
+def _stiffness(args: argparse.Namespace) -> tuple[float, ...]:
+    return args.stiffness_grid or DEFAULT_STIFFNESS_GRID
+
+
+def _damping(args: argparse.Namespace) -> tuple[float, ...]:
+    return args.damping_grid or DEFAULT_DAMPING_GRID
+
+
 def _codesign(args: argparse.Namespace, setup: Any, out: Path) -> dict[str, Any]:
     """The stop's k x c grid as a sweep of kind ``optimal`` on Dask; the grid and its optimum."""
     import numpy as np
@@ -110,15 +150,15 @@ def _codesign(args: argparse.Namespace, setup: Any, out: Path) -> dict[str, Any]
     lines = ['kind = "optimal"', "", "[base]"]
     lines += [f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"' for k, v in base.items()]
     lines += ["", "[grid]"]
-    lines.append(f"stop_stiffness = {list(args.stiffness_grid)!r}")
-    lines.append(f"stop_damping = {list(args.damping_grid)!r}")
+    lines.append(f"stop_stiffness = {list(_stiffness(args))!r}")
+    lines.append(f"stop_damping = {list(_damping(args))!r}")
     spec_path = out / "codesign_sweep.toml"
     out.mkdir(parents=True, exist_ok=True)
     spec_path.write_text("\n".join(lines) + "\n")
     spec = read_spec(spec_path)
     run_sweep(spec, out / "codesign_sweep", workers=args.workers, progress=False)
     df = load(out / "codesign_sweep")
-    k_values, c_values = list(args.stiffness_grid), list(args.damping_grid)
+    k_values, c_values = list(_stiffness(args)), list(_damping(args))
     effort = np.full((len(k_values), len(c_values)), np.nan)
     rows = []
     for rec in df.to_dict("records"):
@@ -158,9 +198,11 @@ def _codesign(args: argparse.Namespace, setup: Any, out: Path) -> dict[str, Any]
 
 def optimal(args: argparse.Namespace) -> int:
     """Run ``swingleg optimal`` (see the module docstring)."""
+    from swingleg_pin.limits import REPLAY_TOLERANCE
     from swingleg_pin.optimal.swing import plan_swing, run_optimal_swing
     from swingleg_pin.results import RunDirectory
 
+    check_optimal_args(args)
     problem = args.problem
     base_problem = "track" if problem == "track" else "effort"
     setup = _setup(args, base_problem)
@@ -207,6 +249,16 @@ def optimal(args: argparse.Namespace) -> int:
         if problem == "frequency":
             run.summary["peak_torque"]["by_frequency"] = extra["frequency"]["peak_torque"]
         run.summary["figures"] = [str(p.relative_to(out)) for p in figures]
+        replayed = run.summary["replay_terminal_error"]
+        run.summary["replay_tolerance"] = REPLAY_TOLERANCE
+        run.summary["success"] = bool(run.summary["converged"]) and replayed <= REPLAY_TOLERANCE
+        run.summary["failure"] = (
+            None if run.summary["success"]
+            else "the solver stopped without converging" if not run.summary["converged"]
+            else f"the replay of the optimal torques in simulate ends {replayed:.3g} from the "
+            f"target (max |error|, rad and rad/s; more than {REPLAY_TOLERANCE:g}): the "
+            "solution holds only at the knots"
+        )  # fmt: skip
         paths = run.save(out)
     s = run.summary
     effort, peak = s["effort"], s["peak_torque"]
@@ -218,10 +270,10 @@ def optimal(args: argparse.Namespace) -> int:
         f"terminal error {s['terminal_error']:.2e}, replayed {s['replay_terminal_error']:.2e}"
     )
     print(f"summary in {paths['summary']}, result in {paths['result']}")
-    if not s["converged"] and not args.accept_unconverged:
+    if not s["success"] and not args.accept_unconverged:
         print(
-            "swingleg: error: the solver stopped without converging (summary written with "
-            "converged: false; --accept-unconverged to exit 0)",
+            f"swingleg: error: {s['failure']} (summary written with success: false; "
+            "--accept-unconverged to exit 0)",
             file=sys.stderr,
         )
         return 1

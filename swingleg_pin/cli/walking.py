@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 from swingleg_pin.cli.options import number, out_dir
 
@@ -26,26 +27,30 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     slope.add_argument("--slope-rad", type=number(), help="slope (rad, > 0 downhill)")
     p.add_argument("--cycle", action="store_true", help="find the gaits (always done)")
     p.add_argument("--period", type=number(positive=True, integer=True), default=1,
-                   help="period-k gaits (default 1)")  # fmt: skip
+                   help="period-k gaits (default 1, at most 16)")  # fmt: skip
     p.add_argument("--continue-to-deg", type=number(), default=None,
                    help="continue the period-1 gait to this slope (deg)")  # fmt: skip
-    p.add_argument("--points", type=number(positive=True, integer=True), default=21,
-                   help="continuation slopes, linspace in deg (>= 2; default 21)")  # fmt: skip
+    p.add_argument("--points", type=number(positive=True, integer=True), default=None,
+                   help="--continue-to-deg: continuation slopes, linspace in deg (2 to 2001; "
+                   "default 21)")  # fmt: skip
     p.add_argument("--steps", type=number(positive=True, integer=True), default=None,
-                   help="simulate this many steps from the period-one gait")  # fmt: skip
-    p.add_argument("--perturb", type=number(), default=0.0,
-                   help="stance rate change after heel strike (rad/s, + = faster)")  # fmt: skip
+                   help="simulate this many steps from the period-one gait (at most 1e5)",
+                   )  # fmt: skip
+    p.add_argument("--perturb", type=number(), default=None,
+                   help="--steps: stance rate change after heel strike (rad/s, + = faster)",
+                   )  # fmt: skip
     p.add_argument("--largest-push", action="store_true",
                    help="find the largest push each way (a stance rate change after heel "
                    "strike, rad/s) that the gait survives for 20 steps")  # fmt: skip
-    p.add_argument("--leg-length", type=number(positive=True), default=1.0, help="l (m)")
+    p.add_argument("--leg-length", type=number(positive=True), default=None,
+                   help="simplest, compass: l (m; default 1)")  # fmt: skip
     p.add_argument("--hip-mass", type=number(positive=True), default=None,
                    help="hip mass (kg; default 10 compass, 1 simplest)")  # fmt: skip
-    p.add_argument("--leg-mass", type=number(positive=True), default=5.0,
-                   help="compass: leg mass m (kg)")  # fmt: skip
+    p.add_argument("--leg-mass", type=number(positive=True), default=None,
+                   help="compass: leg mass m (kg; default 5)")  # fmt: skip
     p.add_argument("--a", type=number(positive=True), default=None,
                    help="compass: leg mass distance from the foot (m; default l/2)")  # fmt: skip
-    p.add_argument("--mass-ratio", type=number(positive=True), default=1e-6,
+    p.add_argument("--mass-ratio", type=number(positive=True), default=None,
                    help="simplest: foot mass / hip mass beta (default 1e-6)")  # fmt: skip
     p.add_argument("--gravity", type=number(positive=True), default=9.81, help="g (m/s^2)")
     kneed = p.add_argument_group("kneed walker (defaults: Hsu Chen 2007; --hip-mass 0.5 kg)")
@@ -57,18 +62,20 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
         ("--shank-length", 0.5, "shank length (m)"),
         ("--shank-com", 0.125, "shank mass below the knee (m)"),
     ):
-        kneed.add_argument(flag, type=number(positive=True), default=default, help=text)
+        kneed.add_argument(flag, type=number(positive=True), default=None,
+                           help=f"{text}; default {default:g}")  # fmt: skip
     kneed.add_argument("--leg", default=None,
                        help="build the kneed walker from this project leg's thigh and shank "
                        "(a built-in name or a URDF; see docs/legs.md)")  # fmt: skip
-    kneed.add_argument("--knee", choices=("lock", "stop"), default="lock",
+    kneed.add_argument("--knee", choices=("lock", "stop"), default=None,
                        help="lock (plastic, default) or stop (KneeStop spring-damper)")  # fmt: skip
     for flag, default, text in (
-        ("--stop-stiffness", 1e3, "--knee stop: k (N m/rad)"),
-        ("--stop-damping", 5.0, "--knee stop: c (N m s/rad)"),
-        ("--stop-sharpness", 1e6, "--knee stop: r (1/rad)"),
+        ("--stop-stiffness", 1e3, "--knee stop: k (N m/rad, at most 1e6)"),
+        ("--stop-damping", 5.0, "--knee stop: c (N m s/rad, at most 1e4)"),
+        ("--stop-sharpness", 1e6, "--knee stop: r (1/rad, at most 1e12)"),
     ):
-        kneed.add_argument(flag, type=number(positive=True), default=default, help=text)
+        kneed.add_argument(flag, type=number(positive=True), default=None,
+                           help=f"{text}; default {default:g}")  # fmt: skip
     basin = p.add_argument_group(
         "basin of attraction (docs/walking.md): a 2-D slice of the section around the gait, "
         "every cell stepped until it converges, falls or reaches --max-steps"
@@ -91,13 +98,14 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     basin.add_argument("--threads", type=number(positive=True, integer=True), default=None,
                        help="--basin: threads of Pinocchio's batched calls (default 2)",
                        )  # fmt: skip
-    p.add_argument("--replay-steps", type=number(positive=True, integer=True), default=6,
-                   help="steps in DIR/walk_replay.html (default 6)")  # fmt: skip
+    p.add_argument("--replay-steps", type=number(positive=True, integer=True), default=None,
+                   help="steps in DIR/walk_replay.html (default 6, at most 1000)")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="no figures, no HTML replay")
     p.add_argument("--view", action="store_true",
                    help="the walk in the live meshcat viewer (127.0.0.1 only)")  # fmt: skip
     p.add_argument("--serve-s", type=number(positive=True), default=None,
                    help="--view: serve this long (s; default replay + 2, >= 10)")  # fmt: skip
+
     p.add_argument("--out", type=out_dir, required=True, help="output directory")
 
 
@@ -181,6 +189,85 @@ def basin_spec(args: argparse.Namespace):
                      **{k: v for k, v in fields.items() if v is not None})  # fmt: skip
 
 
+#: Options of one kind of walker: given for another, they are refused (not ignored).
+MODEL_OPTIONS = {
+    "leg_length": ("simplest", "compass"), "leg_mass": ("compass",), "a": ("compass",),
+    "mass_ratio": ("simplest",), "thigh_mass": ("kneed",), "thigh_length": ("kneed",),
+    "thigh_com": ("kneed",), "shank_mass": ("kneed",), "shank_length": ("kneed",),
+    "shank_com": ("kneed",), "leg": ("kneed",), "knee": ("kneed",),
+    "stop_stiffness": ("kneed",), "stop_damping": ("kneed",), "stop_sharpness": ("kneed",),
+}  # fmt: skip
+#: Options that need another: option -> (the one it needs, its test on the arguments).
+NEEDS = {
+    "perturb": ("--steps", lambda a: a.steps is not None),
+    "serve_s": ("--view", lambda a: a.view),
+    "points": ("--continue-to-deg", lambda a: a.continue_to_deg is not None),
+    "stop_stiffness": ("--knee stop", lambda a: a.knee == "stop"),
+    "stop_damping": ("--knee stop", lambda a: a.knee == "stop"),
+    "stop_sharpness": ("--knee stop", lambda a: a.knee == "stop"),
+    "replay_steps": ("figures (not --no-figures) or --view", lambda a: not a.no_figures or a.view),
+}  # fmt: skip
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def check_walk_args(args: argparse.Namespace) -> float:
+    """Refuse what the walk command cannot do, before any work: one line naming the option
+    and its bound, in the unit it was given; the slope (rad)."""
+    from swingleg_pin.errors import InvalidParameterError
+    from swingleg_pin.limits import (
+        WALK_MAX_PERIOD,
+        WALK_MAX_POINTS,
+        WALK_MAX_REPLAY_STEPS,
+        WALK_MAX_STEPS,
+    )
+
+    for name, kinds in MODEL_OPTIONS.items():
+        if getattr(args, name) is not None and args.model not in kinds:
+            raise InvalidParameterError(
+                f"{_flag(name)} applies to --model {' or '.join(kinds)}, not {args.model}"
+            )
+    for name, (needed, given) in NEEDS.items():
+        if getattr(args, name) is not None and not given(args):
+            raise InvalidParameterError(f"{_flag(name)} needs {needed}")
+    if args.slope_rad is not None:
+        value, unit, bound = args.slope_rad, "rad", math.pi / 2
+        slope = float(value)
+    else:
+        value, unit, bound = args.slope_deg, "deg", 90.0
+        slope = math.radians(value)
+    flag = f"--slope-{unit}"
+    if not math.isfinite(value) or abs(value) >= bound:
+        raise InvalidParameterError(
+            f"{flag} must be in (-{bound:g}, {bound:g}) {unit}, got {value!r}"
+        )
+    if value <= 0.0:
+        raise InvalidParameterError(
+            f"{flag} must be > 0 {unit} (downhill): a passive walker has no gait on level ground "
+            f"or uphill, got {value!r}"
+        )
+    if args.continue_to_deg is not None:
+        end = args.continue_to_deg
+        if not (math.isfinite(end) and 0.0 < end < 90.0):
+            raise InvalidParameterError(
+                f"--continue-to-deg must be in (0, 90) deg (downhill), got {end!r}"
+            )
+        if abs(end - math.degrees(slope)) < 1e-9:
+            raise InvalidParameterError(
+                f"--continue-to-deg {end:g} is the starting slope ({math.degrees(slope):g} deg): "
+                "nothing to continue over"
+            )
+    bounds = (("period", WALK_MAX_PERIOD), ("points", WALK_MAX_POINTS),
+              ("replay_steps", WALK_MAX_REPLAY_STEPS), ("steps", WALK_MAX_STEPS))  # fmt: skip
+    for name, top in bounds:
+        value = getattr(args, name)
+        if value is not None and value > top:
+            raise InvalidParameterError(f"{_flag(name)} must be at most {top}, got {value:g}")
+    return slope
+
+
 def walk(args: argparse.Namespace) -> int:
     """Run ``swingleg walk`` (see the module docstring)."""
     import sys
@@ -192,34 +279,48 @@ def walk(args: argparse.Namespace) -> int:
     from swingleg_pin.walking.run import NoGaitError, WalkSetup, run_walk
     from swingleg_pin.writing import write_json
 
-    slope = args.slope_rad if args.slope_rad is not None else math.radians(args.slope_deg)
+    slope = check_walk_args(args)
     default_hip = DEFAULT_HIP_MASS_KG[args.model]
     hip = args.hip_mass if args.hip_mass is not None else default_hip
-    a = args.a if args.a is not None else args.leg_length / 2
+
+    def given(**options: Any) -> dict[str, Any]:  # the options the user gave
+        return {k: v for k, v in options.items() if v is not None}
+
+    stop = given(knee=args.knee, stop_stiffness=args.stop_stiffness,
+                 stop_damping=args.stop_damping, stop_sharpness=args.stop_sharpness)  # fmt: skip
     params: WalkerParameters | KneedParameters
-    if args.leg is not None and args.model != "kneed":
-        raise InvalidParameterError("--leg builds a kneed walker: use it with --model kneed")
     if args.model == "kneed" and args.leg is not None:
+        from swingleg_pin.errors import MissingJointError
         from swingleg_pin.models.loader import load_leg
         from swingleg_pin.walking.kneed import kneed_from_leg
 
-        params = kneed_from_leg(load_leg(args.leg), hip, args.gravity, knee=args.knee,
-                                stop_stiffness=args.stop_stiffness,
-                                stop_damping=args.stop_damping,
-                                stop_sharpness=args.stop_sharpness)  # fmt: skip
+        try:
+            leg = load_leg(args.leg)
+        except MissingJointError as exc:
+            raise InvalidParameterError(
+                f"--leg {args.leg}: a kneed walker needs a leg with a hip and a knee: "
+                f"{str(exc).split(': ', 1)[-1].split('. Pass')[0]}"
+            ) from None
+        params = kneed_from_leg(leg, hip, args.gravity, **stop)
     elif args.model == "kneed":
-        params = KneedParameters(hip, args.thigh_mass, args.thigh_length, args.thigh_com,
-                                 args.shank_mass, args.shank_length, args.shank_com,
-                                 args.gravity, knee=args.knee,
-                                 stop_stiffness=args.stop_stiffness,
-                                 stop_damping=args.stop_damping,
-                                 stop_sharpness=args.stop_sharpness)  # fmt: skip
+        segments = given(thigh_mass=args.thigh_mass, thigh_length=args.thigh_length,
+                         thigh_com=args.thigh_com, shank_mass=args.shank_mass,
+                         shank_length=args.shank_length, shank_com=args.shank_com)  # fmt: skip
+        fields: dict[str, Any] = {**segments, **stop}
+        params = KneedParameters(hip_mass=hip, gravity=args.gravity, **fields)
     else:
-        params = WalkerParameters(kind=args.model, leg_length=args.leg_length, hip_mass=hip,
-                                  leg_mass=args.leg_mass, a=a, mass_ratio=args.mass_ratio,
-                                  gravity=args.gravity)  # fmt: skip
-    setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, int(args.points),
-                      None if args.steps is None else int(args.steps), args.perturb,
+        length = args.leg_length if args.leg_length is not None else 1.0
+        params = WalkerParameters(
+            kind=args.model, leg_length=length, hip_mass=hip,
+            leg_mass=args.leg_mass if args.leg_mass is not None else 5.0,
+            a=args.a if args.a is not None else length / 2,
+            mass_ratio=args.mass_ratio if args.mass_ratio is not None else 1e-6,
+            gravity=args.gravity,
+        )  # fmt: skip
+    points = int(args.points) if args.points is not None else WalkSetup.points
+    setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, points,
+                      None if args.steps is None else int(args.steps),
+                      args.perturb if args.perturb is not None else 0.0,
                       largest_push=args.largest_push)  # fmt: skip
     spec = basin_spec(args)
     try:
@@ -232,7 +333,7 @@ def walk(args: argparse.Namespace) -> int:
         if spec is not None:
             summary["basin"] = _basin(setup, summary, spec, out, args)
         if not args.no_figures:
-            summary["figures"] = _draw(setup, summary, out, int(args.replay_steps))
+            summary["figures"] = _draw(setup, summary, out, _replay_steps(args))
         write_json(out / "summary.json", summary)
     c = summary["cycle"]
     print(
@@ -264,8 +365,12 @@ def walk(args: argparse.Namespace) -> int:
         print(f"simulation: {s['steps_taken']} steps, {s['outcome']}{detail}")
     print(f"summary in {out / 'summary.json'}")
     if args.view:
-        _view(setup, summary, int(args.replay_steps), args.serve_s)
+        _view(setup, summary, _replay_steps(args), args.serve_s)
     return 0
+
+
+def _replay_steps(args: argparse.Namespace) -> int:
+    return int(args.replay_steps) if args.replay_steps is not None else 6
 
 
 def _view(setup, summary: dict, steps: int, serve_s: float | None) -> None:

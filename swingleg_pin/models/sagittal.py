@@ -26,9 +26,9 @@ def _joint_axes(model: pin.Model) -> list[tuple[str, np.ndarray, np.ndarray]]:
     pin.computeJointJacobians(model, data, q0)
     out = []
     for j in range(1, model.njoints):
-        col = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[
-            :, model.joints[j].idx_v
-        ]
+        jac = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        # a one-coordinate model's Jacobian comes back as a vector (6,): as a matrix (6, nv)
+        col = np.asarray(jac).reshape(6, model.nv)[:, model.joints[j].idx_v]
         kind = "revolute" if np.linalg.norm(col[3:]) > 0.5 else "prismatic"
         out.append((kind, col[3:].copy(), col[:3].copy()))
     return out

@@ -513,5 +513,6 @@ def _angle_scale(
         return 1.0
     raise GaitDataError(
         f"{path}: cannot tell whether {', '.join(angle_names)} are in degrees or radians "
-        "(no inDegrees header, no _deg/_rad suffix); say so with GaitColumns(degrees=...)"
+        "(no inDegrees header, no _deg/_rad suffix); say so: --angle-unit deg or rad on the "
+        "command line, GaitColumns(degrees=True or False) in Python"
     )

@@ -484,7 +484,14 @@ def load_gait_coefficients(path: str | Path) -> ClinicalGait:
     except (ValueError, KeyError, TypeError, IndexError) as exc:
         if isinstance(exc, SwingLegError):
             raise GaitDataError(f"{path}: {exc}") from None
-        raise GaitDataError(f"{path}: not a gait coefficient file ({exc!r})") from None
+        if isinstance(exc, KeyError):
+            what = f"its key {exc.args[0]!r} is missing"
+        else:
+            what = f"{type(exc).__name__}: {exc}"
+        raise GaitDataError(
+            f"{path}: not a gait coefficient file as scripts/fit_gait.py writes them "
+            f"({what}; expected 'angles_deg' with 'mean', 'cos', 'sin')"
+        ) from None
     name = doc.get("name", path.stem)
     if not isinstance(name, str):
         raise GaitDataError(f"{path}: 'name' must be a string, got {name!r}")
@@ -546,7 +553,10 @@ def load_gait(
         return normal_gait()
     path = Path(name_or_path)
     if not path.exists():
-        raise GaitDataError(f"{path}: gait file not found (or use the built-in 'normal')")
+        raise GaitDataError(
+            f"{path}: no such gait file (--gait takes 'normal', a gait file .csv, .mot or .sto, "
+            "or a coefficient file .json)"
+        )
     if path.suffix.lower() == ".json" and file_format is None:
         if follow == "trial" or stride_starts is not None:
             raise InvalidParameterError(f"{path}: a coefficient file is a cycle, not a trial")

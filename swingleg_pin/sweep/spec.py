@@ -39,13 +39,14 @@ import itertools
 import json
 import math
 import sys
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from swingleg_pin.errors import InvalidParameterError, SwingLegError
+from swingleg_pin.errors import InvalidParameterError, SpecError, SwingLegError
 from swingleg_pin.experiments.consensus import ConsensusSetup
 from swingleg_pin.experiments.options import KIND_OPTIONS, sweep_aliases
 from swingleg_pin.experiments.passive import PassiveSetup
@@ -172,10 +173,6 @@ class SweepSpec:
         return self._cells
 
 
-class SpecError(InvalidParameterError):
-    """A sweep spec is malformed or one of its values is refused."""
-
-
 def _fail(path: Path, message: str) -> SpecError:
     return SpecError(f"{path}: {message}")
 
@@ -291,12 +288,43 @@ def _build(kind: str, base: dict[str, Any], params: dict[str, Any]) -> Setup:
         else:
             fields[fname] = value
     if integrator:
+        _check_types(IntegratorOptions, integrator, "integrator.")
         fields["integrator"] = IntegratorOptions(**integrator)
     cls = KINDS[kind]
+    _check_types(cls, fields)
     try:
         return cls(**fields)
-    except TypeError as exc:
-        raise InvalidParameterError(str(exc)) from None
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, SwingLegError):
+            raise
+        raise InvalidParameterError(f"{cls.__name__}: {exc}") from None
+
+
+def _check_types(cls: type, fields: dict[str, Any], prefix: str = "") -> None:
+    """Refuse a value of the wrong type for its field, naming both: a number where a number
+    goes (a whole one for an integer; ``true`` is not a number), ``true``/``false`` for a
+    flag, text for text (TOML would hand ``steps = "thirty"`` or ``steps = true`` on)."""
+    hints = typing.get_type_hints(cls)
+    for name, value in fields.items():
+        hint = hints.get(name)
+        if hint is None or value is None:
+            continue
+        allowed = set(typing.get_args(hint)) or {hint}
+        allowed.discard(type(None))
+        if bool in allowed:
+            ok, what = isinstance(value, bool), "true or false"
+        elif int in allowed and float not in allowed:
+            ok, what = isinstance(value, int) and not isinstance(value, bool), "a whole number"
+        elif float in allowed:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            what = "a number"
+        elif str in allowed or any(typing.get_origin(a) is typing.Literal for a in allowed):
+            ok, what = isinstance(value, str), "text"
+        else:
+            continue
+        if not ok:
+            shown = str(value).lower() if isinstance(value, bool) else repr(value)  # as TOML
+            raise InvalidParameterError(f"{prefix}{name} = {shown}: must be {what}")
 
 
 def setup_record(setup: Setup) -> dict[str, Any]:

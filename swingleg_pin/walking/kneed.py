@@ -36,6 +36,7 @@ import pinocchio as pin
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import ForceLayer
 from swingleg_pin.leg import Leg
+from swingleg_pin.limits import SHARPNESS_RANGE, STOP_DAMPING_RANGE, STOP_STIFFNESS_RANGE
 from swingleg_pin.pools import ModelPools
 from swingleg_pin.walking.batch import (
     BatchFlow,
@@ -139,10 +140,16 @@ class KneedParameters:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise InvalidParameterError(f"{name} must be >= 0 (kg m^2), got {value!r}")
-        for name in ("stop_stiffness", "stop_damping", "stop_sharpness"):
+        for name, unit, (_, top) in (
+            ("stop_stiffness", "N m/rad", STOP_STIFFNESS_RANGE),
+            ("stop_damping", "N m s/rad", STOP_DAMPING_RANGE),
+            ("stop_sharpness", "1/rad", SHARPNESS_RANGE),
+        ):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InvalidParameterError(f"{name} must be > 0, got {value!r}")
+            if not (math.isfinite(value) and 0 < value <= top):
+                raise InvalidParameterError(
+                    f"{name} must be in (0, {top:g}] {unit}, got {value!r}"
+                )
         for name in ("hip_mass", "thigh_mass", "thigh_length", "shank_mass", "shank_length",
                      "gravity"):  # fmt: skip
             value = getattr(self, name)

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -12,7 +13,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from swingleg_pin.errors import InvalidParameterError, SimulationError
+from swingleg_pin.errors import InvalidParameterError, NoGaitError
 from swingleg_pin.walking.cycles import (
     Cycle,
     around_fold,
@@ -31,10 +32,6 @@ from swingleg_pin.walking.walkers import Parameters, models_for
 
 #: Longest stance phase searched for a heel strike (s).
 STEP_TIME_LIMIT_S = 10.0
-
-
-class NoGaitError(SimulationError):
-    """No period-k gait was found at a slope (an outcome of the search, not bad input)."""
 
 
 @dataclass(frozen=True)
@@ -63,8 +60,11 @@ class WalkSetup:
     largest_push: bool = False
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.slope_rad) and abs(self.slope_rad) < math.pi / 2):
-            raise InvalidParameterError(f"slope must be finite, < 90 deg, got {self.slope_rad!r}")
+        if not (math.isfinite(self.slope_rad) and 0.0 < self.slope_rad < math.pi / 2):
+            raise InvalidParameterError(
+                f"slope must be in (0, pi/2) rad, downhill (a passive walker has no gait on "
+                f"level ground or uphill), got {self.slope_rad!r} rad"
+            )
         if int(self.period) != self.period or self.period < 1:
             raise InvalidParameterError(f"--period must be a whole number >= 1, got {self.period}")
         if int(self.points) != self.points or self.points < 2:
@@ -74,6 +74,13 @@ class WalkSetup:
         ):
             raise InvalidParameterError(
                 f"--continue-to-deg must be finite, within 90 deg, got {self.continue_to_deg!r}"
+            )
+        if self.continue_to_deg is not None and abs(
+            self.continue_to_deg - math.degrees(self.slope_rad)
+        ) < 1e-9:
+            raise InvalidParameterError(
+                f"--continue-to-deg {self.continue_to_deg:g} is the starting slope: nothing to "
+                "continue over"
             )
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 1):
             raise InvalidParameterError(f"--steps must be a whole number >= 1, got {self.steps!r}")
@@ -257,8 +264,20 @@ class WalkCell:
 
     def setup(self) -> WalkSetup:
         """The walking run of the cell."""
-        if not math.isfinite(self.slope_deg):
-            raise InvalidParameterError(f"slope_deg must be finite, got {self.slope_deg!r}")
+        if not (math.isfinite(self.slope_deg) and 0.0 < self.slope_deg < 90.0):
+            raise InvalidParameterError(
+                f"slope_deg must be in (0, 90) deg, downhill (a passive walker has no gait on "
+                f"level ground or uphill), got {self.slope_deg!r}"
+            )
+        defaults = {f.name: f.default for f in dataclasses.fields(WalkCell)}
+        for name, kinds in (("mass_ratio", ("simplest",)), ("leg_mass", ("compass",)),
+                            ("a", ("compass",))):  # fmt: skip
+            if self.model not in kinds and getattr(self, name) != defaults[name]:
+                raise InvalidParameterError(
+                    f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
+                    "would change nothing"
+                )
+
         return WalkSetup(self.parameters(), math.radians(self.slope_deg), steps=self.steps,
                          perturb=self.perturb, largest_push=self.largest_push)  # fmt: skip
 
