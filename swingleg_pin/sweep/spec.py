@@ -39,6 +39,7 @@ import itertools
 import json
 import math
 import sys
+import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -309,7 +310,8 @@ def _check_types(cls: type, fields: dict[str, Any], prefix: str = "") -> None:
         hint = hints.get(name)
         if hint is None or value is None:
             continue
-        allowed = set(typing.get_args(hint)) or {hint}
+        union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+        allowed = set(typing.get_args(hint)) if union else {hint}
         allowed.discard(type(None))
         if bool in allowed:
             ok, what = isinstance(value, bool), "true or false"
