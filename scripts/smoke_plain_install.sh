@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The README's plain install in a venv of its own (no [dev] extra): every subcommand's
-# --help, and a small run of walk, optimal and sweep (a track spec --dry-run, a two-cell
-# walk spec). Run by .ci/run; exits non-zero on the first failure (issue 30).
+# The README's plain install in a venv of its own (no [dev] extra): every example script,
+# every subcommand's --help, and a small run of walk, optimal and sweep (a track spec
+# --dry-run, a two-cell walk spec). Run by .ci/run; exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work="$(mktemp -d)"
@@ -11,7 +11,12 @@ python -m venv "$work/venv"
 "$work/venv/bin/python" -m pip install --quiet . >"$work/install.log" 2>&1 || {
     cat "$work/install.log"; exit 1; }
 sl="$work/venv/bin/swingleg"
+repo="$(pwd)"
 cd "$work"  # away from the checkout: the installed package, not the source tree
+for script in "$repo"/examples/*.py; do  # each example as it is, on the plain install
+    "$work/venv/bin/python" "$script" >"$work/example.log" 2>&1 || {
+        echo "example $(basename "$script") failed on the plain install:"; cat "$work/example.log"; exit 1; }
+done
 "$sl" --help >/dev/null
 for cmd in info track demo swing study consensus optimal walk sweep sweep-plot view figures seed001; do
     "$sl" "$cmd" --help >/dev/null
@@ -41,4 +46,4 @@ import pyarrow.parquet as pq
 rows = pq.read_table(f"{sys.argv[1]}/results.parquet").to_pylist()
 assert len(rows) == 2 and all(r["status"] == "ok" for r in rows), rows
 PY
-echo "plain install: every subcommand's --help, walk, optimal, sweep: ok"
+echo "plain install: every example, every subcommand's --help, walk, optimal, sweep: ok"
