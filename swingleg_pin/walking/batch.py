@@ -35,7 +35,7 @@ from swingleg_pin.simulation.integrator import (
     _P,
     _SAFETY,
 )
-from swingleg_pin.walking.engine import Guard
+from swingleg_pin.walking.engine import Guard, starts_scuffing
 
 #: The crossing's search on a step's interpolant: bisections, then at most this many
 #: Illinois iterations.
@@ -275,9 +275,11 @@ def heel_strike_switch(
 
 
 def starting_modes(heel: Guard, flow: BatchFlow, X: np.ndarray) -> np.ndarray:
-    """Mode 1 (a scuff) for the rows whose foot moves through the slope at once."""
+    """Mode 1 (a scuff) for the rows that start with the foot through the slope
+    (:func:`~swingleg_pin.walking.engine.starts_scuffing`, row by row)."""
     F = flow(np.arange(X.shape[0]), X)
     assert heel.gradient is not None
-    rates = np.array([heel.gradient(x) @ f for x, f in zip(X, F, strict=True)])
-    return (rates * heel.direction > 0.0).astype(np.intp)
+    rates = [float(heel.gradient(x) @ f) for x, f in zip(X, F, strict=True)]
+    return np.array([starts_scuffing(heel, x, r) for x, r in zip(X, rates, strict=True)],
+                    dtype=np.intp)  # fmt: skip
 

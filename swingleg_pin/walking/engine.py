@@ -227,6 +227,20 @@ def run_phase(
     return PhaseEnd(guard, end.t, end.y[:m].copy(), phi, ts, xs, end.last_step)
 
 
+#: A start this close to the heel-strike surface (rad, or m for a foot's height) is on it.
+ON_SURFACE = 1e-12
+
+
+def starts_scuffing(heel: Guard, x: np.ndarray, rate: float) -> bool:
+    """Whether a stance phase from ``x`` starts with the swing foot through the slope: on
+    the surface (just after heel strike), if it moves through at once; off it, if it is
+    already on the far side."""
+    g = heel.at(x)
+    if abs(g) <= ON_SURFACE:
+        return rate * heel.direction > 0.0
+    return g * heel.direction > 0.0
+
+
 def _rate_of(guard: Guard, flow: StanceFlow, x: np.ndarray) -> float:
     """``dg/dt = g_x f`` at ``x``."""
     assert guard.gradient is not None, f"guard {guard.name!r} needs its gradient"
@@ -257,13 +271,13 @@ def run_to_heel_strike(
 ) -> StanceEnd:
     """A stance phase to its heel strike (``heel`` firing where ``armed(x)``) or another
     guard: a crossing of ``heel`` where it is not armed is a scuff, and the phase goes on
-    until the foot is back out (module docstring). At the start the foot is on the slope
-    (``heel`` = 0): the phase starts as a scuff if it moves to the far side at once."""
+    until the foot is back out (module docstring). The phase starts as a scuff if the foot
+    starts through the slope (:func:`starts_scuffing`)."""
     m = 2 * flow.n
     out_of_ground = heel.reversed("scuff_end")
     y = np.array(y0, dtype=float)
     t = t0
-    scuffing = _rate_of(heel, flow, y[:m]) * heel.direction > 0.0
+    scuffing = starts_scuffing(heel, y[:m], _rate_of(heel, flow, y[:m]))
     ts: list[np.ndarray] = []
     xs: list[np.ndarray] = []
     step = None
