@@ -121,3 +121,19 @@ def test_every_exception_is_defined_in_errors() -> None:
 
     assert SpecError is errors.SpecError and NoGaitError is errors.NoGaitError
     assert Path(inspect.getsourcefile(errors.NoGaitError) or "").name == "errors.py"
+
+
+def test_an_unwritable_out_is_one_line_naming_it(tmp_path, capsys, monkeypatch) -> None:
+    """As root every directory is writable, so the refusal is simulated where the run
+    probes its directory: the message names --out, not a temporary file."""
+    from swingleg_pin.results import run_directory
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(run_directory.tempfile, "mkstemp", refuse)
+    out = tmp_path / "ro"
+    code, err = _run(capsys, [*WALK, "--no-figures", "--out", str(out)])
+    assert code == 2 and len(err) == 1, err
+    assert f"--out {out}: cannot write there (Permission denied)" in err[0]
+    assert ".part" not in err[0]

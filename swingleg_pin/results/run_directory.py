@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -88,9 +89,21 @@ class RunDirectory:
                 out.append(p.relative_to(self.path).as_posix())
         return out
 
+    def _check_writable(self) -> None:
+        """Refuse a directory the run cannot write in, naming it (not a temporary file)."""
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            fd, probe = tempfile.mkstemp(prefix=".swingleg-write-probe.", dir=self.path)
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            raise InvalidParameterError(
+                f"--out {self.path}: cannot write there ({exc.strerror or exc})"
+            ) from None
+
     def __enter__(self) -> RunDirectory:
         previous = self._previous_files()
-        self.path.mkdir(parents=True, exist_ok=True)
+        self._check_writable()
         self._started = time.time()
         for p in previous:
             with contextlib.suppress(FileNotFoundError):
