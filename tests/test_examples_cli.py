@@ -81,7 +81,7 @@ def test_cli_track_options_reach_the_run(tmp_path, capsys):
     ("args", "message"),
     [
         (["--leg", "nope"], "unknown leg 'nope'"),
-        (["--gait", "/no/such/file.mot"], "no such gait file"),
+        (["--gait", "/no/such/file.mot"], "gait file not found"),
         (["--strides", "0"], "argument --strides: must be > 0, got '0'"),
         (["--omega", "-2"], "argument --omega: must be in [0.001, 10000], got '-2'"),
         (["--case", "B", "--leg", "fixed"], "case B needs hip-origin joints"),

@@ -554,8 +554,8 @@ def load_gait(
     path = Path(name_or_path)
     if not path.exists():
         raise GaitDataError(
-            f"{path}: no such gait file (--gait takes 'normal', a gait file .csv, .mot or .sto, "
-            "or a coefficient file .json)"
+            f"{path}: gait file not found (--gait takes 'normal', a gait file .csv, .mot or "
+            ".sto, or a coefficient file .json)"
         )
     if path.suffix.lower() == ".json" and file_format is None:
         if follow == "trial" or stride_starts is not None:
