@@ -72,10 +72,11 @@ WALK_MAX_PERIOD = 16
 WALK_MAX_POINTS = 2001
 WALK_MAX_REPLAY_STEPS = 1000
 WALK_MAX_STEPS = 100_000
+
 #: Optimal swings (``swingleg optimal``): the most knot intervals, the swing frequencies
 #: accepted (Hz: a human swing's natural frequency is near 0.6 Hz), and how far the replay of
 #: the optimal torques in ``simulate`` may end from the target state before the solution is
-#: no success (max |error|, rad and rad/s: measured 1e-4 to 4e-4 on converged swings).
+#: no success (the largest absolute error, rad and rad/s: 1e-4 to 4e-4 on converged swings).
 OPTIMAL_MAX_KNOTS = 5000
 SWING_FREQUENCY_RANGE_HZ = (0.05, 10.0)
 REPLAY_TOLERANCE = 0.05

@@ -175,5 +175,6 @@ print("ok")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
     solver = "import swingleg_pin.optimal.swing, sys; print('crocoddyl' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", solver], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", solver], capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
     assert out.stdout.strip() == "True", out.stderr[-2000:]
