@@ -53,12 +53,9 @@ from swingleg_pin.walking.engine import (
 )
 from swingleg_pin.walking.impulse import ImpulseConstraint, ImpulseModel
 from swingleg_pin.walking.kneed import (
-    EMBED6,
-    SELECT6,
     KneedParameters,
-    KneedWalker,
+    KneedWalkerCommon,
     kneed_full_state,
-    kneed_starting_guesses,
     unlocked_urdf,
 )
 from swingleg_pin.walking.models import (
@@ -128,14 +125,10 @@ def _foot_heights(p: KneedParameters, X: np.ndarray) -> np.ndarray:
             - p.shank_length * np.cos(psi_t + X[:, 2]))  # fmt: skip
 
 
-class KneeStopWalker:
+class KneeStopWalker(KneedWalkerCommon):
     """The kneed walker with the knee stop (module docstring; a
     :class:`~swingleg_pin.walking.walker.Walker`): the unlocked model as a Leg with its
     KneeStop layer (and ``layers``), and the impact model."""
-
-    embedding = EMBED6
-    selection = SELECT6
-    state_names: tuple[str, ...] = KneedWalker.state_names
 
     def __init__(self, parameters: KneedParameters, slope: float,
                  layers: Sequence[ForceLayer] = (),
@@ -164,18 +157,6 @@ class KneeStopWalker:
     def floating(self) -> pin.Model:
         """The impact model (Pinocchio)."""
         return self.impulse.model
-
-    def on_slope(self, slope: float) -> KneeStopWalker:
-        """The same walker on ``slope`` (rad)."""
-        return KneeStopWalker(self.parameters, slope, self.layers, self.tolerance)
-
-    def starting_guesses(self) -> list[np.ndarray]:
-        """The kneed walkers' grid (:func:`~swingleg_pin.walking.kneed.kneed_starting_guesses`)."""
-        return kneed_starting_guesses(self.parameters)
-
-    def segment_lengths(self) -> tuple[float, float]:
-        """Thigh and shank lengths (m)."""
-        return self.parameters.thigh_length, self.parameters.shank_length
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy of the unlocked model at ``x`` (J; the stop's

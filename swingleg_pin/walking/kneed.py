@@ -328,15 +328,36 @@ def kneed_starting_guesses(p: Any) -> list[np.ndarray]:
     return out
 
 
-class KneedWalker:
-    """The kneed walker with a plastic knee lock (module docstring; a
-    :class:`~swingleg_pin.walking.walker.Walker`). ``layers`` act on the unlocked phase's
-    :class:`~swingleg_pin.leg.Leg` (coordinates stance, hip, knee)."""
+class KneedWalkerCommon:
+    """What the kneed walkers share (the lock's and the stop's): their section, state names,
+    starting guesses, segments, and the same walker on another slope."""
 
     embedding = EMBED6
     selection = SELECT6
     state_names: tuple[str, ...] = ("theta1_rad", "theta2_rad", "theta3_rad", "theta1_dot_rad_s",
-                   "theta2_dot_rad_s", "theta3_dot_rad_s")  # fmt: skip
+                                    "theta2_dot_rad_s", "theta3_dot_rad_s")  # fmt: skip
+    parameters: KneedParameters
+    layers: tuple[ForceLayer, ...]
+    tolerance: tuple[float, float]
+
+    def on_slope(self, slope: float) -> Any:
+        """The same walker on ``slope`` (rad)."""
+        walker: Any = type(self)  # a subclass, built as (parameters, slope, layers, tolerance)
+        return walker(self.parameters, slope, self.layers, self.tolerance)
+
+    def starting_guesses(self) -> list[np.ndarray]:
+        """:func:`kneed_starting_guesses`."""
+        return kneed_starting_guesses(self.parameters)
+
+    def segment_lengths(self) -> tuple[float, float]:
+        """Thigh and shank lengths (m)."""
+        return self.parameters.thigh_length, self.parameters.shank_length
+
+
+class KneedWalker(KneedWalkerCommon):
+    """The kneed walker with a plastic knee lock (module docstring; a
+    :class:`~swingleg_pin.walking.walker.Walker`). ``layers`` act on the unlocked phase's
+    :class:`~swingleg_pin.leg.Leg` (coordinates stance, hip, knee)."""
 
     def __init__(self, parameters: KneedParameters, slope: float,
                  layers: Sequence[ForceLayer] = (),
@@ -366,18 +387,6 @@ class KneedWalker:
     def locked(self) -> pin.Model:
         """The locked stance model (Pinocchio)."""
         return self.locked_leg.model
-
-    def on_slope(self, slope: float) -> KneedWalker:
-        """The same walker on ``slope`` (rad)."""
-        return KneedWalker(self.parameters, slope, self.layers, self.tolerance)
-
-    def starting_guesses(self) -> list[np.ndarray]:
-        """:func:`kneed_starting_guesses`."""
-        return kneed_starting_guesses(self.parameters)
-
-    def segment_lengths(self) -> tuple[float, float]:
-        """Thigh and shank lengths (m)."""
-        return self.parameters.thigh_length, self.parameters.shank_length
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy of the unlocked model at the 6-state ``x`` (J)."""
