@@ -102,15 +102,6 @@ class StanceFlow:
         n = self.n
         return np.concatenate([x[n : 2 * n], self.acceleration(x)])
 
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """``dx'/dx`` (2 nv, 2 nv)."""
-        n = self.n
-        dq, dv = self._derivatives(x)
-        out = np.zeros((2 * n, 2 * n))
-        out[:n, n:] = np.eye(n)
-        out[n:, :n], out[n:, n:] = dq, dv
-        return out
-
     def _derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n, leg = self.n, self.leg
         q, v = x[:n], x[n : 2 * n]
@@ -249,13 +240,12 @@ def _rate_of(guard: Guard, flow: StanceFlow, x: np.ndarray) -> float:
 
 @dataclass
 class StanceEnd:
-    """The end of a stance phase: the final :class:`PhaseEnd`, the samples of all its
-    sub-phases, and the augmented state there (to continue from)."""
+    """The end of a stance phase: the final :class:`PhaseEnd` and the samples of all its
+    sub-phases."""
 
     end: PhaseEnd
     t_samples: np.ndarray
     x_samples: np.ndarray
-    y: np.ndarray
 
 
 def run_to_heel_strike(
@@ -291,9 +281,9 @@ def run_to_heel_strike(
         if end.guard is current and (scuffing or not armed(end.x)):
             scuffing = not scuffing
             continue
-        return StanceEnd(end, np.concatenate(ts), np.vstack(xs), y)
+        return StanceEnd(end, np.concatenate(ts), np.vstack(xs))
     end = PhaseEnd(None, t, y[:m].copy(), None)  # no heel strike after so many scuffs
-    return StanceEnd(end, np.concatenate(ts), np.vstack(xs), y)
+    return StanceEnd(end, np.concatenate(ts), np.vstack(xs))
 
 
 def event_time_gradient(f: np.ndarray, h_x: np.ndarray, phi: np.ndarray) -> np.ndarray:

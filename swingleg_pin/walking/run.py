@@ -318,9 +318,8 @@ class WalkCellRun:
         """Write ``summary.json`` (a sweep's ``keep_runs``)."""
         from pathlib import Path
 
-        from swingleg_pin.writing import write_json
+        from swingleg_pin.writing import write_json  # it makes the directory
 
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
         write_json(Path(out_dir) / "summary.json", self.summary)
 
 

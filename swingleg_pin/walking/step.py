@@ -75,8 +75,8 @@ from swingleg_pin.walking.walker import BatchSteps, Impact, MapValue, Outcome, S
 __all__ = [
     "ATOL", "RTOL", "EMBED", "SELECT", "HEEL_STRIKE_GRADIENT", "Impact", "MapValue", "Outcome",
     "StepResult", "StraightLegWalker", "WalkerModels", "StraightImpact", "build_models",
-    "energy", "full_state", "heel_strike_guard", "impact", "impact_jacobian",
-    "straight_legs_impact", "step_map", "take_step", "to_floating",
+    "energy", "full_state", "heel_strike_guard", "impact", "impact_jacobian", "step_map",
+    "take_step", "to_floating",
 ]  # fmt: skip
 
 #: The section's embedding x = E z: x = (theta1, theta2, theta1', theta2'),
@@ -338,9 +338,3 @@ def impact_jacobian(models: StraightLegWalker, x_minus: np.ndarray) -> np.ndarra
     jac = models.heel_strike(x_minus, derivatives=True).jacobian
     assert jac is not None
     return jac
-
-
-def straight_legs_impact(heel_strike: StraightImpact, x_minus: np.ndarray,
-                         derivatives: bool = False) -> Impact:  # fmt: skip
-    """The heel strike of two straight legs (:class:`StraightImpact`)."""
-    return heel_strike(x_minus, derivatives)
