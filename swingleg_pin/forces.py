@@ -607,6 +607,45 @@ class ViscousDamping(ForceLayer):
         return ViscousDampingBatch(dampers)
 
 
+@dataclass(frozen=True)
+class JointSpring(ForceLayer):
+    """A linear torsional spring on one coordinate, ``tau_i = -k (q_i - rest)``.
+
+    Attributes:
+        index: the coordinate (its velocity index; a revolute joint's angle).
+        stiffness: ``k`` (N m/rad or N/m), >= 0.
+        rest: the spring's rest value of ``q_i`` (rad or m).
+    """
+
+    index: int
+    stiffness: float
+    rest: float = 0.0
+    name: str = "joint_spring"
+
+    def __post_init__(self) -> None:
+        non_negative(self.stiffness, f"spring stiffness of coordinate {self.index}")
+        finite(self.rest, f"spring rest value of coordinate {self.index}")
+
+    def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        out[self.index] -= self.stiffness * (q[self.index] - self.rest)
+
+    def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nv = v.shape[0]
+        jq = np.zeros((nv, nv))
+        jq[self.index, self.index] = -self.stiffness
+        return jq, np.zeros((nv, nv))
+
+    def add_torque_and_linearize(
+        self, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> JacobianEntries:
+        self.add_torque(q, v, out)
+        return ((self.index, self.index, -float(self.stiffness), 0.0),)
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """``k (q_i - rest)^2 / 2`` (J)."""
+        return 0.5 * self.stiffness * float(q[self.index] - self.rest) ** 2
+
+
 class ViscousDampingBatch(LayerBatch):
     """Many members' viscous damping as one dense (members, nv) coefficient table."""
 

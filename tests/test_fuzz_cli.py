@@ -262,7 +262,7 @@ def test_the_worker_enforces_its_memory_limit(worker, workdir):
 #: Keys of the walk, basin and optimal sweep kinds, fuzzed in generated specs.
 SPEC_KEYS = {
     "walk": ["model", "slope_deg", "steps", "perturb", "leg_length", "hip_mass", "leg_mass", "a",
-             "mass_ratio", "gravity", "largest_push", "no_such_key"],
+             "mass_ratio", "gravity", "largest_push", "push_off", "hip_spring", "no_such_key"],
     "basin": ["model", "slope_deg", "theta1", "theta1_dot", "theta2_dot", "max_steps",
               "tolerance", "mass_ratio"],
     "optimal": ["case", "problem", "gait", "knots", "torque_limit", "stop_stiffness",

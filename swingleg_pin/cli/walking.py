@@ -53,6 +53,13 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mass-ratio", type=number(positive=True), default=None,
                    help="simplest: foot mass / hip mass beta (default 1e-6)")  # fmt: skip
     p.add_argument("--gravity", type=number(positive=True), default=9.81, help="g (m/s^2)")
+    powered = p.add_argument_group("powered simplest walker (Kuo 2002; walks on level ground)")
+    powered.add_argument("--push-off", type=number(), default=None,
+                         help="simplest: impulse P along the trailing leg just before heel "
+                         "strike (units of hip mass x sqrt(g l); e.g. 0.06), >= 0")  # fmt: skip
+    powered.add_argument("--hip-spring", type=number(), default=None,
+                         help="simplest: hip spring K (Kuo's units: the swing leg's equation "
+                         "gains -K phi, time in sqrt(l/g)), >= 0")  # fmt: skip
     kneed = p.add_argument_group("kneed walker (defaults: Hsu Chen 2007; --hip-mass 0.5 kg)")
     for flag, default, text in (
         ("--thigh-mass", 0.5, "thigh mass (kg)"),
@@ -192,7 +199,8 @@ def basin_spec(args: argparse.Namespace):
 #: Options of one kind of walker: given for another, they are refused (not ignored).
 MODEL_OPTIONS = {
     "leg_length": ("simplest", "compass"), "leg_mass": ("compass",), "a": ("compass",),
-    "mass_ratio": ("simplest",), "thigh_mass": ("kneed",), "thigh_length": ("kneed",),
+    "mass_ratio": ("simplest",), "push_off": ("simplest",), "hip_spring": ("simplest",),
+    "thigh_mass": ("kneed",), "thigh_length": ("kneed",),
     "thigh_com": ("kneed",), "shank_mass": ("kneed",), "shank_length": ("kneed",),
     "shank_com": ("kneed",), "leg": ("kneed",), "knee": ("kneed",),
     "stop_stiffness": ("kneed",), "stop_damping": ("kneed",), "stop_sharpness": ("kneed",),
@@ -243,10 +251,15 @@ def check_walk_args(args: argparse.Namespace) -> float:
         raise InvalidParameterError(
             f"{flag} must be in (-{bound:g}, {bound:g}) {unit}, got {value!r}"
         )
-    if value <= 0.0:
+    for name in ("push_off", "hip_spring"):
+        given = getattr(args, name)
+        if given is not None and not (math.isfinite(given) and given >= 0.0):
+            raise InvalidParameterError(f"{_flag(name)} must be >= 0 (Kuo's units), got {given!r}")
+    pushing = args.push_off is not None and args.push_off > 0.0
+    if value < 0.0 or value == 0.0 and not pushing:
         raise InvalidParameterError(
             f"{flag} must be > 0 {unit} (downhill): a passive walker has no gait on level ground "
-            f"or uphill, got {value!r}"
+            f"or uphill (with --push-off P > 0 it may be 0), got {value!r}"
         )
     if args.continue_to_deg is not None:
         end = args.continue_to_deg
@@ -288,7 +301,7 @@ def walk(args: argparse.Namespace) -> int:
 
     stop = given(knee=args.knee, stop_stiffness=args.stop_stiffness,
                  stop_damping=args.stop_damping, stop_sharpness=args.stop_sharpness)  # fmt: skip
-    params: WalkerParameters | KneedParameters
+    params: Any
     if args.model == "kneed" and args.leg is not None:
         from swingleg_pin.errors import MissingJointError
         from swingleg_pin.models.loader import load_leg
@@ -308,6 +321,15 @@ def walk(args: argparse.Namespace) -> int:
                          shank_length=args.shank_length, shank_com=args.shank_com)  # fmt: skip
         fields: dict[str, Any] = {**segments, **stop}
         params = KneedParameters(hip_mass=hip, gravity=args.gravity, **fields)
+    elif args.model == "simplest" and (args.push_off or args.hip_spring):
+        from swingleg_pin.walking.powered import PoweredParameters
+
+        params = PoweredParameters(
+            push_off=args.push_off or 0.0, hip_spring=args.hip_spring or 0.0,
+            leg_length=args.leg_length if args.leg_length is not None else 1.0, hip_mass=hip,
+            mass_ratio=args.mass_ratio if args.mass_ratio is not None else 1e-6,
+            gravity=args.gravity,
+        )  # fmt: skip
     else:
         length = args.leg_length if args.leg_length is not None else 1.0
         params = WalkerParameters(
@@ -342,6 +364,9 @@ def walk(args: argparse.Namespace) -> int:
         f"speed {c['speed_m_s']:.4g} m/s, max |multiplier| {c['max_abs_multiplier']:.4g} "
         f"({'stable' if c['stable'] else 'unstable'}); {len(summary['cycles'])} gait(s) found"
     )
+    if c["work_per_step_J"]:
+        print(f"work per step {sum(c['work_per_step_J'].values()):.4g} J, cost of transport "
+              f"{c['cost_of_transport']:.4g}")  # fmt: skip
     if "stability_boundary" in summary and summary["stability_boundary"]:
         b = summary["stability_boundary"]
         print(f"stability boundary: {b['kind']} at {math.degrees(b['slope_rad']):.5g} deg")

@@ -42,6 +42,9 @@ def one_step(models: Walker, x: np.ndarray, max_time: float, dense: bool = False
 NEWTON_TOL = 1e-9
 #: Newton iterations per starting guess.
 NEWTON_ITERATIONS = 25
+#: A fixed point with a smaller half inter-leg angle (rad) is standing still, not a gait
+#: (a hip spring makes the legs-together rest state a fixed point of the map).
+MIN_HALF_ANGLE = 1e-6
 #: Gaits closer than this (rad, rad/s) are the same.
 DISTINCT = 1e-6
 
@@ -82,6 +85,32 @@ class Cycle:
         """Half the angle between the legs at heel strike (rad, positive)."""
         return float(abs(self.z[0]))
 
+    def energy_per_step(self) -> tuple[dict[str, float], dict[str, float]]:
+        """The work put in (J, by source) and the energy lost (J, by event), each the mean
+        over the cycle's steps (:attr:`StepResult.work`, :attr:`StepResult.energy_lost`)."""
+        work: dict[str, float] = {}
+        lost: dict[str, float] = {}
+        for st in self.steps:
+            for total, part in ((work, st.step.work), (lost, st.step.energy_lost)):
+                for key, value in part.items():
+                    total[key] = total.get(key, 0.0) + float(value) / self.period
+        return work, lost
+
+    def travel(self, walker: Walker) -> float:
+        """The distance the cycle's steps cover along the slope (m): each step's
+        ``2 l sin(alpha)`` at its heel strike."""
+        visited = [self.z] + [st.z_plus for st in self.steps[:-1] if st.z_plus is not None]
+        length = walker.parameters.leg_length
+        return float(sum(2.0 * length * math.sin(abs(float(z[0]))) for z in visited))
+
+    def cost_of_transport(self, walker: Walker) -> float:
+        """Mechanical cost of transport: the positive work put in over the cycle (push-off,
+        actuators) over the walker's weight times the distance covered (dimensionless; 0
+        for a passive walker, whose energy comes from the slope)."""
+        work = sum(sum(st.step.work.values()) for st in self.steps)
+        p = walker.parameters
+        return float(work / (p.total_mass * p.gravity * self.travel(walker)))
+
     def as_dict(self, walker: Walker) -> dict[str, object]:
         """The summary's row (the issue's contract; docs/walking.md)."""
         alpha = self.half_interleg_angle()
@@ -89,6 +118,7 @@ class Cycle:
         period = float(sum(self.step_periods_s))
         x = section_state(walker, self.z)
         names = list(walker.state_names)
+        work, lost = self.energy_per_step()
         return {
             "step_period_s": float(self.step_periods_s[0]) if self.period == 1 else period,
             "step_periods_s": [float(t) for t in self.step_periods_s],
@@ -98,6 +128,9 @@ class Cycle:
             "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
             "max_abs_multiplier": self.max_abs_multiplier,
             "stable": self.stable,
+            "work_per_step_J": work,
+            "energy_lost_per_step_J": lost,
+            "cost_of_transport": self.cost_of_transport(walker),
             "map_residual": self.map_residual,
             "solve_time_s": self.solve_time_s,
             "state_after_heel_strike": {
@@ -125,8 +158,11 @@ def k_fold_map(models: Models, z: np.ndarray, k: int, jacobian: bool = True):
 
 
 def newton(models: Models, z0: np.ndarray, k: int = 1,
-           jacobian_guess: np.ndarray | None = None) -> Cycle | None:  # fmt: skip
-    """A fixed point of ``P^k`` from ``z0`` by Newton, or None (a fall or no convergence).
+           jacobian_guess: np.ndarray | None = None,
+           tolerance: float = NEWTON_TOL) -> Cycle | None:  # fmt: skip
+    """A fixed point of ``P^k`` from ``z0`` by Newton, or None (a fall or no convergence):
+    ``|P^k(z) - z|`` (max norm) below ``tolerance`` (rad, rad/s; the integration's own
+    error, ~1e-12, bounds how far it can go).
 
     With ``jacobian_guess`` (a nearby gait's ``dP^k/dz``, as in a continuation) the first
     iterations are chord steps with it, on the map alone (a third of the cost); the
@@ -145,12 +181,14 @@ def newton(models: Models, z0: np.ndarray, k: int = 1,
         r = zk - z
         res = float(np.max(np.abs(r)))
         if chord is not None:
-            if res < NEWTON_TOL:  # converged on the chord: now the exact Jacobian
+            if res < tolerance:  # converged on the chord: now the exact Jacobian
                 chord = None
                 continue
             jac = chord
-        elif res < NEWTON_TOL:
+        elif res < tolerance:
             assert jac is not None
+            if abs(z[0]) < MIN_HALF_ANGLE:
+                return None  # legs together at rest: standing, not a gait
             return Cycle(z, k, [s.step.time for s in steps], np.linalg.eigvals(jac), res,
                          time.perf_counter() - start, steps, jac)  # fmt: skip
         assert jac is not None

@@ -70,6 +70,21 @@ class PlasticImpulse:
     dv_dv: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class AppliedImpulse:
+    """A given impulse's outcome (:meth:`ImpulseModel.applied`).
+
+    Attributes:
+        v_after: velocity after it, (nv,).
+        work: the kinetic energy it added (J; the impulse's work).
+        dv_dq: ``dv'/dq`` (nv, nv), or None when not asked for (``dv'/dv = I``).
+    """
+
+    v_after: np.ndarray
+    work: float
+    dv_dq: np.ndarray | None = None
+
+
 class ImpulseModel:
     """A model's plastic impulses (model and data kept apart, as Crocoddyl does: the
     zero-gravity copy that the Jacobian needs is built once here)."""
@@ -161,6 +176,24 @@ class ImpulseModel:
         d = np.linalg.solve(kkt, rhs)
         return PlasticImpulse(v_plus, lam, self._lost(M, v, v_plus), d[:n, :n].copy(),
                               d[:n, n:].copy())  # fmt: skip
+
+    def applied(self, q: np.ndarray, v: np.ndarray, b: np.ndarray,
+                db_dq: np.ndarray | None = None) -> AppliedImpulse:  # fmt: skip
+        """A generalized impulse ``b(q)`` (nv,; N s or N m s) applied to the model at
+        ``(q, v)``: ``v' = v + M(q)^-1 b``. With ``db_dq`` (nv, nv), also
+        ``dv'/dq = M^-1 (db/dq - d(M w)/dq)`` at ``w = M^-1 b`` (RNEA's configuration
+        derivative at zero velocity and gravity, as in :meth:`apply`); ``dv'/dv = I``."""
+        M = np.array(pin.crba(self.model, self.data, q))
+        M = np.triu(M) + np.triu(M, 1).T
+        w = np.linalg.solve(M, b)
+        v_after = v + w
+        work = 0.5 * float(v_after @ M @ v_after - v @ M @ v)
+        if db_dq is None:
+            return AppliedImpulse(v_after, work)
+        dmw_dq = np.array(
+            pin.computeRNEADerivatives(self._inertial, self._inertial_data, q, self._zero, w)[0]
+        )
+        return AppliedImpulse(v_after, work, np.linalg.solve(M, db_dq - dmw_dq))
 
     @staticmethod
     def _lost(M: np.ndarray, v: np.ndarray, v_plus: np.ndarray) -> float:

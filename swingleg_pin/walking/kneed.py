@@ -174,6 +174,14 @@ class KneedParameters:
         """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
         return "kneed" if self.knee == "lock" else "kneed-stop"
 
+    #: A passive walker: its energy comes from the slope.
+    powered = False
+
+    @property
+    def total_mass(self) -> float:
+        """The walker's mass (kg): the hip and both legs."""
+        return self.hip_mass + 2.0 * (self.thigh_mass + self.shank_mass)
+
     @property
     def leg_inertia(self) -> float:
         """The segments' own rotational inertias, summed (kg m^2; a straight leg's extra)."""

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -98,6 +98,14 @@ class WalkerParameters:
     def walker_kind(self) -> str:
         """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
         return self.kind
+
+    #: A passive walker: its energy comes from the slope.
+    powered = False
+
+    @property
+    def total_mass(self) -> float:
+        """The walker's mass (kg): the hip and both legs' point masses."""
+        return self.hip_mass + 2.0 * sum(m for m, _ in self.leg_points())
 
     @property
     def b(self) -> float:
@@ -254,3 +262,16 @@ def check_slope(slope: float) -> float:
     if not (math.isfinite(slope) and -math.pi / 2 < slope < math.pi / 2):
         raise InvalidParameterError(f"slope must be in (-pi/2, pi/2) rad, got {slope!r}")
     return float(slope)
+
+
+def check_walk_slope(parameters: Any, slope: float) -> None:
+    """Refuse a slope (rad) on which the walker cannot walk: a passive walker needs one
+    downhill (> 0); a powered walker (its parameters' ``powered``) also walks on level
+    ground. InvalidParameterError naming the slope."""
+    level_ok = bool(parameters.powered) and slope == 0.0
+    if math.isfinite(slope) and abs(slope) < math.pi / 2 and (slope > 0.0 or level_ok):
+        return
+    raise InvalidParameterError(
+        f"slope must be in (0, pi/2) rad, downhill (a passive walker has no gait on level "
+        f"ground or uphill; a powered one walks on level ground too), got {slope!r} rad"
+    )

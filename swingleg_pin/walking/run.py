@@ -25,7 +25,13 @@ from swingleg_pin.walking.cycles import (
     stable_period_k,
     starting_guesses,
 )
-from swingleg_pin.walking.models import DEFAULT_HIP_MASS_KG, WalkerKind, WalkerParameters
+from swingleg_pin.walking.models import (
+    DEFAULT_HIP_MASS_KG,
+    WalkerKind,
+    WalkerParameters,
+    check_walk_slope,
+)
+from swingleg_pin.walking.powered import PoweredParameters
 from swingleg_pin.walking.robustness import gait_sensitivity_norm, largest_push
 from swingleg_pin.walking.walker import Walker, section_state
 from swingleg_pin.walking.walkers import Parameters, models_for
@@ -60,11 +66,7 @@ class WalkSetup:
     largest_push: bool = False
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.slope_rad) and 0.0 < self.slope_rad < math.pi / 2):
-            raise InvalidParameterError(
-                f"slope must be in (0, pi/2) rad, downhill (a passive walker has no gait on "
-                f"level ground or uphill), got {self.slope_rad!r} rad"
-            )
+        check_walk_slope(self.parameters, self.slope_rad)
         if int(self.period) != self.period or self.period < 1:
             raise InvalidParameterError(f"--period must be a whole number >= 1, got {self.period}")
         if int(self.points) != self.points or self.points < 2:
@@ -249,14 +251,19 @@ class WalkCell:
     mass_ratio: float = 1e-6
     gravity: float = 9.81
     largest_push: bool = False
+    push_off: float = 0.0
+    hip_spring: float = 0.0
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell
 
-    def parameters(self) -> WalkerParameters:
-        """The walker."""
+    def parameters(self) -> WalkerParameters | PoweredParameters:
+        """The walker (the powered simplest walker when a push-off or a hip spring is set)."""
         default = DEFAULT_HIP_MASS_KG.get(self.model, DEFAULT_HIP_MASS_KG["compass"])
         hip = self.hip_mass if self.hip_mass is not None else default
+        if self.model == "simplest" and (self.push_off or self.hip_spring):
+            return PoweredParameters(self.push_off, self.hip_spring, self.leg_length, hip,
+                                     self.mass_ratio, self.gravity)  # fmt: skip
         a = self.a if self.a is not None else self.leg_length / 2
         kind = cast(WalkerKind, self.model)  # checked by WalkerParameters
         return WalkerParameters(kind, self.leg_length, hip, self.leg_mass, a, self.mass_ratio,
@@ -264,21 +271,25 @@ class WalkCell:
 
     def setup(self) -> WalkSetup:
         """The walking run of the cell."""
-        if not (math.isfinite(self.slope_deg) and 0.0 < self.slope_deg < 90.0):
-            raise InvalidParameterError(
-                f"slope_deg must be in (0, 90) deg, downhill (a passive walker has no gait on "
-                f"level ground or uphill), got {self.slope_deg!r}"
-            )
         defaults = {f.name: f.default for f in dataclasses.fields(WalkCell)}
         for name, kinds in (("mass_ratio", ("simplest",)), ("leg_mass", ("compass",)),
-                            ("a", ("compass",))):  # fmt: skip
+                            ("a", ("compass",)), ("push_off", ("simplest",)),
+                            ("hip_spring", ("simplest",))):  # fmt: skip
             if self.model not in kinds and getattr(self, name) != defaults[name]:
                 raise InvalidParameterError(
                     f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
                     "would change nothing"
                 )
 
-        return WalkSetup(self.parameters(), math.radians(self.slope_deg), steps=self.steps,
+        parameters = self.parameters()
+        if not (math.isfinite(self.slope_deg) and abs(self.slope_deg) < 90.0) or (
+            self.slope_deg < 0.0 or self.slope_deg == 0.0 and not parameters.powered
+        ):
+            raise InvalidParameterError(
+                f"slope_deg must be in (0, 90) deg, downhill (a passive walker has no gait on "
+                f"level ground or uphill; with a push_off, [0, 90)), got {self.slope_deg!r}"
+            )
+        return WalkSetup(parameters, math.radians(self.slope_deg), steps=self.steps,
                          perturb=self.perturb, largest_push=self.largest_push)  # fmt: skip
 
 

@@ -126,10 +126,28 @@ class StraightImpact:
                           [0, 0, 1.0, 1.0]])  # fmt: skip
         return dq, dv_dx, dq
 
+    def before_heel_strike(
+        self, q: np.ndarray, v: np.ndarray, dq: np.ndarray | None, dv: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray | None, float]:
+        """What acts just before the heel strike on the floating state ``(q, v)`` (with
+        ``dq = dq/dx-``, ``dv = dv/dx-`` when derivatives are asked for): ``(v, dv/dx-,
+        work J)``. Nothing for a passive walker; a push-off overrides it."""
+        return v, dv, 0.0
+
+    def before_heel_strike_batch(self, Q: np.ndarray, V: np.ndarray,
+                                 M: np.ndarray) -> np.ndarray:  # fmt: skip
+        """:meth:`before_heel_strike` of many floating states (m, 4) at once (``M`` their
+        mass matrices (m, 4, 4)): the velocities."""
+        return V
+
     def __call__(self, x_minus: np.ndarray, derivatives: bool = False) -> Impact:
         """The heel strike at ``x_minus`` (4,): the new stance leg is the old swing leg
         (``alpha2``); relabelled, ``theta1+ = alpha2``, ``theta2+ = alpha1 - alpha2``."""
         q, v = self.floating_state(x_minus)
+        dq = dv = None
+        if derivatives:
+            dq, dv, _ = self._floating_jacobians(x_minus)
+        v, dv, work = self.before_heel_strike(q, v, dq, dv)
         hit = self.impulse.apply(q, v, derivatives)
         vp = hit.v_plus
         model, data = self.impulse.model, self.impulse.data
@@ -139,10 +157,11 @@ class StraightImpact:
         jac = None
         if derivatives:
             assert hit.dv_dq is not None and hit.dv_dv is not None
-            dq, dv, _ = self._floating_jacobians(x_minus)
+            assert dq is not None and dv is not None
             dvp = hit.dv_dq @ dq + hit.dv_dv @ dv
             jac = np.vstack([dq[3], dq[2] - dq[3], dvp[3], dvp[2] - dvp[3]])
-        return Impact(x_plus, hit.impulse, float(trail @ vp), hit.kinetic_energy_lost, jac)
+        return Impact(x_plus, hit.impulse, float(trail @ vp), hit.kinetic_energy_lost, jac,
+                      work)  # fmt: skip
 
 
     def batch(self, X: np.ndarray, pool: ModelPools) -> tuple[np.ndarray, np.ndarray]:
@@ -160,7 +179,8 @@ class StraightImpact:
         J = np.zeros((m, 2, 4))
         J[:, 0, 0] = J[:, 1, 1] = 1.0
         J[:, 0, 3], J[:, 1, 3] = -length * np.cos(a2), length * np.sin(a2)
-        vp = plastic_velocities(mass_matrices(pool, Q), J, V)
+        M = mass_matrices(pool, Q)
+        vp = plastic_velocities(M, J, self.before_heel_strike_batch(Q, V, M))
         trailing = vp[:, 1] + length * np.sin(a1) * vp[:, 2]  # foot 1: z_hip - l cos(alpha1)
         x_plus = np.column_stack([a2, a1 - a2, vp[:, 3], vp[:, 2] - vp[:, 3]])
         return x_plus, trailing
@@ -185,10 +205,19 @@ class StraightLegWalker:
         self.slope = check_slope(slope)
         self.layers = tuple(layers)
         self.leg: Leg = stance_leg(f"{p.kind}_walker_stance", stance_urdf(p), ("stance", "hip"),
-                                   p.gravity, self.slope, layers)  # fmt: skip
-        self.heel_strike = StraightImpact(floating_model(floating_urdf(p), p.gravity,
-                                                         self.slope), p.leg_length)  # fmt: skip
+                                   p.gravity, self.slope,
+                                   (*self.own_layers(), *layers))  # fmt: skip
+        self.heel_strike = self.heel_strike_model(floating_model(floating_urdf(p), p.gravity,
+                                                                 self.slope))  # fmt: skip
         self._flows = {False: StanceFlow(self.leg), True: StanceFlow(self.leg, True)}
+
+    def own_layers(self) -> tuple[ForceLayer, ...]:
+        """The walker's own force layers on its stance model (none when passive)."""
+        return ()
+
+    def heel_strike_model(self, floating: Any) -> StraightImpact:
+        """The heel strike on the floating model (a plain plastic impulse when passive)."""
+        return StraightImpact(floating, self.parameters.leg_length)
 
     # the Pinocchio models, by their former names
     @property
@@ -203,7 +232,7 @@ class StraightLegWalker:
 
     def on_slope(self, slope: float) -> StraightLegWalker:
         """The same walker on ``slope`` (rad)."""
-        return StraightLegWalker(self.parameters, slope, self.layers, self.tolerance)
+        return type(self)(self.parameters, slope, self.layers, self.tolerance)
 
     def starting_guesses(self) -> list[np.ndarray]:
         """Half angles 0.1-0.5 rad, the stance rate of a rigid pendulum swinging through
@@ -253,7 +282,8 @@ class StraightLegWalker:
             time_gradient = event_time_gradient(f, HEEL_STRIKE_GRADIENT, end.phi)
         return StepResult(outcome, end.t, end.x, hit, end.phi, *samples, transition=transition,
                           time_gradient=time_gradient,
-                          energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
+                          energy_lost={"heel": hit.kinetic_energy_lost},
+                          work={"push_off": hit.work} if hit.work else {})  # fmt: skip
 
 
     def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,

@@ -43,6 +43,7 @@ class Impact:
             after the impulse (m/s; < 0 would need the ground to pull).
         kinetic_energy_lost: kinetic energy removed by the impulse (J).
         jacobian: ``dx+/dx-`` (2 nv, 2 nv) of the impact map, or None.
+        work: energy put in just before the impulse (J; a push-off's), 0 when passive.
     """
 
     x_plus: np.ndarray
@@ -50,6 +51,7 @@ class Impact:
     trailing_normal_velocity: float
     kinetic_energy_lost: float
     jacobian: np.ndarray | None = None
+    work: float = 0.0
 
 
 @dataclass
@@ -67,6 +69,8 @@ class StepResult:
         knee_strike_time: when the swing knee locked (s; walkers with a knee lock);
         knee_strike_state: the state just before the lock, (2 nv,).
         energy_lost: kinetic energy lost by event (J): ``{"knee": ..., "heel": ...}``.
+        work: energy put in by the walker's actuation (J) by source, ``{"push_off": ...,
+            "actuators": ...}`` (positive work); empty for a passive walker.
     """
 
     outcome: Outcome
@@ -81,6 +85,7 @@ class StepResult:
     knee_strike_time: float | None = None
     knee_strike_state: np.ndarray | None = None
     energy_lost: dict[str, float] = field(default_factory=dict)
+    work: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -111,8 +116,8 @@ class Walker(Protocol):
     """What every walker provides (see the module docstring).
 
     Attributes:
-        parameters: its parameters (a dataclass with ``kind``, ``leg_length``, ``gravity``
-            and ``as_dict()``).
+        parameters: its parameters (a dataclass with ``kind``, ``leg_length``, ``gravity``,
+            ``total_mass`` (kg), ``powered`` (whether it puts energy in) and ``as_dict()``).
         slope: the slope (rad, > 0 downhill).
         embedding: ``E`` (2 nv, 3); selection: ``S`` (3, 2 nv).
         state_names: the names of ``x``'s entries, with units.

@@ -13,10 +13,11 @@ from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.walking.knee_stop import KneeStopWalker
 from swingleg_pin.walking.kneed import KneedParameters, KneedWalker
 from swingleg_pin.walking.models import WalkerParameters
+from swingleg_pin.walking.powered import PoweredParameters, PoweredSimplestWalker
 from swingleg_pin.walking.step import StraightLegWalker
 from swingleg_pin.walking.walker import Walker
 
-Parameters = WalkerParameters | KneedParameters
+Parameters = WalkerParameters | KneedParameters | PoweredParameters
 
 #: ``walker_kind`` -> the walker's class (built as ``cls(parameters, slope)``).
 WALKERS: dict[str, Callable[[Any, float], Walker]] = {
@@ -24,6 +25,7 @@ WALKERS: dict[str, Callable[[Any, float], Walker]] = {
     "compass": StraightLegWalker,
     "kneed": KneedWalker,
     "kneed-stop": KneeStopWalker,
+    "simplest-powered": PoweredSimplestWalker,
 }
 
 
