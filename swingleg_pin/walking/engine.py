@@ -78,13 +78,23 @@ def fall_guards(rate: int) -> list[Guard]:
 
 class StanceFlow:
     """``x' = (v, FD(q, v, 0))`` of a leg (layers included) as the integrator's right-hand
-    side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``."""
+    side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``; with
+    ``quadratures`` (functions ``p(q, v) -> float``, e.g. a layer's power in W) their time
+    integrals appended to ``y`` (integrated under the same error control: a phase's work
+    and losses to the integrator's tolerance)."""
 
-    def __init__(self, leg: Leg, variational: bool = False) -> None:
+    def __init__(
+        self,
+        leg: Leg,
+        variational: bool = False,
+        quadratures: Sequence[Callable[[np.ndarray, np.ndarray], float]] = (),
+    ) -> None:
         self.leg = leg
         n = self.n = leg.nv
         self.variational = variational
-        self.size = 2 * n + (4 * n * n if variational else 0)
+        self.quadratures = tuple(quadratures)
+        self.states = 2 * n + (4 * n * n if variational else 0)  # y before the quadratures
+        self.size = self.states + len(self.quadratures)
         self._tau = np.zeros(n)
         self._plain = not leg.layers  # no layer: Pinocchio's calls directly
         self._a = np.zeros((2 * n, 2 * n))  # dx'/dx, its top rows [0, I] fixed
@@ -121,14 +131,17 @@ class StanceFlow:
         n = self.n
         out[:n] = y[n : 2 * n]
         if not self.variational:
-            out[n:] = self.acceleration(y)
-            return
-        a = self._a
-        a[n:, :n], a[n:, n:] = self._derivatives(y)
-        # computeABADerivatives leaves the acceleration at the total torque in data.ddq
-        out[n : 2 * n] = self.leg.data.ddq
-        m = 2 * n
-        np.matmul(a, y[m:].reshape(m, m), out=out[m:].reshape(m, m))
+            out[n : 2 * n] = self.acceleration(y)
+        else:
+            a = self._a
+            a[n:, :n], a[n:, n:] = self._derivatives(y)
+            # computeABADerivatives leaves the acceleration at the total torque in data.ddq
+            out[n : 2 * n] = self.leg.data.ddq
+            m = 2 * n
+            np.matmul(a, y[m : self.states].reshape(m, m),
+                      out=out[m : self.states].reshape(m, m))  # fmt: skip
+        for k, power in enumerate(self.quadratures):
+            out[self.states + k] = power(y[:n], y[n : 2 * n])
 
 
 class _FirstGuard:
@@ -168,6 +181,7 @@ class PhaseEnd:
         t: time (s); x: the state (2 nv,); phi: ``Phi`` (2 nv, 2 nv) when variational.
         t_samples, x_samples: dense samples (m,), (m, 2 nv) (empty unless asked for).
         last_step: the step size the integrator proposes next (s).
+        integrals: the flow's quadratures at the end, from the phase's start values, (k,).
     """
 
     guard: Guard | None
@@ -177,14 +191,20 @@ class PhaseEnd:
     t_samples: np.ndarray = field(default_factory=lambda: np.zeros(0))
     x_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     last_step: float | None = None
+    integrals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def augmented(self) -> np.ndarray:
+        """The integrator's ``y`` at the end (state, ``Phi``, quadratures): a next phase's
+        start."""
+        parts = [self.x] + ([self.phi.ravel()] if self.phi is not None else [])
+        return np.concatenate([*parts, self.integrals])
 
 
 def initial_augmented(flow: StanceFlow, x0: np.ndarray) -> np.ndarray:
-    """``y0 = (x0, vec I)`` for a variational flow, else ``x0``."""
+    """``y0 = (x0, vec I)`` for a variational flow, else ``x0``; the quadratures at 0."""
     x0 = np.asarray(x0, dtype=float)
-    if not flow.variational:
-        return x0.copy()
-    return np.concatenate([x0, np.eye(x0.size).ravel()])
+    parts = [x0] + ([np.eye(x0.size).ravel()] if flow.variational else [])
+    return np.concatenate([*parts, np.zeros(len(flow.quadratures))])
 
 
 def run_phase(
@@ -209,13 +229,14 @@ def run_phase(
     end = integrate(flow, t0, y0, t_end, t_out, out, rtol=tolerance[0], atol=tolerance[1],
                     first_step=first_step, event=event, event_direction=-1.0,
                     event_spacing=GUARD_SPACING_S, method=DOP853_METHOD)  # fmt: skip
-    phi = end.y[m:].reshape(m, m).copy() if flow.variational else None
+    phi = end.y[m : flow.states].reshape(m, m).copy() if flow.variational else None
     ts, xs = np.zeros(0), np.zeros((0, m))
     if dense:
         ts = np.append(t_out[: end.filled], end.t)
         xs = np.vstack([out[: end.filled, :m], end.y[None, :m]])
     guard = event.which(end.y) if end.event else None
-    return PhaseEnd(guard, end.t, end.y[:m].copy(), phi, ts, xs, end.last_step)
+    return PhaseEnd(guard, end.t, end.y[:m].copy(), phi, ts, xs, end.last_step,
+                    end.y[flow.states :].copy())  # fmt: skip
 
 
 #: A start this close to the heel-strike surface (rad, or m for a foot's height) is on it.
@@ -276,13 +297,14 @@ def run_to_heel_strike(
         end = run_phase(flow, y, t, t_end, [current, *others], dense, step, tolerance)
         ts.append(end.t_samples)
         xs.append(end.x_samples)
-        y = np.concatenate([end.x, end.phi.ravel()]) if end.phi is not None else end.x
+        y = end.augmented()
         t, step = end.t, end.last_step
         if end.guard is current and (scuffing or not armed(end.x)):
             scuffing = not scuffing
             continue
         return StanceEnd(end, np.concatenate(ts), np.vstack(xs))
-    end = PhaseEnd(None, t, y[:m].copy(), None)  # no heel strike after so many scuffs
+    end = PhaseEnd(None, t, y[:m].copy(), None,  # no heel strike after so many scuffs
+                   integrals=y[flow.states :].copy())  # fmt: skip
     return StanceEnd(end, np.concatenate(ts), np.vstack(xs))
 
 

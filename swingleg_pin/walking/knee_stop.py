@@ -25,7 +25,7 @@ the impulse's (:mod:`swingleg_pin.walking.impulse`) and the straightening's, by 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import cast
 
 import numpy as np
@@ -138,8 +138,9 @@ class KneeStopWalker(KneedWalkerCommon):
         self.parameters = p
         self.slope = check_slope(slope)
         self.layers = tuple(layers)
+        self.stop = knee_stop_layer(p)
         self.leg = stance_leg("kneed_walker", unlocked_urdf(p), ("stance", "hip", "knee"),
-                              p.gravity, self.slope, [knee_stop_layer(p), *layers],
+                              p.gravity, self.slope, [self.stop, *self.own_layers(), *layers],
                               knee=2)  # fmt: skip
         floating = floating_model(floating_bent_urdf(p), p.gravity, self.slope)
         order = list(floating.names)[1:]
@@ -151,7 +152,23 @@ class KneeStopWalker(KneedWalkerCommon):
         self.trailing_foot = add_foot_frame(floating, "trailing", p.leg_length, "trailing_foot")
         self.impulse = ImpulseModel(floating, ImpulseConstraint(frames=((self.foot, (0, 2)),),
                                                                 joints=(3,)))  # fmt: skip
-        self._flows = {v: StanceFlow(self.leg, v) for v in (False, True)}
+        powers = self.powers()
+        self._quadratures = tuple(powers)
+        self._flows = {v: StanceFlow(self.leg, v, tuple(powers.values())) for v in (False, True)}
+
+    def own_layers(self) -> tuple[ForceLayer, ...]:
+        """The walker's own layers besides the stop (a controller's; none when passive)."""
+        return ()
+
+    def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
+        """The powers (W) integrated over each step, by name: ``knee_stop``, the power the
+        stop dissipates (:meth:`~swingleg_pin.forces.KneeStop.dissipated_power`)."""
+        return {"knee_stop": self.stop.dissipated_power}
+
+    def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+        """A step's ``(work, energy_lost)`` entries from its integrated powers (J)."""
+        values = dict(zip(self._quadratures, integrals.tolist(), strict=True))
+        return {}, {"knee_stop": values["knee_stop"]}
 
     @property
     def floating(self) -> pin.Model:
@@ -179,6 +196,15 @@ class KneeStopWalker(KneedWalkerCommon):
         # Pinocchio orders the hip's children depth first: (hip_x, hip_z, thigh, knee, trailing)
         q = np.array([s, c, t1 + t2, t3, t1])
         v = np.array([c * w1, -s * w1, w1 + w2, w3, w1])
+        dq = dv = None
+        if derivatives:
+            dq = np.zeros((5, 6))
+            dq[0, 0], dq[1, 0], dq[2, :2], dq[3, 2], dq[4, 0] = c, -s, 1.0, 1.0, 1.0
+            dv = np.zeros((5, 6))
+            dv[0, 0], dv[0, 3] = -s * w1, c
+            dv[1, 0], dv[1, 3] = -c * w1, -s
+            dv[2, 3] = dv[2, 4] = dv[3, 5] = dv[4, 3] = 1.0
+        v, dv, work = self.before_heel_strike(q, v, dq, dv)
         hit = self.impulse.apply(q, v, derivatives)
         vp = hit.v_plus
         model, data = self.impulse.model, self.impulse.data
@@ -193,12 +219,7 @@ class KneeStopWalker(KneedWalkerCommon):
         jac = None
         if derivatives:
             assert hit.dv_dq is not None and hit.dv_dv is not None
-            dq = np.zeros((5, 6))
-            dq[0, 0], dq[1, 0], dq[2, :2], dq[3, 2], dq[4, 0] = c, -s, 1.0, 1.0, 1.0
-            dv = np.zeros((5, 6))
-            dv[0, 0], dv[0, 3] = -s * w1, c
-            dv[1, 0], dv[1, 3] = -c * w1, -s
-            dv[2, 3] = dv[2, 4] = dv[3, 5] = dv[4, 3] = 1.0
+            assert dq is not None and dv is not None
             dvp = hit.dv_dq @ dq + hit.dv_dv @ dv
             j_foot = pin.getFrameJacobian(model, data, self.foot, _WORLD)  # d foot / dq
             drx = (np.eye(5)[0] - j_foot[0]) @ dq
@@ -208,7 +229,23 @@ class KneeStopWalker(KneedWalkerCommon):
             d_num = drz * vp[0] + rz * dvp[0] - drx * vp[1] - rx * dvp[1]
             d_w1 = d_num / rho2 - num * (2 * rx * drx + 2 * rz * drz) / rho2**2
             jac = np.vstack([d_t1, -2.0 * d_t1, np.zeros(6), d_w1, dvp[4] - d_w1, np.zeros(6)])
-        return Impact(x_plus, hit.impulse, trailing, hit.kinetic_energy_lost, jac)
+        # the straightening's energy: the impact model's (and the stop's spring) after the
+        # impulse, less the new stance model's, both from the old stance foot
+        before = (pin.computeKineticEnergy(model, data, q, vp)
+                  + pin.computePotentialEnergy(model, data, q)
+                  + self.stop.potential_energy(x6[:3]))  # fmt: skip
+        shift = p.hip_mass + 2.0 * (p.thigh_mass + p.shank_mass)
+        after = self.energy(x_plus) - shift * float(model.gravity.linear @ foot)
+        return Impact(x_plus, hit.impulse, trailing, hit.kinetic_energy_lost, jac, work,
+                      before - after)  # fmt: skip
+
+    def before_heel_strike(
+        self, q: np.ndarray, v: np.ndarray, dq: np.ndarray | None, dv: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray | None, float]:
+        """What acts on the impact model's ``(q, v)`` just before the heel strike (``dq``,
+        ``dv``: their derivatives by the 6-state, when asked for): ``(v, dv, work J)``.
+        Nothing for the passive walker; a push-off overrides it."""
+        return v, dv, 0.0
 
     def step(self, x0: np.ndarray, max_time: float = 10.0, variational: bool = False,
              dense: bool = False) -> StepResult:  # fmt: skip
@@ -230,9 +267,12 @@ class KneeStopWalker(KneedWalkerCommon):
             f, h_x = flow.f(end.x), foot_height_gradient(self.parameters, end.x)
             transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
             time_gradient = event_time_gradient(f, h_x, end.phi)
+        work, lost = self.step_energies(end.integrals)
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition, time_gradient=time_gradient,
-                          energy_lost={"heel": hit.kinetic_energy_lost})  # fmt: skip
+                          energy_lost={"heel": hit.kinetic_energy_lost, **lost,
+                                       "reset": hit.reset_loss},
+                          work=work | ({"push_off": hit.work} if hit.work else {}))  # fmt: skip
 
 
     def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,

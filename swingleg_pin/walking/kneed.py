@@ -174,8 +174,10 @@ class KneedParameters:
         """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
         return "kneed" if self.knee == "lock" else "kneed-stop"
 
-    #: A passive walker: its energy comes from the slope.
-    powered = False
+    @property
+    def powered(self) -> bool:
+        """False: a passive walker's energy comes from the slope."""
+        return False
 
     @property
     def total_mass(self) -> float:

@@ -99,8 +99,10 @@ class WalkerParameters:
         """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
         return self.kind
 
-    #: A passive walker: its energy comes from the slope.
-    powered = False
+    @property
+    def powered(self) -> bool:
+        """False: a passive walker's energy comes from the slope."""
+        return False
 
     @property
     def total_mass(self) -> float:

@@ -44,6 +44,8 @@ class Impact:
         kinetic_energy_lost: kinetic energy removed by the impulse (J).
         jacobian: ``dx+/dx-`` (2 nv, 2 nv) of the impact map, or None.
         work: energy put in just before the impulse (J; a push-off's), 0 when passive.
+        reset_loss: energy the model's reset removes besides the impulse (J; the knee-stop
+            walker's straightening of its new stance leg), 0 for the other walkers.
     """
 
     x_plus: np.ndarray
@@ -52,6 +54,7 @@ class Impact:
     kinetic_energy_lost: float
     jacobian: np.ndarray | None = None
     work: float = 0.0
+    reset_loss: float = 0.0
 
 
 @dataclass

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from typing import Any
 
 from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.walking.biped import BipedParameters, BipedWalker
 from swingleg_pin.walking.knee_stop import KneeStopWalker
 from swingleg_pin.walking.kneed import KneedParameters, KneedWalker
 from swingleg_pin.walking.models import WalkerParameters
@@ -17,7 +18,7 @@ from swingleg_pin.walking.powered import PoweredParameters, PoweredSimplestWalke
 from swingleg_pin.walking.step import StraightLegWalker
 from swingleg_pin.walking.walker import Walker
 
-Parameters = WalkerParameters | KneedParameters | PoweredParameters
+Parameters = WalkerParameters | KneedParameters | PoweredParameters | BipedParameters
 
 #: ``walker_kind`` -> the walker's class (built as ``cls(parameters, slope)``).
 WALKERS: dict[str, Callable[[Any, float], Walker]] = {
@@ -26,6 +27,7 @@ WALKERS: dict[str, Callable[[Any, float], Walker]] = {
     "kneed": KneedWalker,
     "kneed-stop": KneeStopWalker,
     "simplest-powered": PoweredSimplestWalker,
+    "biped": BipedWalker,
 }
 
 

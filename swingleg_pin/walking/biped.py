@@ -1,0 +1,506 @@
+"""The actuated kneed biped: the package's controllers walking the knee-stop walker (issue 29).
+
+The plant is the knee-stop walker (:mod:`swingleg_pin.walking.knee_stop`): the stance foot a
+pin joint, the stance leg straight (its knee held against its stop: taken as rigid, as the
+passive walkers take it), the swing leg's thigh and shank with seed 000's knee stop, the heel
+strike by impulse. Its hip and swing knee are actuated; the stance ankle is not.
+
+The controllers are the package's own (:mod:`swingleg_pin.control`), unchanged, each with its
+model of the swing leg hanging from a *fixed* hip (seed 000's Case A: the hip's motion is a
+disturbance to them), in the swing leg's coordinates ``q_c = (psi_t, theta3)`` (the thigh's
+absolute angle ``theta1 + theta2`` and the knee; walking/models.py's signs):
+
+- ``computed-torque``: :class:`~swingleg_pin.control.ComputedTorque` tracking the brain's
+  targets with PD gains ``kp = w^2``, ``kd = 2 zeta w``, the knee stop compensated or not;
+- ``consensus``: :class:`~swingleg_pin.control.consensus.ConsensusController` in its exact
+  mode (seed 001's eq. 18 imposed on the swing leg's model): the brain the leader, the thigh's
+  and shank's absolute angles the followers on a graph, gains ``alpha``, ``beta``;
+- ``passive``: no joint torque (with ``push_off``: Kuo's impulse along the trailing leg).
+
+**The brain's targets** are a phase reference: ``q_c`` as a function of the stance angle
+``theta1`` (the phase variable: it grows monotonically over a step), from the passive
+knee-stop walker's own gait at ``reference_slope_deg`` (a quintic smoothing spline through its
+samples, :class:`PhaseReference`). Their rates follow from the phase's: ``v_d = S'(theta1)
+theta1'`` and ``a_d = S''(theta1) theta1'^2``; the term ``S'(theta1) theta1''`` is left out (the
+stance acceleration depends on the torque being computed), so the targets are time-invariant
+functions of the state and the closed loop is autonomous: its step map has fixed points.
+
+The controller's torque enters the plant as a force layer (:class:`SwingLegControl`): the
+hip's torque acts between the stance leg and the swing thigh, the knee's between thigh and
+shank, so the generalized force is ``(0, tau_hip, tau_knee)``. The layer gives its exact
+Jacobian (the control law ``tau = RNEA_c(q_c, v_c, a_cmd) - tau_stop`` differentiated:
+Pinocchio's RNEA derivatives of the controller's model, the command's gains, the targets'
+derivatives along the phase), so the closed loop's step map is differentiated exactly like
+the passive walkers' (the variational equations see it through
+:meth:`~swingleg_pin.leg.Leg.forward_dynamics_derivatives`).
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from scipy.interpolate import PPoly, make_lsq_spline, make_splrep
+
+from swingleg_pin.control import ComputedTorque, TrackingGains
+from swingleg_pin.control.consensus import AgentMap, ConsensusController
+from swingleg_pin.control.graphs import make_graph
+from swingleg_pin.conventions import AbsoluteMap
+from swingleg_pin.errors import InvalidParameterError, NoGaitError
+from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop
+from swingleg_pin.leg import Leg, LegJoints
+from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.reference.spline import constant_spline
+from swingleg_pin.walking.engine import ATOL, RTOL
+from swingleg_pin.walking.knee_stop import KneeStopWalker, knee_stop_layer
+from swingleg_pin.walking.kneed import KneedParameters
+from swingleg_pin.walking.models import _inertial, revolute_joint, with_slope_gravity
+
+CONTROLLERS = ("computed-torque", "consensus", "passive")
+#: Defaults of the controllers' gains (every one here).
+DEFAULT_NATURAL_FREQUENCY = 20.0  # rad/s, computed torque
+DEFAULT_DAMPING_RATIO = 1.0
+DEFAULT_ALPHA = 0.1  # consensus velocity coupling (s)
+DEFAULT_BETA = 300.0  # consensus Laplacian scale (1/s^2)
+#: The kneed walkers' starting guesses a biped tries after the brain's gait.
+BIPED_GUESSES = 6
+#: The passive gait behind the default reference (deg).
+DEFAULT_REFERENCE_SLOPE_DEG = 2.3
+
+
+@dataclass(frozen=True)
+class BipedParameters(KneedParameters):
+    """The actuated kneed biped: a kneed walker's legs with the knee stop, and its controller
+    (every default here).
+
+    Attributes (besides the legs' :class:`~swingleg_pin.walking.kneed.KneedParameters`):
+        controller: ``"computed-torque"``, ``"consensus"`` or ``"passive"``.
+        natural_frequency, damping_ratio: computed torque's PD gains (rad/s, 1).
+        alpha, beta: consensus's velocity coupling (s) and Laplacian scale (1/s^2).
+        graph: the consensus graph (``"path"``, ``"complete"`` or a graph file).
+        compensate_impact: the controller's model includes the knee stop (default off: the
+            targets ask for the knee's catch at the stop, and a controller that cancels the
+            stop's torque then drives the knee through it).
+        torque_limit: the hip's and knee's torque limit (N m), or None.
+        push_off: Kuo's push-off along the trailing leg (units of the hip mass times
+            ``sqrt(g l)``), >= 0.
+        reference_slope_deg: the slope of the passive gait that gives the brain's targets.
+    """
+
+    knee: str = "stop"
+    kind: str = "biped"
+    controller: str = "computed-torque"
+    natural_frequency: float = DEFAULT_NATURAL_FREQUENCY
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    alpha: float = DEFAULT_ALPHA
+    beta: float = DEFAULT_BETA
+    graph: str = "path"
+    compensate_impact: bool = False
+    torque_limit: float | None = None
+    push_off: float = 0.0
+    reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.knee != "stop":
+            raise InvalidParameterError("the biped's knees carry the knee stop: knee = 'stop'")
+        if self.controller not in CONTROLLERS:
+            raise InvalidParameterError(
+                f"--controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
+            )
+        for name, unit in (("natural_frequency", "rad/s"), ("damping_ratio", ""),
+                           ("alpha", "s"), ("beta", "1/s^2")):  # fmt: skip
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} must be > 0 {unit}, got {value!r}".strip())
+        if self.torque_limit is not None and not (
+            math.isfinite(self.torque_limit) and self.torque_limit > 0
+        ):
+            raise InvalidParameterError(f"torque_limit must be > 0 N m, got {self.torque_limit!r}")
+        if not (math.isfinite(self.push_off) and 0 <= self.push_off <= 10):
+            raise InvalidParameterError(f"push_off must be in [0, 10], got {self.push_off!r}")
+        if not (math.isfinite(self.reference_slope_deg) and 0 < self.reference_slope_deg < 20):
+            raise InvalidParameterError(
+                f"reference_slope_deg must be in (0, 20) deg, got {self.reference_slope_deg!r}"
+            )
+
+    @property
+    def walker_kind(self) -> str:
+        """The walker's row in :data:`swingleg_pin.walking.walkers.WALKERS`."""
+        return "biped"
+
+    @property
+    def powered(self) -> bool:
+        """A controller or a push-off may put energy in: level ground is allowed."""
+        return self.controller != "passive" or self.push_off > 0
+
+    def legs(self) -> KneedParameters:
+        """The legs alone (the passive knee-stop walker's parameters)."""
+        fields = {name: getattr(self, name) for name in KneedParameters.__dataclass_fields__}
+        return KneedParameters(**{**fields, "kind": "kneed"})
+
+    def as_dict(self) -> dict[str, float | str]:
+        """Plain data (for summaries), SI units in the names."""
+        out = self.legs().as_dict()
+        out |= {"model": "biped", "controller": self.controller,
+                "reference_slope_deg": self.reference_slope_deg, "push_off": self.push_off,
+                "compensate_impact": str(self.compensate_impact).lower(),
+                "torque_limit_N_m": self.torque_limit if self.torque_limit else 0.0}  # fmt: skip
+        if self.controller == "computed-torque":
+            out |= {"natural_frequency_rad_s": self.natural_frequency,
+                    "damping_ratio": self.damping_ratio}  # fmt: skip
+        elif self.controller == "consensus":
+            out |= {"alpha_s": self.alpha, "beta_per_s2": self.beta, "graph": self.graph}
+        return out
+
+
+# ------------------------------------------------------------------ the brain's targets
+_POWERS = np.arange(5, -1, -1.0)
+
+
+@dataclass(frozen=True)
+class PhaseReference:
+    """The brain's targets ``q_c,d = S(theta1)`` (2,) over the stance angle (rad): per
+    coordinate a quintic smoothing spline through the samples (scipy's ``make_splrep``; its
+    third derivative continuous, as the layer's Jacobian needs; smoothing, because the knee's
+    catch by its stop is a kink that an interpolant would ring around), evaluated as its
+    piecewise polynomials (one interval lookup and one small product a call: the targets are
+    evaluated at every right-hand side).
+
+    Attributes:
+        theta1: the phase samples (rad, increasing), (m,); targets: ``q_c`` there, (m, 2).
+        smoothing: the splines' mean squared residual per sample (rad^2).
+        gait: the section state ``z`` of the gait the samples came from, if any.
+    """
+
+    theta1: np.ndarray
+    targets: np.ndarray
+    smoothing: float = 1e-10
+    gait: tuple[float, ...] | None = None
+    _pieces: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        x = np.asarray(self.theta1, dtype=float)
+        y = np.asarray(self.targets, dtype=float)
+        if x.ndim != 1 or y.shape != (x.size, 2) or x.size < 8 or np.any(np.diff(x) <= 0):
+            raise InvalidParameterError(
+                "a phase reference needs >= 8 increasing stance angles and (m, 2) targets"
+            )
+        # both coordinates on one set of breakpoints (the union of their own smoothing
+        # splines' knots, refitted by least squares): one lookup and one product a call
+        own = [make_splrep(x, y[:, i], k=5, s=x.size * self.smoothing) for i in range(2)]
+        inner = np.unique(np.concatenate([sp.t[6:-6] for sp in own]))
+        knots = np.concatenate([np.full(6, x[0]), inner, np.full(6, x[-1])])
+        pps = [PPoly.from_spline(make_lsq_spline(x, y[:, i], knots, k=5)) for i in range(2)]
+        keep = np.diff(pps[0].x) > 0.0  # the end knots repeat: empty intervals
+        breaks = pps[0].x[:-1][keep]
+        coefs = np.stack([pp.c[:, keep] for pp in pps], axis=-1)  # (6, intervals, 2), dx^5 first
+        table = np.zeros((coefs.shape[1], 4, 2, 6))  # the value's and 3 derivatives' terms
+        for d in range(4):
+            for k in range(6 - d):  # c_k dx^(5 - k), differentiated d times
+                table[:, d, :, k + d] = coefs[k] * math.perm(5 - k, d)
+        object.__setattr__(self, "_pieces", (breaks.tolist(), table.reshape(-1, 8, 6)))
+
+    def derivatives(self, theta1: float) -> np.ndarray:
+        """``S`` and its first three derivatives at ``theta1`` (rad), (4, 2)."""
+        breaks, table = self._pieces
+        j = min(max(bisect_right(breaks, theta1) - 1, 0), len(breaks) - 1)
+        return (table[j] @ ((theta1 - breaks[j]) ** _POWERS)).reshape(4, 2)
+
+    def desired(self, theta1: float, rate: float) -> tuple[np.ndarray, ...]:
+        """``(q_d, v_d, a_d)`` (2,) each at stance angle ``theta1`` (rad) and rate (rad/s),
+        and their derivatives ``dq_d/dtheta1, dv_d/dtheta1, dv_d/drate, da_d/dtheta1,
+        da_d/drate``."""
+        s0, s1, s2, s3 = self.derivatives(theta1)
+        return (s0, s1 * rate, s2 * rate * rate,
+                s1, s2 * rate, s1, s3 * rate * rate, 2.0 * s2 * rate)  # fmt: skip
+
+
+@lru_cache(maxsize=16)
+def passive_reference(legs: KneedParameters, slope_rad: float) -> PhaseReference:
+    """The passive knee-stop walker's first stable period-one gait at ``slope_rad`` as a
+    phase reference (raises :class:`NoGaitError` when it has none). Memoized (a few seconds
+    of Newton per legs and slope; the parameters are frozen, the result immutable)."""
+    from swingleg_pin.walking.cycles import newton
+
+    walker = KneeStopWalker(legs, slope_rad)
+    found = (newton(walker, z0) for z0 in walker.starting_guesses())
+    cycle = next((c for c in found if c is not None and c.stable), None)  # the first stable
+    if cycle is None:
+        raise NoGaitError(
+            f"no stable passive knee-stop gait at {math.degrees(slope_rad):.4g} deg to take "
+            "the brain's targets from (reference_slope_deg)"
+        )
+    step = walker.step(walker.embedding @ cycle.z, dense=True)
+    x = step.x
+    keep = np.concatenate([[True], np.diff(x[:, 0]) > 1e-9])
+    x = x[keep]
+    return PhaseReference(x[:, 0], np.column_stack([x[:, 0] + x[:, 1], x[:, 2]]),
+                          gait=tuple(float(v) for v in cycle.z))  # fmt: skip
+
+
+# ------------------------------------------------------------- the controller's swing leg
+def swing_leg_urdf(p: KneedParameters) -> str:
+    """The controllers' model: the swing thigh and shank hanging from a fixed hip."""
+    return f"""<?xml version="1.0"?>
+<robot name="biped_swing_leg">
+  <link name="pelvis"/>
+  <link name="thigh">{_inertial([(p.thigh_mass, p.thigh_com)], -1.0, p.thigh_inertia)}</link>
+  <link name="shank">{_inertial([(p.shank_mass, p.shank_com)], -1.0, p.shank_inertia)}</link>
+  {revolute_joint("hip", "pelvis", "thigh", 0.0)}
+  {revolute_joint("knee", "thigh", "shank", -p.thigh_length)}
+</robot>
+"""
+
+
+def swing_leg(p: KneedParameters, slope: float, compensate_impact: bool = True) -> Leg:
+    """The controllers' swing leg as a :class:`~swingleg_pin.leg.Leg` on the slope: ``q_c =
+    (psi_t, theta3)``, absolute angles ``(psi_t, psi_t + theta3)``, the knee stop as the
+    plant's (coordinate 1) when ``compensate_impact``."""
+    model = with_slope_gravity(pin.buildModelFromXML(swing_leg_urdf(p)), p.gravity, slope)
+    stop = knee_stop_layer(p)
+    layers: list[ForceLayer] = (
+        [KneeStop(1, stop.direction, stop.stop_position, stop.params)] if compensate_impact else []
+    )
+    absolute = AbsoluteMap(np.array([[1.0, 0.0], [1.0, 1.0]]), np.zeros(2))
+    return Leg("biped_swing_leg", model, LegJoints(("hip", "knee"), hip=0, knee=1), absolute,
+               layers=layers)  # fmt: skip
+
+
+#: The plant's coordinates -> the controller's: ``q_c = P q``.
+TO_SWING = np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+#: The controller's torques -> the plant's generalized forces: ``Q = E tau_c``.
+TO_PLANT = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+
+class _HeldTarget:
+    """The consensus controller's target ``t -> (delta, gamma)``: the brain's formation at
+    the current phase, set by the layer before each call (the target moves with the phase,
+    not with time)."""
+
+    def __init__(self) -> None:
+        self.value: tuple[np.ndarray, np.ndarray] = (np.zeros(2), np.zeros(2))
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self.value
+
+
+@dataclass(frozen=True)
+class CommandGains:
+    """The command ``a_cmd = feedforward a_d + Kq (q_d - q_c) + Kv (v_d - v_c)`` of a
+    controller of the form ``tau = RNEA_c(q_c, v_c, a_cmd) - tau_stop`` (computed torque:
+    ``Kq = diag(kp)``, ``Kv = diag(kd)``, feed-forward; seed 001's exact consensus:
+    ``Kq = T^-1 F T``, ``Kv = alpha T^-1 F T``, none), (2, 2) each."""
+
+    kq: np.ndarray
+    kv: np.ndarray
+    feedforward: bool
+
+
+class SwingLegControl(ForceLayer):
+    """A controller of :mod:`swingleg_pin.control` acting on the biped's hip and swing knee
+    (module docstring): its torque from the controller object itself, its exact Jacobian
+    from the law's form (:class:`CommandGains`)."""
+
+    name = "swing_control"
+
+    def __init__(self, law: Callable[[np.ndarray, np.ndarray, tuple], np.ndarray],
+                 leg: Leg, gains: CommandGains, reference: PhaseReference,
+                 torque_limit: float | None = None) -> None:  # fmt: skip
+        self.law = law
+        self.leg = leg
+        self.gains = gains
+        self.reference = reference
+        self.torque_limit = torque_limit
+        self._data = leg.model.createData()
+        self._last: tuple[bytes, tuple, np.ndarray] | None = None
+
+    def _evaluate(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple, np.ndarray]:
+        """The targets and the limited torque at ``(q, v)``, kept for the last state (the
+        integrator asks for the torque, its Jacobian and the powers at the same state)."""
+        key = q.tobytes() + v.tobytes()
+        last = self._last
+        if last is not None and last[0] == key:
+            return last[1], last[2]
+        desired = self.reference.desired(float(q[0]), float(v[0]))
+        tau = np.array(self.law(TO_SWING @ q, TO_SWING @ v, desired[:3]), dtype=float)
+        if self.torque_limit is not None:
+            np.clip(tau, -self.torque_limit, self.torque_limit, out=tau)
+        self._last = (key, desired, tau)
+        return desired, tau
+
+    def swing_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The controller's ``(tau_hip, tau_knee)`` (N m) at the plant's ``(q, v)`` (3,),
+        limits applied."""
+        return self._evaluate(q, v)[1]
+
+    def add_torque(self, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        tau = self.swing_torque(q, v)
+        out[1] += tau[0]
+        out[2] += tau[1]
+
+    def power(self, q: np.ndarray, v: np.ndarray) -> float:
+        """The actuators' power ``tau_hip theta2' + tau_knee theta3'`` (W)."""
+        tau = self.swing_torque(q, v)
+        return float(tau[0] * v[1] + tau[1] * v[2])
+
+    def positive_power(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Each actuator's positive power, summed (W; the cost of transport's)."""
+        tau = self.swing_torque(q, v)
+        return max(float(tau[0] * v[1]), 0.0) + max(float(tau[1] * v[2]), 0.0)
+
+    def _rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The torque (2,) and the hip's and knee's rows of ``dQ/dq``, ``dQ/dv`` (2, 3)."""
+        leg, g = self.leg, self.gains
+        qc = np.array([q[0] + q[1], q[2]])
+        vc = np.array([v[0] + v[1], v[2]])
+        desired, tau = self._evaluate(q, v)
+        qd, vd, ad, dqd, dvd_dt, dvd_dw, dad_dt, dad_dw = desired
+        a_cmd = g.kq @ (qd - qc) + g.kv @ (vd - vc)
+        phase = g.kq @ dqd + g.kv @ dvd_dt
+        rate = g.kv @ dvd_dw
+        if g.feedforward:
+            a_cmd += ad
+            phase += dad_dt
+            rate += dad_dw
+        dtau_dq, dtau_dv, M = pin.computeRNEADerivatives(leg.model, self._data, qc, vc, a_cmd)
+        M = np.triu(M) + np.triu(M, 1).T
+        jq = dtau_dq - M @ g.kq
+        jv = dtau_dv - M @ g.kv
+        for layer in leg.layers:
+            lq, lv = layer.jacobians(qc, vc)
+            jq -= lq
+            jv -= lv
+        # q_c = (theta1 + theta2, theta3); the targets move with theta1 and theta1'
+        dq = np.column_stack([jq[:, 0] + M @ phase, jq[:, 0], jq[:, 1]])
+        dv = np.column_stack([jv[:, 0] + M @ rate, jv[:, 0], jv[:, 1]])
+        if self.torque_limit is not None:
+            clipped = np.abs(tau) >= self.torque_limit
+            dq[clipped] = 0.0
+            dv[clipped] = 0.0
+        return tau, dq, dv
+
+    def jacobians(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(dQ/dq, dQ/dv)`` (3, 3), exact (module docstring); a clipped torque's rows 0."""
+        _, dq, dv = self._rows(q, v)
+        return TO_PLANT @ dq, TO_PLANT @ dv
+
+    def add_torque_and_linearize(
+        self, q: np.ndarray, v: np.ndarray, out: np.ndarray
+    ) -> JacobianEntries:
+        tau, dq, dv = self._rows(q, v)
+        out[1] += tau[0]
+        out[2] += tau[1]
+        return tuple((i + 1, j, float(dq[i, j]), float(dv[i, j]))
+                     for i in range(2) for j in range(3))  # fmt: skip
+
+
+def controller_layer(p: BipedParameters, slope: float,
+                     reference: PhaseReference) -> SwingLegControl | None:  # fmt: skip
+    """The biped's controller as a layer (None for ``passive``): the controller object of
+    :mod:`swingleg_pin.control` on the swing leg's model, and its command's gains."""
+    if p.controller == "passive":
+        return None
+    leg = swing_leg(p, slope, p.compensate_impact)
+    if p.controller == "computed-torque":
+        gains = TrackingGains.from_frequency(2, p.natural_frequency, p.damping_ratio)
+        unused = JointReference(constant_spline(np.zeros(2), 0.0, 1.0), np.zeros(2),
+                                ("psi_t", "theta3"), 1.0)  # fmt: skip
+        ct = ComputedTorque(leg, unused, gains, compensate_impact=p.compensate_impact)
+
+        def law(qc: np.ndarray, vc: np.ndarray, desired: tuple) -> np.ndarray:
+            return ct.unsaturated_torque(0.0, qc, vc, desired)
+
+        command = CommandGains(np.diag(gains.kp), np.diag(gains.kd), True)
+        return SwingLegControl(law, leg, command, reference, p.torque_limit)
+    names = ("theta_thigh", "theta_shank")
+    agents = AgentMap(np.array([[1.0, 0.0], [1.0, 1.0]]), np.zeros(2), names)
+    F = make_graph(p.graph, agents.names).grounded(p.beta)
+    target = _HeldTarget()
+    cc = ConsensusController(leg, F, p.alpha, target, mode="exact", agents=agents)
+    T = agents.T
+
+    def consensus(qc: np.ndarray, vc: np.ndarray, desired: tuple) -> np.ndarray:
+        target.value = (T @ desired[0] + agents.c, T @ desired[1])
+        return cc(0.0, qc, vc)
+
+    kq = np.linalg.solve(T, F @ T)
+    return SwingLegControl(consensus, leg, CommandGains(kq, p.alpha * kq, False), reference,
+                           p.torque_limit)  # fmt: skip
+
+
+class BipedWalker(KneeStopWalker):
+    """The actuated kneed biped (module docstring; a
+    :class:`~swingleg_pin.walking.walker.Walker`): the knee-stop walker with its controller
+    as a layer and, with a push-off, Kuo's impulse before each heel strike."""
+
+    parameters: Any
+
+    def __init__(self, parameters: BipedParameters, slope: float,
+                 layers: Sequence[ForceLayer] = (),
+                 tolerance: tuple[float, float] = (RTOL, ATOL),
+                 reference: PhaseReference | None = None) -> None:  # fmt: skip
+        p = parameters
+        self.reference = reference or passive_reference(
+            p.legs(), math.radians(p.reference_slope_deg)
+        )
+        self.control = controller_layer(p, slope, self.reference)
+        super().__init__(p, slope, layers, tolerance)
+
+    def own_layers(self) -> tuple[ForceLayer, ...]:
+        """The controller's layer (none when passive)."""
+        return (self.control,) if self.control is not None else ()
+
+    def starting_guesses(self) -> list[np.ndarray]:
+        """The brain's gait first (the passive gait the targets came from), then the kneed
+        walkers' first guesses."""
+        gait = [np.array(self.reference.gait)] if self.reference.gait is not None else []
+        return gait + super().starting_guesses()[:BIPED_GUESSES]
+
+    def on_slope(self, slope: float) -> BipedWalker:
+        """The same biped (and brain's targets) on ``slope`` (rad)."""
+        return BipedWalker(self.parameters, slope, self.layers, self.tolerance, self.reference)
+
+    def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
+        """The stop's dissipation and, with a controller, the actuators' net and positive
+        power."""
+        out = super().powers()
+        if self.control is not None:
+            out |= {"actuators_net": self.control.power,
+                    "actuators": self.control.positive_power}  # fmt: skip
+        return out
+
+    def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+        """``work``: ``actuators`` (their positive work, J); ``energy_lost``: ``knee_stop`` and
+        ``actuators_absorbed`` (their negative work, J)."""
+        values = dict(zip(self._quadratures, integrals.tolist(), strict=True))
+        lost = {"knee_stop": values["knee_stop"]}
+        if "actuators" not in values:
+            return {}, lost
+        # the actuators' negative work, as a loss: positive work - net work
+        lost["actuators_absorbed"] = values["actuators"] - values["actuators_net"]
+        return {"actuators": values["actuators"]}, lost
+
+    def before_heel_strike(
+        self, q: np.ndarray, v: np.ndarray, dq: np.ndarray | None, dv: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray | None, float]:
+        """Kuo's push-off along the trailing leg (coordinate 4 of the impact model)."""
+        p = self.parameters
+        if p.push_off == 0.0:
+            return v, dv, 0.0
+        push = p.push_off * p.hip_mass * math.sqrt(p.gravity * p.leg_length)
+        s, c = math.sin(q[4]), math.cos(q[4])
+        b = push * np.array([s, c, 0.0, 0.0, 0.0])
+        db = np.zeros((5, 5))
+        db[0, 4], db[1, 4] = push * c, -push * s
+        pushed = self.impulse.applied(q, v, b, db if dq is not None else None)
+        if dq is None or dv is None:
+            return pushed.v_after, None, pushed.work
+        assert pushed.dv_dq is not None
+        return pushed.v_after, dv + pushed.dv_dq @ dq, pushed.work

@@ -1,0 +1,182 @@
+"""The actuated kneed biped (issue 29, sections 2-3): the controller layer's exact Jacobian,
+the controllers' swing-leg model against the biped with its stance leg held, the passive
+biped as the knee-stop walker, the energy over a cycle, and the closed-loop step map's
+Jacobian against central differences, for each controller."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.walking.biped import (
+    TO_SWING,
+    BipedParameters,
+    BipedWalker,
+    PhaseReference,
+    controller_layer,
+    passive_reference,
+    swing_leg,
+)
+from swingleg_pin.walking.cycles import newton
+from swingleg_pin.walking.knee_stop import KneeStopWalker
+from swingleg_pin.walking.kneed import KneedParameters
+from swingleg_pin.walking.walker import section_state, step_map
+
+SLOPE = math.radians(2.3)
+
+
+@pytest.fixture(scope="module")
+def reference() -> PhaseReference:
+    return passive_reference(KneedParameters(knee="stop"), SLOPE)
+
+
+@pytest.fixture(scope="module")
+def level_gait(reference):
+    """Computed torque with a push-off of 0.3 on level ground: the walker and its gait,
+    polished to a map residual of 1e-12."""
+    walker = BipedWalker(BipedParameters(push_off=0.3), 0.0, reference=reference)
+    cycle = newton(walker, np.array(reference.gait))
+    assert cycle is not None
+    polished = newton(walker, cycle.z, tolerance=1e-12)
+    assert polished is not None
+    return walker, polished
+
+
+def _central(fn, x: np.ndarray, h: float) -> np.ndarray:
+    return np.column_stack([(fn(x + e) - fn(x - e)) / (2 * h) for e in h * np.eye(x.size)])
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"controller": "computed-torque"}, {"controller": "consensus"},
+     {"controller": "computed-torque", "compensate_impact": True},
+     {"controller": "consensus", "graph": "complete", "alpha": 0.3},
+     {"controller": "computed-torque", "torque_limit": 0.05}],
+    ids=["computed-torque", "consensus", "compensated", "complete-graph", "clipped"],
+)  # fmt: skip
+def test_controller_layer_jacobian_equals_central_differences(reference, options) -> None:
+    """The layer's exact ``dQ/dq``, ``dQ/dv`` (the control law differentiated) against
+    central differences of its torque (step 1e-6), at states with the knee bent and at
+    the stop; a clipped torque's rows are zero."""
+    p = BipedParameters(**options)
+    layer = controller_layer(p, SLOPE, reference)
+    assert layer is not None
+    for x in ([-0.1, 0.35, 0.4, 1.2, -0.8, 2.0], [0.15, -0.45, -0.002, 1.4, 0.3, -0.5]):
+        q, v = np.array(x[:3]), np.array(x[3:])
+        jq, jv = layer.jacobians(q, v)
+        fq = _central(lambda qq, v=v: layer.torque(qq, v), q, 1e-6)
+        fv = _central(lambda vv, q=q: layer.torque(q, vv), v, 1e-6)
+        scale = max(1.0, float(np.abs(fq).max()), float(np.abs(fv).max()))
+        np.testing.assert_allclose(jq, fq, atol=1e-6 * scale)
+        np.testing.assert_allclose(jv, fv, atol=1e-6 * scale)
+        assert np.all(layer.torque(q, v)[0] == 0.0)  # no torque at the stance ankle
+
+
+def test_consensus_layer_is_seed001s_exact_consensus_on_the_swing_leg(reference) -> None:
+    """The torque from the package's ConsensusController (exact mode) equals seed 001's
+    eq. (18) imposed on the swing leg by hand: ``tau = M_c T^-1 (F (delta - x) + alpha F
+    (gamma - x')) + C v + G`` with ``x = T q_c`` the thigh's and shank's absolute angles and
+    ``delta, gamma`` the brain's targets (1e-10)."""
+    p = BipedParameters(controller="consensus", beta=250.0, alpha=0.2)
+    layer = controller_layer(p, SLOPE, reference)
+    leg = swing_leg(p, SLOPE, compensate_impact=False)
+    T = np.array([[1.0, 0.0], [1.0, 1.0]])
+    F = 250.0 * np.array([[2.0, -1.0], [-1.0, 1.0]])  # the path graph: leader - thigh - shank
+    q, v = np.array([-0.05, 0.3, 0.5]), np.array([1.1, -1.4, 2.5])
+    qd, vd, _ = reference.desired(q[0], v[0])[:3]
+    qc, vc = TO_SWING @ q, TO_SWING @ v
+    a = np.linalg.solve(T, F @ (T @ qd - T @ qc) + 0.2 * F @ (T @ vd - T @ vc))
+    data = leg.model.createData()
+    by_hand = pin.rnea(leg.model, data, qc, vc, a)
+    np.testing.assert_allclose(layer.swing_torque(q, v), by_hand, atol=1e-10)
+
+
+def test_with_its_stance_leg_held_the_biped_swings_as_the_controllers_model(reference) -> None:
+    """Held at its stance angle (at rest), the biped's hip and knee accelerate under the
+    controller's torque exactly as the controller's own swing-leg model does (1e-12): the
+    model each controller linearizes is the biped's swing leg."""
+    walker = BipedWalker(BipedParameters(controller="consensus"), SLOPE, reference=reference)
+    leg = swing_leg(walker.parameters, SLOPE, compensate_impact=False)
+    model, data = walker.leg.model, walker.leg.data
+    for q, v in (([0.1, 0.2, 0.3], [0.0, 0.7, -1.2]), ([-0.2, 0.5, 0.05], [0.0, -2.0, 0.4])):
+        q, v = np.array(q), np.array(v)
+        tau = walker.control.torque(q, v)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        h = pin.nonLinearEffects(model, data, q, v)
+        held = np.linalg.solve(M[1:, 1:], tau[1:] - h[1:])  # theta1'' = 0
+        swing = pin.aba(leg.model, leg.model.createData(), TO_SWING @ q, TO_SWING @ v, tau[1:])
+        np.testing.assert_allclose(held, swing, atol=1e-12)
+
+
+def test_the_passive_biped_is_the_knee_stop_walker(reference) -> None:
+    """No controller, no push-off: the passive knee-stop walker's gait (1e-12)."""
+    biped = BipedWalker(BipedParameters(controller="passive"), SLOPE, reference=reference)
+    walker = KneeStopWalker(KneedParameters(knee="stop"), SLOPE)
+    a = newton(walker, np.array(reference.gait))
+    b = newton(biped, np.array(reference.gait))
+    assert a is not None and b is not None
+    np.testing.assert_allclose(b.z, a.z, atol=1e-12)
+    np.testing.assert_allclose(np.sort(np.abs(b.multipliers)), np.sort(np.abs(a.multipliers)),
+                               atol=1e-10)  # fmt: skip
+
+
+def test_energy_over_a_cycle_balances(level_gait, reference) -> None:
+    """Over a period-one gait the actuators' positive work, the push-off's and gravity's
+    (``m g d sin(slope)``) equal the heel strike's loss, the knee stop's dissipation, the
+    actuators' negative work and the stance leg's straightening (1e-8 relative): on level
+    ground under computed torque and a push-off, and on a slope with no controller."""
+    walker, cycle = level_gait
+    passive = BipedWalker(BipedParameters(controller="passive"), SLOPE, reference=reference)
+    other = newton(passive, np.array(reference.gait), tolerance=1e-12)
+    assert other is not None
+    for w, c, slope in ((walker, cycle, 0.0), (passive, other, SLOPE)):
+        work, lost = c.energy_per_step()
+        gravity = w.parameters.total_mass * w.parameters.gravity * c.travel(w) * math.sin(slope)
+        total_in = sum(work.values()) + gravity
+        assert total_in == pytest.approx(sum(lost.values()), rel=1e-8)
+        assert set(lost) >= {"heel", "knee_stop", "reset"}
+    assert cycle.stable and set(cycle.energy_per_step()[0]) == {"actuators", "push_off"}
+
+
+@pytest.mark.parametrize("controller", ["computed-torque", "consensus", "passive"])
+def test_closed_loop_step_map_jacobian_equals_central_differences(reference, controller) -> None:
+    """The closed loop's exact step-map Jacobian (variational equations through the
+    controller's layer, saltation, the push-off and impact) against central differences of
+    the map (steps 1e-5 of each coordinate's size), from the brain's gait on level ground
+    with a push-off."""
+    walker = BipedWalker(BipedParameters(controller=controller, push_off=0.3), 0.0,
+                         reference=reference)  # fmt: skip
+    z = np.array(reference.gait)
+    exact = step_map(walker, z, True)
+    assert exact.jacobian is not None
+    steps = 1e-5 * np.maximum(np.abs(z), 0.05)
+    fd = np.column_stack([(step_map(walker, z + e).z_plus - step_map(walker, z - e).z_plus)
+                          / (2 * e[j]) for j, e in enumerate(np.diag(steps))])  # fmt: skip
+    np.testing.assert_allclose(exact.jacobian, fd, atol=1e-5 * np.abs(fd).max())
+
+
+def test_a_level_ground_gait_from_the_package_controller(level_gait) -> None:
+    """Computed torque tracking the passive gait's targets, with a push-off, walks on level
+    ground: a stable period-one gait whose actuators and push-off both work."""
+    walker, cycle = level_gait
+    row = cycle.as_dict(walker)
+    assert row["stable"] and row["cost_of_transport"] > 0
+    assert row["work_per_step_J"]["push_off"] > 0 and row["work_per_step_J"]["actuators"] > 0
+    x = section_state(walker, cycle.z)
+    assert walker.step(x).outcome == "step"
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [{"controller": "pid"}, {"knee": "lock"}, {"alpha": 0.0}, {"beta": -1.0},
+     {"natural_frequency": math.nan}, {"torque_limit": 0.0}, {"push_off": -0.1},
+     {"reference_slope_deg": 0.0}],
+)  # fmt: skip
+def test_biped_parameters_refuse_bad_values(bad) -> None:
+    with pytest.raises(InvalidParameterError):
+        BipedParameters(**bad)
