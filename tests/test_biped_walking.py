@@ -27,6 +27,8 @@ from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.walker import section_state, step_map
 
 SLOPE = math.radians(2.3)
+#: The module's tests on one worker (``--dist loadgroup``): its gaits are found once.
+pytestmark = pytest.mark.xdist_group("biped")
 
 
 @pytest.fixture(scope="module")

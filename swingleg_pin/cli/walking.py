@@ -20,8 +20,10 @@ from swingleg_pin.cli.options import number, out_dir
 
 def add_walk_options(p: argparse.ArgumentParser) -> None:
     """The ``walk`` command's options."""
-    p.add_argument("--model", choices=("simplest", "compass", "kneed"), default="compass",
-                   help="simplest (Garcia 1998), compass (Goswami 1996), kneed")  # fmt: skip
+    p.add_argument("--model", choices=("simplest", "compass", "kneed", "biped"),
+                   default="compass",
+                   help="simplest (Garcia 1998), compass (Goswami 1996), kneed, biped (the "
+                   "kneed walker with the package's controllers at hip and knee)")  # fmt: skip
     slope = p.add_mutually_exclusive_group(required=True)
     slope.add_argument("--slope-deg", type=number(), help="slope (deg, > 0 downhill)")
     slope.add_argument("--slope-rad", type=number(), help="slope (rad, > 0 downhill)")
@@ -53,13 +55,32 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mass-ratio", type=number(positive=True), default=None,
                    help="simplest: foot mass / hip mass beta (default 1e-6)")  # fmt: skip
     p.add_argument("--gravity", type=number(positive=True), default=9.81, help="g (m/s^2)")
-    powered = p.add_argument_group("powered simplest walker (Kuo 2002; walks on level ground)")
+    powered = p.add_argument_group("powered walkers (Kuo 2002; they walk on level ground)")
     powered.add_argument("--push-off", type=number(), default=None,
-                         help="simplest: impulse P along the trailing leg just before heel "
-                         "strike (units of hip mass x sqrt(g l); e.g. 0.06), >= 0")  # fmt: skip
+                         help="simplest, biped: impulse P along the trailing leg just before "
+                         "heel strike (units of hip mass x sqrt(g l)), >= 0")  # fmt: skip
     powered.add_argument("--hip-spring", type=number(), default=None,
                          help="simplest: hip spring K (Kuo's units: the swing leg's equation "
                          "gains -K phi, time in sqrt(l/g)), >= 0")  # fmt: skip
+    biped = p.add_argument_group(
+        "actuated biped (docs/walking.md): the package's controllers on its hip and swing knee, "
+        "tracking the passive gait of --reference-slope-deg as a function of the stance angle")
+    biped.add_argument("--controller", choices=("computed-torque", "consensus", "passive"),
+                       default=None, help="biped: the controller (default computed-torque)")
+    for flag, default, text in (
+        ("--natural-frequency", 20.0, "computed-torque: the PD gains' w (rad/s)"),
+        ("--damping-ratio", 1.0, "computed-torque: the PD gains' zeta"),
+        ("--alpha", 0.1, "consensus: velocity coupling alpha (s)"),
+        ("--beta", 300.0, "consensus: the Laplacian's scale beta (1/s^2)"),
+        ("--torque-limit", None, "biped: hip and knee torque limit (N m; default none)"),
+        ("--reference-slope-deg", 2.3, "biped: the passive gait giving the targets (deg)"),
+    ):
+        biped.add_argument(flag, type=number(positive=True), default=None,
+                           help=f"{text}; default {default}")  # fmt: skip
+    biped.add_argument("--graph", default=None,
+                       help="consensus: path (default), complete or a graph file")  # fmt: skip
+    biped.add_argument("--compensate-impact", action="store_true", default=None,
+                       help="biped: the controller's model includes the knee stop")  # fmt: skip
     kneed = p.add_argument_group("kneed walker (defaults: Hsu Chen 2007; --hip-mass 0.5 kg)")
     for flag, default, text in (
         ("--thigh-mass", 0.5, "thigh mass (kg)"),
@@ -159,6 +180,13 @@ def _draw(setup, summary: dict, out: Path, replay_steps: int) -> list[str]:
     z = _section(summary)
     one_step = walk_trajectory(models, z, 1)
     files = walking_figures(summary, one_step, out / "figures")
+    if "actuation" in summary:  # an actuated walker: its torques and the brain's targets
+        from swingleg_pin.figures.walking import actuation_figure
+        from swingleg_pin.walking.biped import actuation_samples
+
+        files += actuation_figure(actuation_samples(models, z), out / "figures",
+                                  f"biped, {summary['actuation']['controller']}, "
+                                  f"{summary['slope_deg']:.3g} deg")  # fmt: skip
     title = f"{summary['model']} walker, {summary['slope_deg']:.3g} deg"
     html = write_html(replay_html(models, walk_trajectory(models, z, replay_steps), title),
                       out / "walk_replay.html")  # fmt: skip
@@ -196,23 +224,33 @@ def basin_spec(args: argparse.Namespace):
                      **{k: v for k, v in fields.items() if v is not None})  # fmt: skip
 
 
+KNEED = ("kneed", "biped")
 #: Options of one kind of walker: given for another, they are refused (not ignored).
 MODEL_OPTIONS = {
     "leg_length": ("simplest", "compass"), "leg_mass": ("compass",), "a": ("compass",),
-    "mass_ratio": ("simplest",), "push_off": ("simplest",), "hip_spring": ("simplest",),
-    "thigh_mass": ("kneed",), "thigh_length": ("kneed",),
-    "thigh_com": ("kneed",), "shank_mass": ("kneed",), "shank_length": ("kneed",),
-    "shank_com": ("kneed",), "leg": ("kneed",), "knee": ("kneed",),
-    "stop_stiffness": ("kneed",), "stop_damping": ("kneed",), "stop_sharpness": ("kneed",),
+    "mass_ratio": ("simplest",), "push_off": ("simplest", "biped"), "hip_spring": ("simplest",),
+    "thigh_mass": KNEED, "thigh_length": KNEED, "thigh_com": KNEED, "shank_mass": KNEED,
+    "shank_length": KNEED, "shank_com": KNEED, "leg": KNEED, "knee": ("kneed",),
+    "stop_stiffness": KNEED, "stop_damping": KNEED, "stop_sharpness": KNEED,
+    "controller": ("biped",), "natural_frequency": ("biped",), "damping_ratio": ("biped",),
+    "alpha": ("biped",), "beta": ("biped",), "graph": ("biped",), "torque_limit": ("biped",),
+    "reference_slope_deg": ("biped",), "compensate_impact": ("biped",),
 }  # fmt: skip
 #: Options that need another: option -> (the one it needs, its test on the arguments).
 NEEDS = {
     "perturb": ("--steps", lambda a: a.steps is not None),
     "serve_s": ("--view", lambda a: a.view),
     "points": ("--continue-to-deg", lambda a: a.continue_to_deg is not None),
-    "stop_stiffness": ("--knee stop", lambda a: a.knee == "stop"),
-    "stop_damping": ("--knee stop", lambda a: a.knee == "stop"),
-    "stop_sharpness": ("--knee stop", lambda a: a.knee == "stop"),
+    "stop_stiffness": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
+    "stop_damping": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
+    "stop_sharpness": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
+    "natural_frequency": ("--controller computed-torque",
+                          lambda a: a.controller in (None, "computed-torque")),
+    "damping_ratio": ("--controller computed-torque",
+                      lambda a: a.controller in (None, "computed-torque")),
+    "alpha": ("--controller consensus", lambda a: a.controller == "consensus"),
+    "beta": ("--controller consensus", lambda a: a.controller == "consensus"),
+    "graph": ("--controller consensus", lambda a: a.controller == "consensus"),
     "replay_steps": ("figures (not --no-figures) or --view", lambda a: not a.no_figures or a.view),
 }  # fmt: skip
 
@@ -256,7 +294,8 @@ def check_walk_args(args: argparse.Namespace) -> float:
         if given is not None and not (math.isfinite(given) and given >= 0.0):
             raise InvalidParameterError(f"{_flag(name)} must be >= 0 (Kuo's units), got {given!r}")
     pushing = args.push_off is not None and args.push_off > 0.0
-    if value < 0.0 or value == 0.0 and not pushing:
+    controlled = args.model == "biped" and args.controller != "passive"
+    if value < 0.0 or value == 0.0 and not (pushing or controlled):
         raise InvalidParameterError(
             f"{flag} must be > 0 {unit} (downhill): a passive walker has no gait on level ground "
             f"or uphill (with --push-off P > 0 it may be 0), got {value!r}"
@@ -302,7 +341,7 @@ def walk(args: argparse.Namespace) -> int:
     stop = given(knee=args.knee, stop_stiffness=args.stop_stiffness,
                  stop_damping=args.stop_damping, stop_sharpness=args.stop_sharpness)  # fmt: skip
     params: Any
-    if args.model == "kneed" and args.leg is not None:
+    if args.model in KNEED and args.leg is not None:
         from swingleg_pin.errors import MissingJointError
         from swingleg_pin.models.loader import load_leg
         from swingleg_pin.walking.kneed import kneed_from_leg
@@ -315,7 +354,7 @@ def walk(args: argparse.Namespace) -> int:
                 f"{str(exc).split(': ', 1)[-1].split('. Pass')[0]}"
             ) from None
         params = kneed_from_leg(leg, hip, args.gravity, **stop)
-    elif args.model == "kneed":
+    elif args.model in KNEED:
         segments = given(thigh_mass=args.thigh_mass, thigh_length=args.thigh_length,
                          thigh_com=args.thigh_com, shank_mass=args.shank_mass,
                          shank_length=args.shank_length, shank_com=args.shank_com)  # fmt: skip
@@ -339,6 +378,8 @@ def walk(args: argparse.Namespace) -> int:
             mass_ratio=args.mass_ratio if args.mass_ratio is not None else 1e-6,
             gravity=args.gravity,
         )  # fmt: skip
+    if args.model == "biped":
+        params = biped_parameters(params, args)
     points = int(args.points) if args.points is not None else WalkSetup.points
     setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, points,
                       None if args.steps is None else int(args.steps),
@@ -364,6 +405,11 @@ def walk(args: argparse.Namespace) -> int:
         f"speed {c['speed_m_s']:.4g} m/s, max |multiplier| {c['max_abs_multiplier']:.4g} "
         f"({'stable' if c['stable'] else 'unstable'}); {len(summary['cycles'])} gait(s) found"
     )
+    if "actuation" in summary:
+        a = summary["actuation"]
+        print(f"{a['controller']}: peak torque hip {a['torque_peak_N_m']['hip']:.4g}, knee "
+              f"{a['torque_peak_N_m']['knee']:.4g} N m; cadence "
+              f"{a['cadence_steps_per_min']:.4g} steps/min")  # fmt: skip
     if c["work_per_step_J"]:
         print(f"work per step {sum(c['work_per_step_J'].values()):.4g} J, cost of transport "
               f"{c['cost_of_transport']:.4g}")  # fmt: skip
@@ -392,6 +438,21 @@ def walk(args: argparse.Namespace) -> int:
     if args.view:
         _view(setup, summary, _replay_steps(args), args.serve_s)
     return 0
+
+
+def biped_parameters(legs: Any, args: argparse.Namespace) -> Any:
+    """The biped of the legs ``legs`` (kneed parameters) and the biped options given."""
+    from dataclasses import fields
+
+    from swingleg_pin.walking.biped import BipedParameters
+    from swingleg_pin.walking.kneed import KneedParameters
+
+    own = {f.name: getattr(legs, f.name) for f in fields(KneedParameters)}
+    own |= {"knee": "stop", "kind": "biped"}
+    options = {name: getattr(args, name) for name in (
+        "controller", "natural_frequency", "damping_ratio", "alpha", "beta", "graph",
+        "torque_limit", "push_off", "reference_slope_deg", "compensate_impact")}  # fmt: skip
+    return BipedParameters(**own, **{k: v for k, v in options.items() if v is not None})
 
 
 def _replay_steps(args: argparse.Namespace) -> int:

@@ -140,3 +140,32 @@ def basin_figure(basin: Mapping[str, Any], out_dir: str | Path, title: str,
         ax.set_title(f"{title}: basin of attraction ({100 * share:.1f} % of the slice)")
         ax.legend(loc="best", fontsize=7)
         return save_figure(fig, out / "walk_basin", formats)
+
+
+def actuation_figure(samples: Mapping[str, np.ndarray], out_dir: str | Path, title: str,
+                     formats: Sequence[str] = ("png",)) -> list[Path]:  # fmt: skip
+    """An actuated walker's step (``samples``: :func:`swingleg_pin.walking.biped.
+    actuation_samples`): the swing leg's angles against the brain's targets, the
+    controller's hip and knee torques, and the knee stop's torque."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = samples["t"]
+    names = ("swing thigh psi_t", "swing knee theta3")
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
+        for i, (name, color) in enumerate(zip(names, ("tab:blue", "tab:green"), strict=True)):
+            axes[0].plot(t, np.degrees(samples["q_swing"][:, i]), color=color, label=name)
+            axes[0].plot(t, np.degrees(samples["q_target"][:, i]), color=color,
+                         linestyle="--", linewidth=1.0, label=f"{name}, target")  # fmt: skip
+        axes[0].set_ylabel("angle (deg)")
+        axes[0].legend(loc="best", fontsize=7)
+        axes[0].set_title(title)
+        axes[1].plot(t, samples["tau"][:, 0], label="hip", color="tab:blue")
+        axes[1].plot(t, samples["tau"][:, 1], label="knee", color="tab:green")
+        axes[1].set_ylabel("controller torque (N m)")
+        axes[1].legend(loc="best", fontsize=7)
+        axes[2].plot(t, samples["stop_torque"], color="tab:red")
+        axes[2].set_ylabel("knee stop torque (N m)")
+        axes[2].set_xlabel("time from heel strike (s)")
+        files = save_figure(fig, out / "walk_actuation", formats)
+    return files

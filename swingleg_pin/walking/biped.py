@@ -69,7 +69,7 @@ DEFAULT_DAMPING_RATIO = 1.0
 DEFAULT_ALPHA = 0.1  # consensus velocity coupling (s)
 DEFAULT_BETA = 300.0  # consensus Laplacian scale (1/s^2)
 #: The kneed walkers' starting guesses a biped tries after the brain's gait.
-BIPED_GUESSES = 6
+BIPED_GUESSES = 2
 #: The passive gait behind the default reference (deg).
 DEFAULT_REFERENCE_SLOPE_DEG = 2.3
 
@@ -463,6 +463,10 @@ class BipedWalker(KneeStopWalker):
         gait = [np.array(self.reference.gait)] if self.reference.gait is not None else []
         return gait + super().starting_guesses()[:BIPED_GUESSES]
 
+    def report(self, z: np.ndarray) -> dict[str, Any]:
+        """:func:`actuation_report` of the gait at ``z``, as the summary's ``actuation``."""
+        return {"actuation": actuation_report(self, z)}
+
     def on_slope(self, slope: float) -> BipedWalker:
         """The same biped (and brain's targets) on ``slope`` (rad)."""
         return BipedWalker(self.parameters, slope, self.layers, self.tolerance, self.reference)
@@ -504,3 +508,51 @@ class BipedWalker(KneeStopWalker):
             return pushed.v_after, None, pushed.work
         assert pushed.dv_dq is not None
         return pushed.v_after, dv + pushed.dv_dq @ dq, pushed.work
+
+
+def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarray]:
+    """One step from the section state ``z``, densely sampled (every 2 ms and at the heel
+    strike): ``t`` (s), ``theta1`` (rad), the swing leg's ``q_swing`` and the brain's
+    ``q_target`` ``(psi_t, theta3)`` (rad, (m, 2)), the controller's ``tau`` (N m, (m, 2);
+    zeros when passive), the knee stop's ``stop_torque`` (N m) and ``penetration`` (rad)."""
+    step = walker.step(walker.embedding @ np.asarray(z, dtype=float), dense=True)
+    t, x = step.t, step.x
+    q, v = x[:, :3], x[:, 3:]
+    targets = np.array([walker.reference.desired(float(a), 0.0)[0] for a in q[:, 0]])
+    if walker.control is None:
+        tau = np.zeros((t.size, 2))
+    else:
+        tau = np.array([walker.control.swing_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
+    stop = walker.stop
+    stop_torque = np.array([stop.stop_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
+    penetration = np.array([stop.penetration(qi, vi)[0] for qi, vi in zip(q, v, strict=True)])
+    return {"t": t, "theta1": q[:, 0], "q_swing": q[:, :3] @ TO_SWING.T, "q_target": targets,
+            "tau": tau, "stop_torque": stop_torque, "penetration": penetration}  # fmt: skip
+
+
+def _rms(t: np.ndarray, y: np.ndarray) -> float:
+    """Root mean square over time of samples ``y(t)`` (trapezoids)."""
+    span = float(t[-1] - t[0])
+    return math.sqrt(float(np.trapezoid(y * y, t)) / span) if span > 0 else 0.0
+
+
+def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
+    """The summary's ``actuation`` section of the gait at ``z`` (docs/metrics.md): the
+    controller, cadence, the joints' peak and RMS torques, the knee stop's engagement."""
+    s = actuation_samples(walker, z)
+    t, tau = s["t"], s["tau"]
+    engaged = np.flatnonzero(s["penetration"] > 0.0)
+    period = float(t[-1])
+    return {
+        "controller": walker.parameters.controller,
+        "cadence_steps_per_min": 60.0 / period,
+        "torque_peak_N_m": {"hip": float(np.abs(tau[:, 0]).max()),
+                            "knee": float(np.abs(tau[:, 1]).max())},
+        "torque_rms_N_m": {"hip": _rms(t, tau[:, 0]), "knee": _rms(t, tau[:, 1])},
+        "knee_stop": {
+            "engaged_at_s": float(t[engaged[0]]) if engaged.size else None,
+            "peak_torque_N_m": float(np.abs(s["stop_torque"]).max()),
+            "max_penetration_rad": float(max(s["penetration"].max(), 0.0)),
+        },
+        "samples": "2 ms (engine.DENSE_SPACING_S) over one step of the gait",
+    }  # fmt: skip

@@ -359,6 +359,10 @@ class KneedWalkerCommon:
         """:func:`kneed_starting_guesses`."""
         return kneed_starting_guesses(self.parameters)
 
+    def report(self, z: np.ndarray) -> dict[str, Any]:
+        """Nothing beyond the common summary: a passive walker."""
+        return {}
+
     def segment_lengths(self) -> tuple[float, float]:
         """Thigh and shank lengths (m)."""
         return self.parameters.thigh_length, self.parameters.shank_length

@@ -44,7 +44,7 @@ WalkerKind = Literal["simplest", "compass"]
 #: Standard gravity (m/s^2).
 GRAVITY = 9.81
 #: Default hip mass of each walker (kg): Garcia's M (1, a unit), Goswami's m_H, Hsu Chen's.
-DEFAULT_HIP_MASS_KG = {"simplest": 1.0, "compass": 10.0, "kneed": 0.5}
+DEFAULT_HIP_MASS_KG = {"simplest": 1.0, "compass": 10.0, "kneed": 0.5, "biped": 0.5}
 
 
 @dataclass(frozen=True)

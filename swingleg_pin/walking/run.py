@@ -14,6 +14,14 @@ from typing import Any, cast
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, NoGaitError
+from swingleg_pin.walking.biped import (
+    DEFAULT_ALPHA,
+    DEFAULT_BETA,
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_NATURAL_FREQUENCY,
+    DEFAULT_REFERENCE_SLOPE_DEG,
+    BipedParameters,
+)
 from swingleg_pin.walking.cycles import (
     Cycle,
     around_fold,
@@ -25,6 +33,7 @@ from swingleg_pin.walking.cycles import (
     stable_period_k,
     starting_guesses,
 )
+from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.models import (
     DEFAULT_HIP_MASS_KG,
     WalkerKind,
@@ -182,6 +191,7 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         "cycle": cycles[0].as_dict(models),
         "cycles": [c.as_dict(models) for c in cycles],
         "starting_guesses": len(guesses),
+        **models.report(cycles[0].z),
     }
     if setup.continue_to_deg is not None:
         start = time.perf_counter()
@@ -253,14 +263,26 @@ class WalkCell:
     largest_push: bool = False
     push_off: float = 0.0
     hip_spring: float = 0.0
+    leg: str | None = None
+    controller: str = "computed-torque"
+    alpha: float = DEFAULT_ALPHA
+    beta: float = DEFAULT_BETA
+    natural_frequency: float = DEFAULT_NATURAL_FREQUENCY
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    graph: str = "path"
+    torque_limit: float | None = None
+    reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell
 
-    def parameters(self) -> WalkerParameters | PoweredParameters:
-        """The walker (the powered simplest walker when a push-off or a hip spring is set)."""
+    def parameters(self) -> WalkerParameters | PoweredParameters | BipedParameters:
+        """The walker (the powered simplest walker when a push-off or a hip spring is set;
+        the biped of the default kneed legs or of ``leg``)."""
         default = DEFAULT_HIP_MASS_KG.get(self.model, DEFAULT_HIP_MASS_KG["compass"])
         hip = self.hip_mass if self.hip_mass is not None else default
+        if self.model == "biped":
+            return self._biped(hip)
         if self.model == "simplest" and (self.push_off or self.hip_spring):
             return PoweredParameters(self.push_off, self.hip_spring, self.leg_length, hip,
                                      self.mass_ratio, self.gravity)  # fmt: skip
@@ -269,12 +291,33 @@ class WalkCell:
         return WalkerParameters(kind, self.leg_length, hip, self.leg_mass, a, self.mass_ratio,
                                 self.gravity)  # fmt: skip
 
+    def _biped(self, hip: float) -> BipedParameters:
+        options: dict[str, Any] = {
+            "controller": self.controller, "alpha": self.alpha, "beta": self.beta,
+            "natural_frequency": self.natural_frequency, "damping_ratio": self.damping_ratio,
+            "graph": self.graph, "torque_limit": self.torque_limit, "push_off": self.push_off,
+            "reference_slope_deg": self.reference_slope_deg,
+        }  # fmt: skip
+        if self.leg is None:
+            return BipedParameters(hip_mass=hip, gravity=self.gravity, **options)
+        from swingleg_pin.models.loader import load_leg
+        from swingleg_pin.walking.kneed import kneed_from_leg
+
+        legs = kneed_from_leg(load_leg(self.leg), hip, self.gravity, knee="stop")
+        own = {f.name: getattr(legs, f.name) for f in dataclasses.fields(KneedParameters)}
+        return BipedParameters(**{**own, "kind": "biped"}, **options)
+
     def setup(self) -> WalkSetup:
         """The walking run of the cell."""
         defaults = {f.name: f.default for f in dataclasses.fields(WalkCell)}
+        biped = ("biped",)
         for name, kinds in (("mass_ratio", ("simplest",)), ("leg_mass", ("compass",)),
-                            ("a", ("compass",)), ("push_off", ("simplest",)),
-                            ("hip_spring", ("simplest",))):  # fmt: skip
+                            ("a", ("compass",)), ("push_off", ("simplest", "biped")),
+                            ("hip_spring", ("simplest",)), ("leg", biped),
+                            ("controller", biped), ("alpha", biped), ("beta", biped),
+                            ("natural_frequency", biped), ("damping_ratio", biped),
+                            ("graph", biped), ("torque_limit", biped),
+                            ("reference_slope_deg", biped)):  # fmt: skip
             if self.model not in kinds and getattr(self, name) != defaults[name]:
                 raise InvalidParameterError(
                     f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
@@ -304,13 +347,17 @@ class WalkCellRun:
         """The sweep's columns: ``outcome`` ("walking", "fell" or "no_gait"), ``steps_taken``,
         ``last_step_period_s``, ``max_abs_multiplier`` (of the period-one gait),
         ``gait_sensitivity_norm`` (None when unstable), ``largest_push_faster_rad_s`` and
-        ``largest_push_slower_rad_s`` (None unless the cell's ``largest_push``)."""
+        ``largest_push_slower_rad_s`` (None unless the cell's ``largest_push``),
+        ``cost_of_transport`` (None without a gait) and ``consensus_max_real_eigenvalue``
+        (:meth:`consensus_condition`)."""
         s = self.summary
         push = s.get("largest_push_survived") or {}
         robust = {
             "gait_sensitivity_norm": (s.get("gait_sensitivity_norm") or {}).get("value"),
             "largest_push_faster_rad_s": push.get("faster_rad_s"),
             "largest_push_slower_rad_s": push.get("slower_rad_s"),
+            "cost_of_transport": (s.get("cycle") or {}).get("cost_of_transport"),
+            "consensus_max_real_eigenvalue": self.consensus_condition(),
         }
         if "cycle" not in s:
             return {"outcome": "no_gait", "steps_taken": 0, "last_step_period_s": None,
@@ -324,6 +371,20 @@ class WalkCellRun:
             "max_abs_multiplier": float(s["cycle"]["max_abs_multiplier"]),
             **robust,
         }
+
+    def consensus_condition(self) -> float | None:
+        """Seed 001's consensus condition on the cell's gains: the largest real part of the
+        eigenvalues of ``H = [[0, I], [-F, -alpha F]]`` (eq. 18; < 0: the followers reach
+        consensus with the leader), or None unless the cell's controller is consensus."""
+        cell = self.cell
+        if cell.model != "biped" or cell.controller != "consensus":
+            return None
+        from swingleg_pin.control.consensus import consensus_matrices
+        from swingleg_pin.control.graphs import make_graph
+
+        F = make_graph(cell.graph, ("theta_thigh", "theta_shank")).grounded(cell.beta)
+        H, _ = consensus_matrices(F, cell.alpha)
+        return float(np.max(np.linalg.eigvals(H).real))
 
     def save(self, out_dir: Any) -> None:
         """Write ``summary.json`` (a sweep's ``keep_runs``)."""

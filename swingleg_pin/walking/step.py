@@ -251,6 +251,10 @@ class StraightLegWalker:
         half = 0.5 * self.parameters.leg_length
         return half, half
 
+    def report(self, z: np.ndarray) -> dict[str, Any]:
+        """Nothing beyond the common summary: a passive walker."""
+        return {}
+
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy of the stance model (J; potential zero at the origin)."""
         return self.leg.energy(x[:2], x[2:])

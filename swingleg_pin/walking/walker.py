@@ -170,6 +170,11 @@ class Walker(Protocol):
         """Kinetic plus potential energy of the stance model at ``x`` (J)."""
         ...
 
+    def report(self, z: np.ndarray) -> dict[str, Any]:
+        """The walker's own sections of a walk summary at the gait ``z`` (an actuated
+        walker's torques; empty for a passive one)."""
+        ...
+
 
 def section_state(walker: Walker, z: np.ndarray) -> np.ndarray:
     """The full state ``x = E z`` just after heel strike."""
