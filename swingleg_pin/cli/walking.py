@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from swingleg_pin.cli.options import number, out_dir
 
@@ -182,9 +182,10 @@ def _draw(setup, summary: dict, out: Path, replay_steps: int) -> list[str]:
     files = walking_figures(summary, one_step, out / "figures")
     if "actuation" in summary:  # an actuated walker: its torques and the brain's targets
         from swingleg_pin.figures.walking import actuation_figure
-        from swingleg_pin.walking.biped import actuation_samples
+        from swingleg_pin.walking.biped import BipedWalker, actuation_samples
 
-        files += actuation_figure(actuation_samples(models, z), out / "figures",
+        biped = cast("BipedWalker", models)  # only an actuated walker reports actuation
+        files += actuation_figure(actuation_samples(biped, z), out / "figures",
                                   f"biped, {summary['actuation']['controller']}, "
                                   f"{summary['slope_deg']:.3g} deg")  # fmt: skip
     title = f"{summary['model']} walker, {summary['slope_deg']:.3g} deg"
