@@ -182,3 +182,39 @@ def test_a_level_ground_gait_from_the_package_controller(level_gait) -> None:
 def test_biped_parameters_refuse_bad_values(bad) -> None:
     with pytest.raises(InvalidParameterError):
         BipedParameters(**bad)
+
+
+def test_the_actuation_report_by_its_definitions(reference) -> None:
+    """The summary's ``actuation`` section from one step of the brain's gait: its keys are
+    docs/metrics.md's; the peak torques from the controller object's law evaluated again at
+    the step's dense samples; the RMS (the squared torques integrated with the step) against
+    Simpson's rule on those samples (2e-2 relative: 2 ms samples of the torque's spike where
+    the targets' knee is caught); the cadence from the step's duration; the stop's
+    engagement from its penetration at the samples."""
+    from scipy.integrate import simpson
+    from test_metrics import _check_keys
+
+    from swingleg_pin.walking.biped import actuation_report
+
+    walker = BipedWalker(BipedParameters(controller="consensus", push_off=0.3), 0.0,
+                         reference=reference)  # fmt: skip
+    z = np.array(reference.gait)
+    report = walker.report(z)
+    _check_keys(report, "`actuation`: the biped's section of `swingleg walk`'s summary")
+    a = report["actuation"]
+    assert a == actuation_report(walker, z)
+    step = walker.step(walker.embedding @ z, dense=True)
+    assert a["cadence_steps_per_min"] == pytest.approx(60.0 / step.time, rel=1e-12)
+    assert walker.control is not None
+    law = walker.control.law
+    tau = np.array([law(TO_SWING @ x[:3], TO_SWING @ x[3:], reference.desired(x[0], x[3])[:3])
+                    for x in step.x])  # fmt: skip
+    assert a["torque_peak_N_m"]["hip"] == pytest.approx(np.abs(tau[:, 0]).max(), rel=1e-12)
+    assert a["torque_peak_N_m"]["knee"] == pytest.approx(np.abs(tau[:, 1]).max(), rel=1e-12)
+    for i, joint in enumerate(("hip", "knee")):
+        rms = math.sqrt(simpson(tau[:, i] ** 2, x=step.t) / step.time)
+        assert a["torque_rms_N_m"][joint] == pytest.approx(rms, rel=2e-2)
+    delta = -step.x[:, 2]  # the stop's penetration: hyperextension
+    assert a["knee_stop"]["max_penetration_rad"] == pytest.approx(max(delta.max(), 0.0), abs=1e-15)
+    first = step.t[np.flatnonzero(delta > 0)[0]]
+    assert a["knee_stop"]["engaged_at_s"] == pytest.approx(first, abs=1e-15)

@@ -473,11 +473,16 @@ class BipedWalker(KneeStopWalker):
 
     def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
         """The stop's dissipation and, with a controller, the actuators' net and positive
-        power."""
+        power (W) and the squared torques (N^2 m^2; the RMS torques' integrals)."""
         out = super().powers()
-        if self.control is not None:
-            out |= {"actuators_net": self.control.power,
-                    "actuators": self.control.positive_power}  # fmt: skip
+        control = self.control
+        if control is not None:
+            def squared(i: int) -> Callable[[np.ndarray, np.ndarray], float]:
+                return lambda q, v: float(control.swing_torque(q, v)[i] ** 2)
+
+            out |= {"actuators_net": control.power, "actuators": control.positive_power,
+                    "hip_torque_squared": squared(0),
+                    "knee_torque_squared": squared(1)}  # fmt: skip
         return out
 
     def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
@@ -530,17 +535,13 @@ def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarra
             "tau": tau, "stop_torque": stop_torque, "penetration": penetration}  # fmt: skip
 
 
-def _rms(t: np.ndarray, y: np.ndarray) -> float:
-    """Root mean square over time of samples ``y(t)`` (trapezoids)."""
-    span = float(t[-1] - t[0])
-    return math.sqrt(float(np.trapezoid(y * y, t)) / span) if span > 0 else 0.0
-
-
 def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
     """The summary's ``actuation`` section of the gait at ``z`` (docs/metrics.md): the
     controller, cadence, the joints' peak and RMS torques, the knee stop's engagement."""
     s = actuation_samples(walker, z)
     t, tau = s["t"], s["tau"]
+    step = walker.step(walker.embedding @ np.asarray(z, dtype=float))
+    squares = [step.integrals.get(f"{j}_torque_squared", 0.0) for j in ("hip", "knee")]
     engaged = np.flatnonzero(s["penetration"] > 0.0)
     period = float(t[-1])
     return {
@@ -548,11 +549,13 @@ def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
         "cadence_steps_per_min": 60.0 / period,
         "torque_peak_N_m": {"hip": float(np.abs(tau[:, 0]).max()),
                             "knee": float(np.abs(tau[:, 1]).max())},
-        "torque_rms_N_m": {"hip": _rms(t, tau[:, 0]), "knee": _rms(t, tau[:, 1])},
+        "torque_rms_N_m": {"hip": math.sqrt(squares[0] / step.time),
+                           "knee": math.sqrt(squares[1] / step.time)},
         "knee_stop": {
             "engaged_at_s": float(t[engaged[0]]) if engaged.size else None,
             "peak_torque_N_m": float(np.abs(s["stop_torque"]).max()),
             "max_penetration_rad": float(max(s["penetration"].max(), 0.0)),
         },
-        "samples": "2 ms (engine.DENSE_SPACING_S) over one step of the gait",
+        "samples": "peaks at 2 ms samples (engine.DENSE_SPACING_S) and the heel strike; RMS "
+                   "from the torques' squares integrated with the step",
     }  # fmt: skip

@@ -161,8 +161,8 @@ class KneeStopWalker(KneedWalkerCommon):
         return ()
 
     def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
-        """The powers (W) integrated over each step, by name: ``knee_stop``, the power the
-        stop dissipates (:meth:`~swingleg_pin.forces.KneeStop.dissipated_power`)."""
+        """The quantities integrated over each step, by name: ``knee_stop``, the power the
+        stop dissipates (W; :meth:`~swingleg_pin.forces.KneeStop.dissipated_power`)."""
         return {"knee_stop": self.stop.dissipated_power}
 
     def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
@@ -268,11 +268,13 @@ class KneeStopWalker(KneedWalkerCommon):
             transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
             time_gradient = event_time_gradient(f, h_x, end.phi)
         work, lost = self.step_energies(end.integrals)
+        integrals = dict(zip(self._quadratures, end.integrals.tolist(), strict=True))
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition, time_gradient=time_gradient,
                           energy_lost={"heel": hit.kinetic_energy_lost, **lost,
                                        "reset": hit.reset_loss},
-                          work=work | ({"push_off": hit.work} if hit.work else {}))  # fmt: skip
+                          work=work | ({"push_off": hit.work} if hit.work else {}),
+                          integrals=integrals)  # fmt: skip
 
 
     def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,

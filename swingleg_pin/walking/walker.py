@@ -74,6 +74,8 @@ class StepResult:
         energy_lost: kinetic energy lost by event (J): ``{"knee": ..., "heel": ...}``.
         work: energy put in by the walker's actuation (J) by source, ``{"push_off": ...,
             "actuators": ...}`` (positive work); empty for a passive walker.
+        integrals: every quantity the walker integrates over the stance phase, by name
+            (its powers' work in J, an actuated walker's squared torques in N^2 m^2 s).
     """
 
     outcome: Outcome
@@ -89,6 +91,7 @@ class StepResult:
     knee_strike_state: np.ndarray | None = None
     energy_lost: dict[str, float] = field(default_factory=dict)
     work: dict[str, float] = field(default_factory=dict)
+    integrals: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
