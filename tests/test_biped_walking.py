@@ -218,3 +218,35 @@ def test_the_actuation_report_by_its_definitions(reference) -> None:
     assert a["knee_stop"]["max_penetration_rad"] == pytest.approx(max(delta.max(), 0.0), abs=1e-15)
     first = step.t[np.flatnonzero(delta > 0)[0]]
     assert a["knee_stop"]["engaged_at_s"] == pytest.approx(first, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("--model", "compass", "--slope-deg", "1", "--controller", "consensus"),
+         "--controller applies to --model biped"),
+        (("--model", "biped", "--slope-deg", "0", "--alpha", "0.2"),
+         "--alpha needs --controller consensus"),
+        (("--model", "biped", "--slope-deg", "0", "--controller", "consensus",
+          "--natural-frequency", "5"), "--natural-frequency needs --controller computed-torque"),
+        (("--model", "biped", "--slope-deg", "0", "--controller", "passive"),
+         "--slope-deg must be > 0 deg"),
+        (("--model", "biped", "--slope-deg", "0", "--leg", "inverted"), "has no knee"),
+        (("--model", "biped", "--slope-deg", "0", "--controller", "consensus", "--beta", "1e9"),
+         "beta must be in"),
+        (("--model", "biped", "--slope-deg", "0", "--knee", "lock"),
+         "--knee applies to --model kneed"),
+    ],
+)  # fmt: skip
+def test_walk_command_refuses_what_the_biped_cannot_do(tmp_path, args, message) -> None:
+    """One line, exit 2, nothing written, before any gait is sought."""
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "swingleg_pin", "walk", *args, "--no-figures", "--out",
+               str(tmp_path / "w")]  # fmt: skip
+    run = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stderr
+    assert message in run.stderr and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "w").exists()

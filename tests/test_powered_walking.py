@@ -236,3 +236,28 @@ def test_walk_command_refuses_what_a_powered_walker_cannot_do(tmp_path, args, me
     assert run.returncode == 2
     assert message in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "w").exists()
+
+
+def test_continuation_in_the_push_off_finds_its_period_doubling() -> None:
+    """The gait followed over Kuo's push-off on level ground: each point is the fixed point
+    Newton finds afresh there (1e-9), and stability is lost where a multiplier crosses -1:
+    a period doubling, bisected (|lambda| = 1 within 1e-4 at the boundary, stable below it,
+    unstable above)."""
+    from swingleg_pin.walking.cycles import parameter_continuation
+
+    def build(push: float):
+        return models_for(PoweredParameters(push_off=push), 0.0)
+
+    start = find_cycles(build(0.1))[0]
+    points, boundary = parameter_continuation(build, [0.1, 0.12, 0.14, 0.16], start.z)
+    assert [c is not None for _, c in points] == [True] * 4
+    for value, c in points[1:]:
+        fresh = newton(build(value), c.z + 1e-4)
+        np.testing.assert_allclose(fresh.z, c.z, atol=1e-9)
+    assert boundary is not None and boundary["bisected"] and boundary["kind"] == "period-doubling"
+    at = boundary["value"]
+    assert 0.12 < at < 0.14
+    lo, hi = boundary["bracket"]
+    below, above = newton(build(lo), points[1][1].z), newton(build(hi), points[2][1].z)
+    assert below.stable and not above.stable
+    assert abs(complex(*boundary["multiplier"])) == pytest.approx(1.0, abs=1e-4)

@@ -33,8 +33,14 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--continue-to-deg", type=number(), default=None,
                    help="continue the period-1 gait to this slope (deg)")  # fmt: skip
     p.add_argument("--points", type=number(positive=True, integer=True), default=None,
-                   help="--continue-to-deg: continuation slopes, linspace in deg (2 to 2001; "
-                   "default 21)")  # fmt: skip
+                   help="--continue-to-deg, --continue-gain: continuation points, linspace "
+                   "(2 to 2001; default 21)")  # fmt: skip
+    p.add_argument("--continue-gain", default=None, metavar="NAME",
+                   help="powered walkers: continue the period-1 gait in this parameter (simplest: "
+                   "push_off, hip_spring; biped: alpha, beta, natural_frequency, "
+                   "damping_ratio, push_off) to --gain-to")  # fmt: skip
+    p.add_argument("--gain-to", type=number(), default=None,
+                   help="--continue-gain: the parameter's last value")  # fmt: skip
     p.add_argument("--steps", type=number(positive=True, integer=True), default=None,
                    help="simulate this many steps from the period-one gait (at most 1e5)",
                    )  # fmt: skip
@@ -241,7 +247,10 @@ MODEL_OPTIONS = {
 NEEDS = {
     "perturb": ("--steps", lambda a: a.steps is not None),
     "serve_s": ("--view", lambda a: a.view),
-    "points": ("--continue-to-deg", lambda a: a.continue_to_deg is not None),
+    "points": ("--continue-to-deg or --continue-gain",
+               lambda a: a.continue_to_deg is not None or a.continue_gain is not None),
+    "gain_to": ("--continue-gain", lambda a: a.continue_gain is not None),
+    "continue_gain": ("--gain-to", lambda a: a.gain_to is not None),
     "stop_stiffness": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
     "stop_damping": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
     "stop_sharpness": ("--knee stop", lambda a: a.knee == "stop" or a.model == "biped"),
@@ -385,7 +394,8 @@ def walk(args: argparse.Namespace) -> int:
     setup = WalkSetup(params, slope, int(args.period), args.continue_to_deg, points,
                       None if args.steps is None else int(args.steps),
                       args.perturb if args.perturb is not None else 0.0,
-                      largest_push=args.largest_push)  # fmt: skip
+                      largest_push=args.largest_push, continue_gain=args.continue_gain,
+                      gain_to=args.gain_to)  # fmt: skip
     spec = basin_spec(args)
     try:
         summary = run_walk(setup)
@@ -421,6 +431,11 @@ def walk(args: argparse.Namespace) -> int:
     if gsn is not None:
         print(f"gait sensitivity norm {gsn:.4g} {summary['gait_sensitivity_norm']['units']} "
               f"(disturbance: {summary['gait_sensitivity_norm']['disturbance']})")  # fmt: skip
+    if "gain_continuation" in summary:
+        g = summary["gain_continuation"]
+        b = g["stability_boundary"]
+        where = f"{b['kind']} at {g['parameter']} = {b['value']:.6g}" if b else "no boundary"
+        print(f"continuation in {g['parameter']}: {len(g['points'])} points, {where}")
     if "largest_push_survived" in summary:
         lp = summary["largest_push_survived"]
         print(f"largest push survived ({lp['steps']} steps): faster {lp['faster_rad_s']:.4g}, "

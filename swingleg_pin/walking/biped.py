@@ -55,12 +55,20 @@ from swingleg_pin.conventions import AbsoluteMap
 from swingleg_pin.errors import InvalidParameterError, NoGaitError
 from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop
 from swingleg_pin.leg import Leg, LegJoints
+from swingleg_pin.limits import (
+    CONSENSUS_ALPHA_RANGE,
+    CONSENSUS_BETA_RANGE,
+    DAMPING_RATIO_RANGE,
+    NATURAL_FREQUENCY_RANGE,
+)
 from swingleg_pin.reference.gait import JointReference
 from swingleg_pin.reference.spline import constant_spline
+from swingleg_pin.validation import in_range
 from swingleg_pin.walking.engine import ATOL, RTOL
 from swingleg_pin.walking.knee_stop import KneeStopWalker, knee_stop_layer
 from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.models import _inertial, revolute_joint, with_slope_gravity
+from swingleg_pin.walking.powered import push_off
 
 CONTROLLERS = ("computed-torque", "consensus", "passive")
 #: Defaults of the controllers' gains (every one here).
@@ -114,11 +122,11 @@ class BipedParameters(KneedParameters):
             raise InvalidParameterError(
                 f"--controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
             )
-        for name, unit in (("natural_frequency", "rad/s"), ("damping_ratio", ""),
-                           ("alpha", "s"), ("beta", "1/s^2")):  # fmt: skip
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InvalidParameterError(f"{name} must be > 0 {unit}, got {value!r}".strip())
+        for name, bounds in (("natural_frequency", NATURAL_FREQUENCY_RANGE),
+                             ("damping_ratio", DAMPING_RATIO_RANGE),
+                             ("alpha", CONSENSUS_ALPHA_RANGE),
+                             ("beta", CONSENSUS_BETA_RANGE)):  # fmt: skip
+            in_range(getattr(self, name), bounds, name)
         if self.torque_limit is not None and not (
             math.isfinite(self.torque_limit) and self.torque_limit > 0
         ):
@@ -345,16 +353,6 @@ class SwingLegControl(ForceLayer):
         out[1] += tau[0]
         out[2] += tau[1]
 
-    def power(self, q: np.ndarray, v: np.ndarray) -> float:
-        """The actuators' power ``tau_hip theta2' + tau_knee theta3'`` (W)."""
-        tau = self.swing_torque(q, v)
-        return float(tau[0] * v[1] + tau[1] * v[2])
-
-    def positive_power(self, q: np.ndarray, v: np.ndarray) -> float:
-        """Each actuator's positive power, summed (W; the cost of transport's)."""
-        tau = self.swing_torque(q, v)
-        return max(float(tau[0] * v[1]), 0.0) + max(float(tau[1] * v[2]), 0.0)
-
     def _rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The torque (2,) and the hip's and knee's rows of ``dQ/dq``, ``dQ/dv`` (2, 3)."""
         leg, g = self.leg, self.gains
@@ -471,24 +469,29 @@ class BipedWalker(KneeStopWalker):
         """The same biped (and brain's targets) on ``slope`` (rad)."""
         return BipedWalker(self.parameters, slope, self.layers, self.tolerance, self.reference)
 
-    def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
+    def integrand(self) -> tuple[tuple[str, ...], Callable[[np.ndarray, np.ndarray], Any]]:
         """The stop's dissipation and, with a controller, the actuators' net and positive
-        power (W) and the squared torques (N^2 m^2; the RMS torques' integrals)."""
-        out = super().powers()
+        power (W) and the squared torques (N^2 m^2; the RMS torques' integrals), the torque
+        evaluated once."""
+        names, passive = super().integrand()
         control = self.control
-        if control is not None:
-            def squared(i: int) -> Callable[[np.ndarray, np.ndarray], float]:
-                return lambda q, v: float(control.swing_torque(q, v)[i] ** 2)
+        if control is None:
+            return names, passive
+        stop = self.stop
 
-            out |= {"actuators_net": control.power, "actuators": control.positive_power,
-                    "hip_torque_squared": squared(0),
-                    "knee_torque_squared": squared(1)}  # fmt: skip
-        return out
+        def integrand(q: np.ndarray, v: np.ndarray) -> tuple[float, ...]:
+            tau = control.swing_torque(q, v)
+            hip, knee = float(tau[0] * v[1]), float(tau[1] * v[2])
+            return (stop.dissipated_power(q, v), hip + knee, max(hip, 0.0) + max(knee, 0.0),
+                    float(tau[0] * tau[0]), float(tau[1] * tau[1]))  # fmt: skip
+
+        return (*names, "actuators_net", "actuators", "hip_torque_squared",
+                "knee_torque_squared"), integrand  # fmt: skip
 
     def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
         """``work``: ``actuators`` (their positive work, J); ``energy_lost``: ``knee_stop`` and
         ``actuators_absorbed`` (their negative work, J)."""
-        values = dict(zip(self._quadratures, integrals.tolist(), strict=True))
+        values = dict(zip(self._integral_names, integrals.tolist(), strict=True))
         lost = {"knee_stop": values["knee_stop"]}
         if "actuators" not in values:
             return {}, lost
@@ -503,16 +506,8 @@ class BipedWalker(KneeStopWalker):
         p = self.parameters
         if p.push_off == 0.0:
             return v, dv, 0.0
-        push = p.push_off * p.hip_mass * math.sqrt(p.gravity * p.leg_length)
-        s, c = math.sin(q[4]), math.cos(q[4])
-        b = push * np.array([s, c, 0.0, 0.0, 0.0])
-        db = np.zeros((5, 5))
-        db[0, 4], db[1, 4] = push * c, -push * s
-        pushed = self.impulse.applied(q, v, b, db if dq is not None else None)
-        if dq is None or dv is None:
-            return pushed.v_after, None, pushed.work
-        assert pushed.dv_dq is not None
-        return pushed.v_after, dv + pushed.dv_dq @ dq, pushed.work
+        impulse = p.push_off * p.hip_mass * math.sqrt(p.gravity * p.leg_length)
+        return push_off(self.impulse, q, v, dq, dv, impulse, 4)
 
 
 def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarray]:

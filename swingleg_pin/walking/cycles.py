@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +45,9 @@ NEWTON_ITERATIONS = 25
 #: A fixed point with a smaller half inter-leg angle (rad) is standing still, not a gait
 #: (a hip spring makes the legs-together rest state a fixed point of the map).
 MIN_HALF_ANGLE = 1e-6
+#: A parameter continuation's fixed point this far (max norm, rad and rad/s) from the last
+#: gait is on another branch.
+BRANCH_JUMP = 0.1
 #: Gaits closer than this (rad, rad/s) are the same.
 DISTINCT = 1e-6
 
@@ -460,14 +463,64 @@ def stability_boundary(
             else:
                 hi = pt
         assert hi.cycle is not None
-        lam = hi.cycle.multipliers[int(np.argmax(np.abs(hi.cycle.multipliers)))]
-        if abs(lam.imag) > 1e-6:
-            kind = "neimark-sacker"
-        else:
-            kind = "period-doubling" if lam.real < 0 else "fold"
+        kind, lam = boundary_kind(hi.cycle)
         return {
             "slope_rad": 0.5 * (lo.slope_rad + hi.slope_rad),
             "kind": kind,
             "multiplier": [float(lam.real), float(lam.imag)],
         }
     return None
+
+
+def boundary_kind(cycle: Cycle) -> tuple[str, complex]:
+    """The kind of stability boundary at a gait just past it, from its largest multiplier:
+    ``"neimark-sacker"`` (a complex pair), ``"period-doubling"`` (-1) or ``"fold"`` (+1)."""
+    lam = complex(cycle.multipliers[int(np.argmax(np.abs(cycle.multipliers)))])
+    if abs(lam.imag) > 1e-6:
+        return "neimark-sacker", lam
+    return ("period-doubling" if lam.real < 0 else "fold"), lam
+
+
+def parameter_continuation(
+    build: Callable[[float], Walker], values: Sequence[float], z0: np.ndarray,
+    tol: float = 1e-6,
+) -> tuple[list[tuple[float, Cycle | None]], dict[str, object] | None]:  # fmt: skip
+    """The gait followed over a walker parameter: ``build(value)`` the walker at each of
+    ``values`` (in order), Newton from the last gait found (its Jacobian as the chord's
+    guess); a fixed point farther than ``BRANCH_JUMP`` from the last is another branch's
+    (a hip spring's walker has many), so the branch counts as lost there (None). The
+    points ``(value, cycle or None)`` and the stability boundary between the first pair
+    that differ in stability: bisected to ``tol`` in the parameter (``bisected`` False if
+    Newton lost the gait inside the bracket), its kind and multiplier as
+    :func:`stability_boundary`'s and the ``bracket``; or None."""
+    points: list[tuple[float, Cycle | None]] = []
+    z, jac = np.asarray(z0, dtype=float), None
+    for value in values:
+        cycle = newton(build(value), z, jacobian_guess=jac)
+        if cycle is not None and float(np.max(np.abs(cycle.z - z))) > BRANCH_JUMP:
+            cycle = None
+        points.append((float(value), cycle))
+        if cycle is not None:
+            z, jac = cycle.z, cycle.jacobian
+    solved = [(v, c) for v, c in points if c is not None]
+    for (va, a), (vb, b) in zip(solved, solved[1:], strict=False):
+        assert a is not None and b is not None
+        if a.stable == b.stable:
+            continue
+        lo, hi = (va, a), (vb, b)
+        bisected = True
+        while abs(hi[0] - lo[0]) > tol:
+            mid = 0.5 * (lo[0] + hi[0])
+            cycle = newton(build(mid), lo[1].z, jacobian_guess=lo[1].jacobian)
+            if cycle is None or float(np.max(np.abs(cycle.z - lo[1].z))) > BRANCH_JUMP:
+                bisected = False
+                break
+            if cycle.stable == a.stable:
+                lo = (mid, cycle)
+            else:
+                hi = (mid, cycle)
+        kind, lam = boundary_kind(hi[1])
+        return points, {"value": 0.5 * (lo[0] + hi[0]), "kind": kind,
+                        "multiplier": [lam.real, lam.imag], "bracket": [lo[0], hi[0]],
+                        "bisected": bisected}  # fmt: skip
+    return points, None

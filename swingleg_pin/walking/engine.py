@@ -78,23 +78,25 @@ def fall_guards(rate: int) -> list[Guard]:
 
 class StanceFlow:
     """``x' = (v, FD(q, v, 0))`` of a leg (layers included) as the integrator's right-hand
-    side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``; with
-    ``quadratures`` (functions ``p(q, v) -> float``, e.g. a layer's power in W) their time
-    integrals appended to ``y`` (integrated under the same error control: a phase's work
-    and losses to the integrator's tolerance)."""
+    side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``; with an
+    ``integrand`` (``(q, v) -> (k,)``, e.g. layers' powers in W) of ``integrals`` values,
+    their time integrals appended to ``y`` (integrated under the same error control: a
+    phase's work and losses to the integrator's tolerance)."""
 
     def __init__(
         self,
         leg: Leg,
         variational: bool = False,
-        quadratures: Sequence[Callable[[np.ndarray, np.ndarray], float]] = (),
+        integrand: Callable[[np.ndarray, np.ndarray], Sequence[float]] | None = None,
+        integrals: int = 0,
     ) -> None:
         self.leg = leg
         n = self.n = leg.nv
         self.variational = variational
-        self.quadratures = tuple(quadratures)
-        self.states = 2 * n + (4 * n * n if variational else 0)  # y before the quadratures
-        self.size = self.states + len(self.quadratures)
+        self.integrand = integrand
+        self.integrals = integrals if integrand is not None else 0
+        self.states = 2 * n + (4 * n * n if variational else 0)  # y before the integrals
+        self.size = self.states + self.integrals
         self._tau = np.zeros(n)
         self._plain = not leg.layers  # no layer: Pinocchio's calls directly
         self._a = np.zeros((2 * n, 2 * n))  # dx'/dx, its top rows [0, I] fixed
@@ -140,8 +142,8 @@ class StanceFlow:
             m = 2 * n
             np.matmul(a, y[m : self.states].reshape(m, m),
                       out=out[m : self.states].reshape(m, m))  # fmt: skip
-        for k, power in enumerate(self.quadratures):
-            out[self.states + k] = power(y[:n], y[n : 2 * n])
+        if self.integrand is not None:
+            out[self.states :] = self.integrand(y[:n], y[n : 2 * n])
 
 
 class _FirstGuard:
@@ -181,7 +183,7 @@ class PhaseEnd:
         t: time (s); x: the state (2 nv,); phi: ``Phi`` (2 nv, 2 nv) when variational.
         t_samples, x_samples: dense samples (m,), (m, 2 nv) (empty unless asked for).
         last_step: the step size the integrator proposes next (s).
-        integrals: the flow's quadratures at the end, from the phase's start values, (k,).
+        integrals: the flow's integrals at the end, from the phase's start values, (k,).
     """
 
     guard: Guard | None
@@ -194,17 +196,17 @@ class PhaseEnd:
     integrals: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def augmented(self) -> np.ndarray:
-        """The integrator's ``y`` at the end (state, ``Phi``, quadratures): a next phase's
+        """The integrator's ``y`` at the end (state, ``Phi``, integrals): a next phase's
         start."""
         parts = [self.x] + ([self.phi.ravel()] if self.phi is not None else [])
         return np.concatenate([*parts, self.integrals])
 
 
 def initial_augmented(flow: StanceFlow, x0: np.ndarray) -> np.ndarray:
-    """``y0 = (x0, vec I)`` for a variational flow, else ``x0``; the quadratures at 0."""
+    """``y0 = (x0, vec I)`` for a variational flow, else ``x0``; the integrals at 0."""
     x0 = np.asarray(x0, dtype=float)
     parts = [x0] + ([np.eye(x0.size).ravel()] if flow.variational else [])
-    return np.concatenate([*parts, np.zeros(len(flow.quadratures))])
+    return np.concatenate([*parts, np.zeros(flow.integrals)])
 
 
 def run_phase(

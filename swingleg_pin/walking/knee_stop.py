@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -152,22 +152,24 @@ class KneeStopWalker(KneedWalkerCommon):
         self.trailing_foot = add_foot_frame(floating, "trailing", p.leg_length, "trailing_foot")
         self.impulse = ImpulseModel(floating, ImpulseConstraint(frames=((self.foot, (0, 2)),),
                                                                 joints=(3,)))  # fmt: skip
-        powers = self.powers()
-        self._quadratures = tuple(powers)
-        self._flows = {v: StanceFlow(self.leg, v, tuple(powers.values())) for v in (False, True)}
+        self._integral_names, integrand = self.integrand()
+        size = len(self._integral_names)
+        self._flows = {v: StanceFlow(self.leg, v, integrand, size) for v in (False, True)}
 
     def own_layers(self) -> tuple[ForceLayer, ...]:
         """The walker's own layers besides the stop (a controller's; none when passive)."""
         return ()
 
-    def powers(self) -> dict[str, Callable[[np.ndarray, np.ndarray], float]]:
-        """The quantities integrated over each step, by name: ``knee_stop``, the power the
-        stop dissipates (W; :meth:`~swingleg_pin.forces.KneeStop.dissipated_power`)."""
-        return {"knee_stop": self.stop.dissipated_power}
+    def integrand(self) -> tuple[tuple[str, ...], Callable[[np.ndarray, np.ndarray], Any]]:
+        """What is integrated over each step: the names and ``(q, v) -> values``:
+        ``knee_stop``, the power the stop dissipates (W;
+        :meth:`~swingleg_pin.forces.KneeStop.dissipated_power`)."""
+        stop = self.stop
+        return ("knee_stop",), lambda q, v: (stop.dissipated_power(q, v),)
 
     def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
         """A step's ``(work, energy_lost)`` entries from its integrated powers (J)."""
-        values = dict(zip(self._quadratures, integrals.tolist(), strict=True))
+        values = dict(zip(self._integral_names, integrals.tolist(), strict=True))
         return {}, {"knee_stop": values["knee_stop"]}
 
     @property
@@ -268,7 +270,7 @@ class KneeStopWalker(KneedWalkerCommon):
             transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
             time_gradient = event_time_gradient(f, h_x, end.phi)
         work, lost = self.step_energies(end.integrals)
-        integrals = dict(zip(self._quadratures, end.integrals.tolist(), strict=True))
+        integrals = dict(zip(self._integral_names, end.integrals.tolist(), strict=True))
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition, time_gradient=time_gradient,
                           energy_lost={"heel": hit.kinetic_energy_lost, **lost,

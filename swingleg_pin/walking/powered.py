@@ -37,6 +37,7 @@ import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import ForceLayer, JointSpring
+from swingleg_pin.walking.impulse import ImpulseModel
 from swingleg_pin.walking.models import WalkerParameters
 from swingleg_pin.walking.step import StraightImpact, StraightLegWalker
 
@@ -133,22 +134,13 @@ class PushOffImpact(StraightImpact):
 
     def generalized_push(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The push-off's generalized impulse ``b(q)`` (4,) and ``db/dq`` (4, 4)."""
-        s, c = math.sin(q[2]), math.cos(q[2])
-        b = self.push * np.array([s, c, 0.0, 0.0])
-        db = np.zeros((4, 4))
-        db[0, 2], db[1, 2] = self.push * c, -self.push * s
-        return b, db
+        return generalized_push(q, self.push, 2)
 
     def before_heel_strike(
         self, q: np.ndarray, v: np.ndarray, dq: np.ndarray | None, dv: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray | None, float]:
-        """The push-off: ``v' = v + M^-1 b(q)`` and ``dv'/dx- = dv/dx- + (dv'/dq) dq/dx-``."""
-        b, db = self.generalized_push(q)
-        pushed = self.impulse.applied(q, v, b, db if dq is not None else None)
-        if dq is None or dv is None:
-            return pushed.v_after, None, pushed.work
-        assert pushed.dv_dq is not None
-        return pushed.v_after, dv + pushed.dv_dq @ dq, pushed.work
+        """The push-off (:func:`push_off`)."""
+        return push_off(self.impulse, q, v, dq, dv, self.push, 2)
 
     def before_heel_strike_batch(self, Q: np.ndarray, V: np.ndarray,
                                  M: np.ndarray) -> np.ndarray:  # fmt: skip
@@ -184,3 +176,31 @@ class PoweredSimplestWalker(StraightLegWalker):
                  for a in (0.05, 0.08, 0.12) for r in (1.0, 0.7, 1.4)]  # fmt: skip
         return super().starting_guesses() + small
 
+
+
+def generalized_push(q: np.ndarray, impulse: float, trailing: int) -> tuple[np.ndarray, np.ndarray]:
+    """A push-off of ``impulse`` (N s) along a straight trailing leg on a floating model whose
+    first coordinates are the hip's ``x``, ``z`` and whose coordinate ``trailing`` is that
+    leg's absolute angle: ``b = impulse (sin a, cos a, 0, ...)`` (the foot's Jacobian
+    transposed times the leg's direction: no moment about the hip) and ``db/dq``."""
+    n = q.size
+    s, c = math.sin(q[trailing]), math.cos(q[trailing])
+    b = np.zeros(n)
+    b[0], b[1] = impulse * s, impulse * c
+    db = np.zeros((n, n))
+    db[0, trailing], db[1, trailing] = impulse * c, -impulse * s
+    return b, db
+
+
+def push_off(model: ImpulseModel, q: np.ndarray, v: np.ndarray, dq: np.ndarray | None,
+             dv: np.ndarray | None, impulse: float,
+             trailing: int) -> tuple[np.ndarray, np.ndarray | None, float]:  # fmt: skip
+    """The push-off applied to the floating state ``(q, v)``: ``v' = v + M^-1 b(q)``, with
+    ``dq = dq/dx``, ``dv = dv/dx`` (when derivatives are asked for) ``dv'/dx = dv/dx +
+    (dv'/dq) dq/dx``; ``(v', dv'/dx, its work J)``."""
+    b, db = generalized_push(q, impulse, trailing)
+    pushed = model.applied(q, v, b, db if dq is not None else None)
+    if dq is None or dv is None:
+        return pushed.v_after, None, pushed.work
+    assert pushed.dv_dq is not None
+    return pushed.v_after, dv + pushed.dv_dq @ dq, pushed.work

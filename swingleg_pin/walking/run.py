@@ -29,6 +29,7 @@ from swingleg_pin.walking.cycles import (
     find_cycles,
     kicked_attractor,
     newton,
+    parameter_continuation,
     stability_boundary,
     stable_period_k,
     starting_guesses,
@@ -73,9 +74,29 @@ class WalkSetup:
     steps: int | None = None
     perturb: float = 0.0
     largest_push: bool = False
+    continue_gain: str | None = None
+    gain_to: float | None = None
 
     def __post_init__(self) -> None:
         check_walk_slope(self.parameters, self.slope_rad)
+        if (self.continue_gain is None) != (self.gain_to is None):
+            raise InvalidParameterError("--continue-gain and --gain-to go together")
+        if self.continue_gain is not None:
+            names = GAIN_PARAMETERS.get(self.parameters.walker_kind, ())
+            if self.continue_gain not in names:
+                raise InvalidParameterError(
+                    f"--continue-gain must be one of {', '.join(names) or '(none)'} for this "
+                    f"walker, got {self.continue_gain!r}"
+                )
+            start = getattr(self.parameters, self.continue_gain)
+            assert self.gain_to is not None
+            if not math.isfinite(self.gain_to) or self.gain_to == start:
+                raise InvalidParameterError(
+                    f"--gain-to must be finite and differ from {self.continue_gain} = {start:g}, "
+                    f"got {self.gain_to!r}"
+                )
+            parameters: Any = self.parameters
+            dataclasses.replace(parameters, **{self.continue_gain: self.gain_to})  # checked
         if int(self.period) != self.period or self.period < 1:
             raise InvalidParameterError(f"--period must be a whole number >= 1, got {self.period}")
         if int(self.points) != self.points or self.points < 2:
@@ -123,6 +144,38 @@ def walk(models: Walker, cycle: Cycle, steps: int, perturb: float) -> dict[str, 
         "step_periods_s": periods,
         "wall_s": time.perf_counter() - start,
     }
+
+
+#: The parameters a gait can be continued in (``--continue-gain``), by walker kind.
+GAIN_PARAMETERS = {
+    "simplest-powered": ("push_off", "hip_spring"),
+    "biped": ("alpha", "beta", "natural_frequency", "damping_ratio", "push_off"),
+}
+
+
+def gain_continuation(setup: WalkSetup, start: Cycle) -> dict[str, Any]:
+    """The period-one gait followed over ``setup.continue_gain`` from its value to
+    ``setup.gain_to`` (``setup.points`` values, linear): the summary's ``gain_continuation``
+    (:func:`~swingleg_pin.walking.cycles.parameter_continuation`)."""
+    name, p = setup.continue_gain, cast(Any, setup.parameters)
+    assert name is not None and setup.gain_to is not None
+    clock = time.perf_counter()
+    values = np.linspace(getattr(p, name), setup.gain_to, setup.points)
+
+    def build(value: float) -> Walker:
+        return models_for(dataclasses.replace(p, **{name: float(value)}), setup.slope_rad)
+
+    points, boundary = parameter_continuation(build, values.tolist(), start.z)
+    rows: list[dict[str, Any]] = []
+    for value, c in points:
+        if c is None:
+            rows.append({"value": value, "found": False})
+            continue
+        rows.append({"value": value, "step_period_s": c.step_periods_s[0],
+                     "half_interleg_angle_rad": c.half_interleg_angle(),
+                     "max_abs_multiplier": c.max_abs_multiplier, "stable": c.stable})  # fmt: skip
+    return {"parameter": name, "points": rows, "stability_boundary": boundary,
+            "time_s": time.perf_counter() - clock}  # fmt: skip
 
 
 #: Slopes past a period doubling at which the period-two branch is sought (at most).
@@ -237,6 +290,8 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         summary["gait_sensitivity_norm"] = gait_sensitivity_norm(models, one.z, one.jacobian)
     if setup.largest_push:
         summary["largest_push_survived"] = largest_push(models, one.z)
+    if setup.continue_gain is not None:
+        summary["gain_continuation"] = gain_continuation(setup, one)
     if setup.steps is not None:
         summary["simulation"] = walk(models, one, setup.steps, setup.perturb)
     return summary
