@@ -84,10 +84,11 @@ DEFAULT_REFERENCE_SLOPE_DEG = 2.3
 
 @dataclass(frozen=True)
 class BipedParameters(KneedParameters):
-    """The actuated kneed biped: a kneed walker's legs with the knee stop, and its controller
-    (every default here).
+    """The actuated kneed biped: a kneed walker's legs with the knee stop (the fields of
+    :class:`~swingleg_pin.walking.kneed.KneedParameters`), and its controller (every default
+    here).
 
-    Attributes (besides the legs' :class:`~swingleg_pin.walking.kneed.KneedParameters`):
+    Attributes:
         controller: ``"computed-torque"``, ``"consensus"`` or ``"passive"``.
         natural_frequency, damping_ratio: computed torque's PD gains (rad/s, 1).
         alpha, beta: consensus's velocity coupling (s) and Laplacian scale (1/s^2).
