@@ -39,10 +39,13 @@ def reference() -> PhaseReference:
 @pytest.fixture(scope="module")
 def level_gait(reference):
     """Computed torque with a push-off of 0.3 on level ground: the walker and its gait,
-    polished to a map residual of 1e-12."""
-    walker = BipedWalker(BipedParameters(push_off=0.3), 0.0, reference=reference)
-    cycle = newton(walker, np.array(reference.gait))
+    polished to a map residual of 1e-12 (found first on the same walker integrated at rtol
+    1e-8, which takes half the time from the brain's gait)."""
+    p = BipedParameters(push_off=0.3)
+    coarse = BipedWalker(p, 0.0, tolerance=(1e-8, 1e-10), reference=reference)
+    cycle = newton(coarse, np.array(reference.gait), tolerance=1e-7)
     assert cycle is not None
+    walker = BipedWalker(p, 0.0, reference=reference)
     polished = newton(walker, cycle.z, tolerance=1e-12)
     assert polished is not None
     return walker, polished
@@ -238,15 +241,12 @@ def test_the_actuation_report_by_its_definitions(reference) -> None:
          "--knee applies to --model kneed"),
     ],
 )  # fmt: skip
-def test_walk_command_refuses_what_the_biped_cannot_do(tmp_path, args, message) -> None:
+def test_walk_command_refuses_what_the_biped_cannot_do(tmp_path, capsys, args, message) -> None:
     """One line, exit 2, nothing written, before any gait is sought."""
-    import subprocess
-    import sys
+    from swingleg_pin.cli import main
 
-    command = [sys.executable, "-m", "swingleg_pin", "walk", *args, "--no-figures", "--out",
-               str(tmp_path / "w")]  # fmt: skip
-    run = subprocess.run(command, capture_output=True, text=True, timeout=120)
-    assert run.returncode == 2, run.stderr
-    assert message in run.stderr and "Traceback" not in run.stderr
-    assert len(run.stderr.strip().splitlines()) == 1
+    code = main(["walk", *args, "--no-figures", "--out", str(tmp_path / "w")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and message in err[0], err
     assert not (tmp_path / "w").exists()

@@ -110,4 +110,11 @@ def test_the_walk_summary_holds_exactly_the_documented_keys(tmp_path: Path) -> N
                  "--max-steps", "5", "--largest-push", "--replay-steps", "1",
                  "--out", str(out)]) == 0  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
-    _check_keys(summary, "`swingleg walk`")
+    # the sections only a powered walker writes, from Kuo's walker continued in its push-off
+    kuo = tmp_path / "kuo"
+    assert main(["walk", "--model", "simplest", "--slope-deg", "0", "--push-off", "0.1",
+                 "--continue-gain", "push_off", "--gain-to", "0.16", "--points", "4",
+                 "--no-figures", "--out", str(kuo)]) == 0  # fmt: skip
+    powered = json.loads((kuo / "summary.json").read_text())
+    assert powered["gain_continuation"]["stability_boundary"] is not None
+    _check_keys(summary | {"gain_continuation": powered["gain_continuation"]}, "`swingleg walk`")

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -199,15 +197,17 @@ def test_powered_parameters_refuse_bad_values() -> None:
             PoweredParameters(**bad)
 
 
-def _walk(tmp_path, *args: str) -> subprocess.CompletedProcess:
-    command = [sys.executable, "-m", "swingleg_pin", "walk", *args, "--no-figures",
-               "--out", str(tmp_path / "w")]  # fmt: skip
-    return subprocess.run(command, capture_output=True, text=True)
+def _walk(tmp_path, capsys, *args: str) -> tuple[int, list[str]]:
+    from swingleg_pin.cli import main
+
+    code = main(["walk", *args, "--no-figures", "--out", str(tmp_path / "w")])
+    return code, capsys.readouterr().err.strip().splitlines()
 
 
-def test_walk_command_on_level_ground_reports_the_cost_of_transport(tmp_path) -> None:
-    run = _walk(tmp_path, "--model", "simplest", "--slope-deg", "0", "--push-off", "0.06")
-    assert run.returncode == 0, run.stderr
+def test_walk_command_on_level_ground_reports_the_cost_of_transport(tmp_path, capsys) -> None:
+    code, err = _walk(tmp_path, capsys, "--model", "simplest", "--slope-deg", "0",
+                      "--push-off", "0.06")  # fmt: skip
+    assert code == 0, err
     summary = json.loads((tmp_path / "w" / "summary.json").read_text())
     c = summary["cycle"]
     assert summary["parameters"]["push_off"] == 0.06
@@ -231,10 +231,11 @@ def test_walk_command_on_level_ground_reports_the_cost_of_transport(tmp_path) ->
          "--slope-deg must be > 0 deg"),
     ],
 )  # fmt: skip
-def test_walk_command_refuses_what_a_powered_walker_cannot_do(tmp_path, args, message) -> None:
-    run = _walk(tmp_path, *args)
-    assert run.returncode == 2
-    assert message in run.stderr and "Traceback" not in run.stderr
+def test_walk_command_refuses_what_a_powered_walker_cannot_do(tmp_path, capsys, args,
+                                                              message) -> None:  # fmt: skip
+    code, err = _walk(tmp_path, capsys, *args)
+    assert code == 2
+    assert len(err) == 1 and message in err[0], err
     assert not (tmp_path / "w").exists()
 
 
