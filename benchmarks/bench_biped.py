@@ -4,7 +4,8 @@
   Newton from a nearby guess (the gait moved by 1e-3), for scale;
 - the actuated biped (computed torque, push-off 0.3, level ground): one closed-loop step, the
   same step with its variational equations, the passive knee-stop walker's step beside them,
-  and a closed-loop cycle with its Jacobian by Newton from a nearby guess: target <= 1 s;
+  and a closed-loop cycle with its Jacobian from a nearby guess (``cycles.find_gait``:
+  Newton on the coarse copy, then polished): target <= 1 s;
 - one cell of a consensus gain map (``kind = "walk"``, ``model = "biped"``: the gait, its
   sensitivity norm, a 10-step walk), and the 20 x 20 map it implies on 2 cores
   (400 cells x the cell / 2; the map itself would take hours): target <= 5 min.
@@ -23,7 +24,7 @@ import time
 import numpy as np
 
 from swingleg_pin.walking.biped import BipedParameters, BipedWalker, passive_reference
-from swingleg_pin.walking.cycles import newton
+from swingleg_pin.walking.cycles import find_gait, newton
 from swingleg_pin.walking.knee_stop import KneeStopWalker
 from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.powered import PoweredParameters
@@ -65,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
                      args.repeat)  # fmt: skip
     t_step = best(lambda: biped.step(x0), args.repeat)
     t_var = best(lambda: biped.step(x0, variational=True), args.repeat)
-    t_cycle = best(lambda: newton(biped, cycle.z + 1e-3), args.repeat)
+    t_cycle = best(lambda: find_gait(biped, cycle.z + 1e-3), args.repeat)
     print(f"passive knee-stop step: {t_passive:.3f} s; closed-loop step {t_step:.3f} s "
           f"({t_step / t_passive:.1f}x), with variational equations {t_var:.3f} s")  # fmt: skip
     ok = t_cycle <= 1.0

@@ -76,6 +76,8 @@ DEFAULT_NATURAL_FREQUENCY = 20.0  # rad/s, computed torque
 DEFAULT_DAMPING_RATIO = 1.0
 DEFAULT_ALPHA = 0.1  # consensus velocity coupling (s)
 DEFAULT_BETA = 300.0  # consensus Laplacian scale (1/s^2)
+#: The integration tolerance ``(rtol, atol)`` of Newton's first iterations on a biped.
+COARSE_TOLERANCE = (1e-8, 1e-10)
 #: The kneed walkers' starting guesses a biped tries after the brain's gait.
 BIPED_GUESSES = 2
 #: The passive gait behind the default reference (deg).
@@ -465,6 +467,12 @@ class BipedWalker(KneeStopWalker):
     def report(self, z: np.ndarray) -> dict[str, Any]:
         """:func:`actuation_report` of the gait at ``z``, as the summary's ``actuation``."""
         return {"actuation": actuation_report(self, z)}
+
+    def coarse(self) -> BipedWalker:
+        """The same biped integrated at rtol 1e-8 (the stiff stop makes a step at full
+        accuracy cost a second; Newton's first iterations need not pay it)."""
+        return BipedWalker(self.parameters, self.slope, self.layers, COARSE_TOLERANCE,
+                           self.reference)  # fmt: skip
 
     def on_slope(self, slope: float) -> BipedWalker:
         """The same biped (and brain's targets) on ``slope`` (rad)."""

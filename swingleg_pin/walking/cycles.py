@@ -40,6 +40,8 @@ def one_step(models: Walker, x: np.ndarray, max_time: float, dense: bool = False
 
 #: Newton's convergence tolerance on the map residual (rad, rad/s).
 NEWTON_TOL = 1e-9
+#: Newton's tolerance on a walker's coarse copy (:meth:`Walker.coarse`), before polishing.
+COARSE_NEWTON_TOL = 1e-7
 #: Newton iterations per starting guess.
 NEWTON_ITERATIONS = 25
 #: A fixed point with a smaller half inter-leg angle (rad) is standing still, not a gait
@@ -254,6 +256,20 @@ def stable_period_k(models: Models, k: int, guesses: Iterable[np.ndarray]) -> Cy
     return None
 
 
+def find_gait(models: Models, z0: np.ndarray, k: int = 1,
+              coarse: Models | None = None) -> Cycle | None:  # fmt: skip
+    """A period-k gait from ``z0``: Newton on the walker's coarse copy
+    (:meth:`~swingleg_pin.walking.walker.Walker.coarse`, ``coarse`` if given) to
+    ``COARSE_NEWTON_TOL``, then on the walker itself (one step when the copy is itself)."""
+    coarse = models.coarse() if coarse is None else coarse
+    if coarse is not models:
+        rough = newton(coarse, z0, k, tolerance=COARSE_NEWTON_TOL)
+        if rough is None:
+            return None
+        z0 = rough.z
+    return newton(models, z0, k)
+
+
 def find_cycles(models: Models, k: int = 1, guesses: list[np.ndarray] | None = None) -> list[Cycle]:
     """Every distinct period-k gait found from the starting guesses (default
     :func:`starting_guesses`; for k > 1 also from :func:`attractor_guesses`), the stable
@@ -262,8 +278,9 @@ def find_cycles(models: Models, k: int = 1, guesses: list[np.ndarray] | None = N
     starts = list(starting_guesses(models) if guesses is None else guesses)
     if k > 1:
         starts = attractor_guesses(models) + starts
+    coarse = models.coarse()
     for z0 in starts:
-        cycle = newton(models, z0, k)
+        cycle = find_gait(models, z0, k, coarse)
         if cycle is None:
             continue
         if k > 1 and _is_lower_period(models, cycle):

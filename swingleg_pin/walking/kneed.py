@@ -359,6 +359,10 @@ class KneedWalkerCommon:
         """:func:`kneed_starting_guesses`."""
         return kneed_starting_guesses(self.parameters)
 
+    def coarse(self) -> Any:
+        """Itself: its steps are cheap enough for Newton at full accuracy."""
+        return self
+
     def report(self, z: np.ndarray) -> dict[str, Any]:
         """Nothing beyond the common summary: a passive walker."""
         return {}

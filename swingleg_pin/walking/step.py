@@ -251,6 +251,10 @@ class StraightLegWalker:
         half = 0.5 * self.parameters.leg_length
         return half, half
 
+    def coarse(self) -> Any:
+        """Itself: its steps are cheap enough for Newton at full accuracy."""
+        return self
+
     def report(self, z: np.ndarray) -> dict[str, Any]:
         """Nothing beyond the common summary: a passive walker."""
         return {}

@@ -173,6 +173,11 @@ class Walker(Protocol):
         """Kinetic plus potential energy of the stance model at ``x`` (J)."""
         ...
 
+    def coarse(self) -> Walker:
+        """A cheaper copy for Newton's first iterations (looser integration; itself when its
+        steps are cheap): the gait found on it is polished on this walker."""
+        ...
+
     def report(self, z: np.ndarray) -> dict[str, Any]:
         """The walker's own sections of a walk summary at the gait ``z`` (an actuated
         walker's torques; empty for a passive one)."""
