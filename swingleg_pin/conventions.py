@@ -46,6 +46,16 @@ Seed 001 inputs
     generalized forces conjugate to ``(theta_A, theta_B)``. Joint torques follow
     from ``tau_q = S^T (T1, Tbar2)``; see :func:`seed001_inputs_to_joint_torques`.
 
+Walkers (:mod:`swingleg_pin.walking`)
+    The passive and powered walkers measure every angle about ``+y`` in the slope's frame
+    (walking/models.py): the stance angle ``theta1`` from the slope normal (positive = the
+    hip ahead of the foot), the swing leg's absolute angles ``psi`` from the downward normal
+    with positive = its far end *behind* the joint; so on level ground a swing leg's
+    ``psi = -theta`` of seed 000's absolute angles, and the biped's swing coordinates
+    ``(psi_t, theta3) = (-theta_t, theta_t - theta_s)`` of seed 000's thigh and shank angles
+    ``(theta_t, theta_s) = (theta1, theta2)``: :data:`WALKER_SWING_FROM_ABSOLUTE` (the walker's
+    ``theta1`` is its stance angle, not seed 000's thigh).
+
 All angles are radians; degrees appear only at the edges (files, plots, CLI)
 and carry ``deg`` in their names.
 """
@@ -59,6 +69,10 @@ import numpy as np
 
 from swingleg_pin.errors import InvalidStateError
 from swingleg_pin.validation import as_vector
+
+#: The biped's swing-leg coordinates ``(psi_t, theta3)`` from seed 000's absolute angles
+#: ``(theta1, theta2)`` of a swing leg hanging from a level hip (module docstring, Walkers).
+WALKER_SWING_FROM_ABSOLUTE = np.array([[-1.0, 0.0], [1.0, -1.0]])
 
 #: Standard gravity, m/s^2 (the magnitude Pinocchio uses by default).
 GRAVITY = 9.81

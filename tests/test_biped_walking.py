@@ -250,3 +250,58 @@ def test_walk_command_refuses_what_the_biped_cannot_do(tmp_path, capsys, args, m
     assert code == 2
     assert len(err) == 1 and message in err[0], err
     assert not (tmp_path / "w").exists()
+
+
+def test_a_held_stance_biped_reproduces_the_swing_leg_consensus_run(tmp_path) -> None:
+    """``swingleg consensus`` on seed 000's fixed leg (gait scenario, exact mode, its knee
+    stop at full extension) against the biped built from that leg (``kneed_from_leg``, the
+    route of ``swingleg walk --model biped --leg fixed``) with its stance leg held upright:
+    at every controller update of the run, the biped's consensus law on the run's state and
+    targets, mapped by :data:`~swingleg_pin.conventions.WALKER_SWING_FROM_ABSOLUTE`, gives the
+    run's recorded joint torques (1e-9 N m). The last sample, which holds the previous
+    update's torque, is left out."""
+    from dataclasses import fields
+
+    from swingleg_pin.cli import main
+    from swingleg_pin.conventions import WALKER_SWING_FROM_ABSOLUTE
+    from swingleg_pin.experiments.consensus import ConsensusSetup, plan_consensus
+    from swingleg_pin.models.loader import load_leg
+    from swingleg_pin.walking.kneed import kneed_from_leg
+
+    out = tmp_path / "c"
+    args = ["consensus", "--leg", "fixed", "--scenario", "gait", "--mode", "exact",
+            "--alpha", "0.2", "--beta", "250", "--stop-deg", "0", "--no-figures",
+            "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    run = np.load(out / "result.npz")
+    leg = load_leg("fixed", stop_angle=0.0)
+    stop = leg.layers[0].params
+    legs = kneed_from_leg(leg, 5.0, knee="stop", stop_stiffness=stop.stiffness,
+                          stop_damping=stop.damping, stop_sharpness=stop.sharpness)  # fmt: skip
+    own = {f.name: getattr(legs, f.name) for f in fields(KneedParameters)} | {"kind": "biped"}
+    p = BipedParameters(**own, controller="consensus", alpha=0.2, beta=250.0,
+                        compensate_impact=True)  # fmt: skip
+    layer = controller_layer(p, 0.0, PhaseReference(np.linspace(-0.3, 0.3, 10), np.zeros((10, 2))))
+    assert layer is not None
+    S = leg.absolute_map.matrix  # the fixed leg: absolute angles (theta1, theta2) = S q
+    A = WALKER_SWING_FROM_ABSOLUTE @ S  # q_c = A q (no offsets on either side)
+    T = np.array([[1.0, 0.0], [1.0, 1.0]])  # the run's agents: absolute angles, x = S q
+    np.testing.assert_allclose(S, T)
+    v = run["xdot"] @ np.linalg.inv(S).T
+    for k in range(run["t"].size - 1):
+        qd = np.linalg.solve(S, run["delta"][k])
+        vd = np.linalg.solve(S, run["gamma"][k])
+        tau_c = layer.law(A @ run["q"][k], A @ v[k], (A @ qd, A @ vd, np.zeros(2)))
+        np.testing.assert_allclose(A.T @ tau_c, run["tau"][k], atol=1e-9)  # tau_q = A^T tau_c
+    # the normal gait keeps the knee off its stop: the run's own controller, at states with
+    # the knee hyperextended into it, for the stop's compensation
+    plan = plan_consensus(ConsensusSetup(leg="fixed", scenario="gait", mode="exact",
+                                         alpha=0.2, beta=250.0, stop_deg=0.0))  # fmt: skip
+    assert plan.controller is not None
+    for t, q, qdot in ((0.3, [0.2, 0.01], [1.0, 2.0]), (0.7, [-0.1, 0.004], [-0.5, 0.3])):
+        q, qdot = np.array(q), np.array(qdot)
+        assert leg.layers[0].torque(q, qdot)[1] != 0.0  # the stop pushes back
+        delta, gamma = plan.target(t)
+        qd, vd = np.linalg.solve(S, delta), np.linalg.solve(S, gamma)
+        tau_c = layer.law(A @ q, A @ qdot, (A @ qd, A @ vd, np.zeros(2)))
+        np.testing.assert_allclose(A.T @ tau_c, plan.controller(t, q, qdot), atol=1e-9)
