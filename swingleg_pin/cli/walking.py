@@ -70,7 +70,8 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
                          "gains -K phi, time in sqrt(l/g)), >= 0")  # fmt: skip
     biped = p.add_argument_group(
         "actuated biped (docs/walking.md): the package's controllers on its hip and swing knee, "
-        "tracking the passive gait of --reference-slope-deg as a function of the stance angle")
+        "tracking the brain's targets as functions of the stance angle: the passive gait of "
+        "--reference-slope-deg, or a gait's swing (--reference)")
     biped.add_argument("--controller", choices=("computed-torque", "consensus", "passive"),
                        default=None, help="biped: the controller (default computed-torque)")
     for flag, default, text in (
@@ -85,6 +86,13 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
                            help=f"{text}; default {default}")  # fmt: skip
     biped.add_argument("--graph", default=None,
                        help="consensus: path (default), complete or a graph file")  # fmt: skip
+    biped.add_argument("--reference", default=None, metavar="passive|normal|FILE",
+                       help="biped: the brain's targets: the passive gait (default), the "
+                            "package's normal gait or a gait file's mean cycle, its swing "
+                            "over the step")  # fmt: skip
+    biped.add_argument("--toe-off-fraction", type=number(positive=True), default=None,
+                       help="biped, a gait reference: where its swing starts in the cycle "
+                            "(heel strike = 0; default 0.6)")  # fmt: skip
     biped.add_argument("--compensate-impact", action="store_true", default=None,
                        help="biped: the controller's model includes the knee stop")  # fmt: skip
     kneed = p.add_argument_group("kneed walker (defaults: Hsu Chen 2007; --hip-mass 0.5 kg)")
@@ -241,7 +249,8 @@ MODEL_OPTIONS = {
     "stop_stiffness": KNEED, "stop_damping": KNEED, "stop_sharpness": KNEED,
     "controller": ("biped",), "natural_frequency": ("biped",), "damping_ratio": ("biped",),
     "alpha": ("biped",), "beta": ("biped",), "graph": ("biped",), "torque_limit": ("biped",),
-    "reference_slope_deg": ("biped",), "compensate_impact": ("biped",),
+    "reference_slope_deg": ("biped",), "compensate_impact": ("biped",), "reference": ("biped",),
+    "toe_off_fraction": ("biped",),
 }  # fmt: skip
 #: Options that need another: option -> (the one it needs, its test on the arguments).
 NEEDS = {
@@ -467,7 +476,8 @@ def biped_parameters(legs: Any, args: argparse.Namespace) -> Any:
     own |= {"knee": "stop", "kind": "biped"}
     options = {name: getattr(args, name) for name in (
         "controller", "natural_frequency", "damping_ratio", "alpha", "beta", "graph",
-        "torque_limit", "push_off", "reference_slope_deg", "compensate_impact")}  # fmt: skip
+        "torque_limit", "push_off", "reference_slope_deg", "compensate_impact", "reference",
+        "toe_off_fraction")}  # fmt: skip
     return BipedParameters(**own, **{k: v for k, v in options.items() if v is not None})
 
 

@@ -13,7 +13,7 @@ from swingleg_pin.conventions import stop_angle_from_flexion_deg
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import DEFAULT_STOP, SelfImpactParameters
 from swingleg_pin.limits import STOP_DAMPING_RANGE, STOP_STIFFNESS_RANGE
-from swingleg_pin.reference.gait import DEFAULT_SPEED
+from swingleg_pin.reference.gait import DEFAULT_SPEED, TOE_OFF_FRACTION
 from swingleg_pin.validation import finite, in_range, positive
 
 Case = Literal["A", "B"]
@@ -83,9 +83,6 @@ class SolverOptions:
         positive(self.regularization, "regularization")
 
 
-#: Toe-off as a fraction of the gait cycle (heel strike = 0): swing is the last 40 %
-#: of a normal walking cycle (Perry & Burnfield 2010, Gait Analysis, ch. 1).
-TOE_OFF_FRACTION = 0.60
 #: Default knot spacing (s).
 KNOT_SPACING_S = 0.01
 #: The knee stop's default engagement, deg of knee flexion (the tracking runs').

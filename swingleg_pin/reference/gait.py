@@ -41,6 +41,9 @@ Follow = Literal["cycle", "trial"]
 
 #: A typical adult stride (heel strike to heel strike of the same foot), s.
 DEFAULT_STRIDE_S = 1.1
+#: Toe-off as a fraction of the gait cycle (heel strike = 0): swing is the last 40 %
+#: of a normal walking cycle (Perry & Burnfield 2010, Gait Analysis, ch. 1).
+TOE_OFF_FRACTION = 0.60
 #: A typical adult walking speed, m/s.
 DEFAULT_SPEED = 1.3
 #: Harmonics used for the joint angles and the pelvis motion.

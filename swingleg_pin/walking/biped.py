@@ -20,7 +20,9 @@ absolute angle ``theta1 + theta2`` and the knee; walking/models.py's signs):
 **The brain's targets** are a phase reference: ``q_c`` as a function of the stance angle
 ``theta1`` (the phase variable: it grows monotonically over a step), from the passive
 knee-stop walker's own gait at ``reference_slope_deg`` (a quintic smoothing spline through its
-samples, :class:`PhaseReference`). Their rates follow from the phase's: ``v_d = S'(theta1)
+samples, :class:`PhaseReference`), or from a gait cycle's swing, the package's normal gait or a
+gait file's (:func:`gait_phase_reference`: toe-off to heel strike over a symmetric step).
+Their rates follow from the phase's: ``v_d = S'(theta1)
 theta1'`` and ``a_d = S''(theta1) theta1'^2``; the term ``S'(theta1) theta1''`` is left out (the
 stance acceleration depends on the torque being computed), so the targets are time-invariant
 functions of the state and the closed loop is autonomous: its step map has fixed points.
@@ -51,7 +53,7 @@ from scipy.interpolate import PPoly, make_lsq_spline, make_splrep
 from swingleg_pin.control import ComputedTorque, TrackingGains
 from swingleg_pin.control.consensus import AgentMap, ConsensusController
 from swingleg_pin.control.graphs import make_graph
-from swingleg_pin.conventions import AbsoluteMap
+from swingleg_pin.conventions import WALKER_SWING_FROM_ABSOLUTE, AbsoluteMap
 from swingleg_pin.errors import InvalidParameterError, NoGaitError
 from swingleg_pin.forces import ForceLayer, JacobianEntries, KneeStop
 from swingleg_pin.leg import Leg, LegJoints
@@ -61,7 +63,13 @@ from swingleg_pin.limits import (
     DAMPING_RATIO_RANGE,
     NATURAL_FREQUENCY_RANGE,
 )
-from swingleg_pin.reference.gait import JointReference
+from swingleg_pin.reference.gait import (
+    DEFAULT_STRIDE_S,
+    TOE_OFF_FRACTION,
+    ClinicalGait,
+    JointReference,
+    load_gait,
+)
 from swingleg_pin.reference.spline import constant_spline
 from swingleg_pin.validation import in_range
 from swingleg_pin.walking.engine import ATOL, RTOL
@@ -82,6 +90,11 @@ COARSE_TOLERANCE = (1e-8, 1e-10)
 BIPED_GUESSES = 2
 #: The passive gait behind the default reference (deg).
 DEFAULT_REFERENCE_SLOPE_DEG = 2.3
+#: The brain's targets: the passive walker's own gait (default), the package's normal gait,
+#: or a gait file's mean cycle (:func:`brain_reference`).
+PASSIVE_REFERENCE = "passive"
+#: A gait reference's heel-strike stance angle below this (rad) is no step.
+MIN_GAIT_HALF_ANGLE = 0.05
 
 
 @dataclass(frozen=True)
@@ -102,6 +115,11 @@ class BipedParameters(KneedParameters):
         push_off: Kuo's push-off along the trailing leg (units of the hip mass times
             ``sqrt(g l)``), >= 0.
         reference_slope_deg: the slope of the passive gait that gives the brain's targets.
+        reference: the brain's targets: ``"passive"`` (the passive knee-stop walker's gait at
+            ``reference_slope_deg``), ``"normal"`` (the package's normal gait) or a gait
+            file (read as its mean cycle, as ``--gait`` reads it): :func:`brain_reference`.
+        toe_off_fraction: where a gait cycle's swing starts (heel strike = 0; a gait
+            reference's targets are its swing, toe-off to heel strike).
     """
 
     knee: str = "stop"
@@ -116,9 +134,19 @@ class BipedParameters(KneedParameters):
     torque_limit: float | None = None
     push_off: float = 0.0
     reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
+    reference: str = PASSIVE_REFERENCE
+    toe_off_fraction: float = TOE_OFF_FRACTION
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not (isinstance(self.reference, str) and self.reference.strip()):
+            raise InvalidParameterError(
+                f"--reference must be passive, normal or a gait file, got {self.reference!r}"
+            )
+        if not (math.isfinite(self.toe_off_fraction) and 0.3 <= self.toe_off_fraction <= 0.9):
+            raise InvalidParameterError(
+                f"toe_off_fraction must be in [0.3, 0.9], got {self.toe_off_fraction!r}"
+            )
         if self.knee != "stop":
             raise InvalidParameterError("the biped's knees carry the knee stop: knee = 'stop'")
         if self.controller not in CONTROLLERS:
@@ -162,7 +190,10 @@ class BipedParameters(KneedParameters):
         out |= {"model": "biped", "controller": self.controller,
                 "reference_slope_deg": self.reference_slope_deg, "push_off": self.push_off,
                 "compensate_impact": str(self.compensate_impact).lower(),
-                "torque_limit_N_m": self.torque_limit if self.torque_limit else 0.0}  # fmt: skip
+                "torque_limit_N_m": self.torque_limit if self.torque_limit else 0.0,
+                "reference": self.reference}  # fmt: skip
+        if self.reference != PASSIVE_REFERENCE:
+            out["toe_off_fraction"] = self.toe_off_fraction
         if self.controller == "computed-torque":
             out |= {"natural_frequency_rad_s": self.natural_frequency,
                     "damping_ratio": self.damping_ratio}  # fmt: skip
@@ -188,12 +219,15 @@ class PhaseReference:
         theta1: the phase samples (rad, increasing), (m,); targets: ``q_c`` there, (m, 2).
         smoothing: the splines' mean squared residual per sample (rad^2).
         gait: the section state ``z`` of the gait the samples came from, if any.
+        heel_strike: a gait reference's heel strike ``(theta1, theta1')`` (rad, rad/s): the
+            stance angle and a guess of its rate there (the biped's Newton guess follows).
     """
 
     theta1: np.ndarray
     targets: np.ndarray
     smoothing: float = 1e-10
     gait: tuple[float, ...] | None = None
+    heel_strike: tuple[float, float] | None = None
     _pieces: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -254,6 +288,56 @@ def passive_reference(legs: KneedParameters, slope_rad: float) -> PhaseReference
     x = x[keep]
     return PhaseReference(x[:, 0], np.column_stack([x[:, 0] + x[:, 1], x[:, 2]]),
                           gait=tuple(float(v) for v in cycle.z))  # fmt: skip
+
+
+def gait_phase_reference(gait: ClinicalGait, legs: KneedParameters,
+                         toe_off_fraction: float = TOE_OFF_FRACTION,
+                         samples: int = 81) -> PhaseReference:  # fmt: skip
+    """A gait cycle's swing (``toe_off_fraction`` to heel strike) as the brain's targets over
+    the stance angle: the thigh's absolute angle is the hip flexion (plus the pelvis tilt, if
+    the gait has one; seed 000's mapping), the shank's that minus the knee flexion, mapped to
+    ``(psi_t, theta3)`` by :data:`~swingleg_pin.conventions.WALKER_SWING_FROM_ABSOLUTE`; the
+    swing's cycle fraction maps linearly onto ``theta1`` in ``[-theta_e, theta_e]``, where
+    ``theta_e`` puts the swing foot of the gait's heel-strike pose on the ground (a symmetric
+    step: ``L cos theta_e = l_t cos psi_t + l_s cos psi_s``), with the guess of a stance rate
+    there that sweeps ``2 theta_e`` in the swing's time (the gait's stride, or 1.1 s; the
+    walker's Newton guess is that pose's heel strike). Raises
+    :class:`InvalidParameterError` when the heel-strike pose makes no step (``theta_e``
+    below :data:`MIN_GAIT_HALF_ANGLE`)."""
+    s = np.linspace(toe_off_fraction, 1.0, samples)
+    flexion = gait.angles.sample_all(s)[0]  # (hip, knee) flexion (2, m), rad
+    thigh = flexion[0] + (gait.pelvis_tilt.sample_all(s)[0][0] if gait.pelvis_tilt else 0.0)
+    targets = (WALKER_SWING_FROM_ABSOLUTE @ np.vstack([thigh, thigh - flexion[1]])).T
+    psi_t, knee = targets[-1]
+    reach = (legs.thigh_length * math.cos(psi_t)
+             + legs.shank_length * math.cos(psi_t + knee)) / legs.leg_length  # fmt: skip
+    half = math.acos(min(reach, 1.0))
+    if half < MIN_GAIT_HALF_ANGLE:
+        raise InvalidParameterError(
+            f"gait {gait.name!r}: its heel-strike pose (hip flexion "
+            f"{math.degrees(flexion[0, -1]):.3g} deg, knee flexion "
+            f"{math.degrees(flexion[1, -1]):.3g} deg) puts the swing foot under the hip: "
+            f"a stance angle of {half:.3g} rad, no step"
+        )
+    theta1 = -half + 2.0 * half * (s - toe_off_fraction) / (1.0 - toe_off_fraction)
+    swing_s = (1.0 - toe_off_fraction) * (gait.stride_s or DEFAULT_STRIDE_S)
+    return PhaseReference(theta1, targets, heel_strike=(half, 2.0 * half / swing_s))
+
+
+@lru_cache(maxsize=16)
+def _gait_reference(name: str, legs: KneedParameters, toe_off_fraction: float) -> PhaseReference:
+    gait = load_gait(name)
+    if not isinstance(gait, ClinicalGait):  # load_gait's default follow is the cycle
+        raise InvalidParameterError(f"--reference {name}: the brain's targets need a gait cycle")
+    return gait_phase_reference(gait, legs, toe_off_fraction)
+
+
+def brain_reference(p: BipedParameters) -> PhaseReference:
+    """The brain's targets of the biped ``p``: the passive gait's (:func:`passive_reference`)
+    or a gait's swing (:func:`gait_phase_reference`; ``"normal"`` or a gait file)."""
+    if p.reference == PASSIVE_REFERENCE:
+        return passive_reference(p.legs(), math.radians(p.reference_slope_deg))
+    return _gait_reference(p.reference, p.legs(), p.toe_off_fraction)
 
 
 # ------------------------------------------------------------- the controller's swing leg
@@ -448,9 +532,7 @@ class BipedWalker(KneeStopWalker):
                  tolerance: tuple[float, float] = (RTOL, ATOL),
                  reference: PhaseReference | None = None) -> None:  # fmt: skip
         p = parameters
-        self.reference = reference or passive_reference(
-            p.legs(), math.radians(p.reference_slope_deg)
-        )
+        self.reference = reference or brain_reference(p)
         self.control = controller_layer(p, slope, self.reference)
         super().__init__(p, slope, layers, tolerance)
 
@@ -459,10 +541,16 @@ class BipedWalker(KneeStopWalker):
         return (self.control,) if self.control is not None else ()
 
     def starting_guesses(self) -> list[np.ndarray]:
-        """The brain's gait first (the passive gait the targets came from), then the kneed
-        walkers' first guesses."""
-        gait = [np.array(self.reference.gait)] if self.reference.gait is not None else []
-        return gait + super().starting_guesses()[:BIPED_GUESSES]
+        """The brain's gait first (the passive gait the targets came from) or, for a gait
+        reference, the heel strike of its last pose (the swing leg on the targets and their
+        rates at the reference's stance rate), then the kneed walkers' first guesses."""
+        own = [] if self.reference.gait is None else [np.array(self.reference.gait)]
+        if self.reference.heel_strike is not None:
+            theta1, rate = self.reference.heel_strike
+            qd, vd = self.reference.desired(theta1, rate)[:2]
+            x_minus = np.array([theta1, qd[0] - theta1, qd[1], rate, vd[0] - rate, vd[1]])
+            own.append(self.selection @ self.heel(x_minus).x_plus)
+        return own + super().starting_guesses()[:BIPED_GUESSES]
 
     def report(self, z: np.ndarray) -> dict[str, Any]:
         """:func:`actuation_report` of the gait at ``z``, as the summary's ``actuation``."""

@@ -14,12 +14,14 @@ from typing import Any, cast
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, NoGaitError
+from swingleg_pin.reference.gait import TOE_OFF_FRACTION
 from swingleg_pin.walking.biped import (
     DEFAULT_ALPHA,
     DEFAULT_BETA,
     DEFAULT_DAMPING_RATIO,
     DEFAULT_NATURAL_FREQUENCY,
     DEFAULT_REFERENCE_SLOPE_DEG,
+    PASSIVE_REFERENCE,
     BipedParameters,
 )
 from swingleg_pin.walking.cycles import (
@@ -327,6 +329,8 @@ class WalkCell:
     graph: str = "path"
     torque_limit: float | None = None
     reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
+    reference: str = PASSIVE_REFERENCE
+    toe_off_fraction: float = TOE_OFF_FRACTION
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell
@@ -351,7 +355,8 @@ class WalkCell:
             "controller": self.controller, "alpha": self.alpha, "beta": self.beta,
             "natural_frequency": self.natural_frequency, "damping_ratio": self.damping_ratio,
             "graph": self.graph, "torque_limit": self.torque_limit, "push_off": self.push_off,
-            "reference_slope_deg": self.reference_slope_deg,
+            "reference_slope_deg": self.reference_slope_deg, "reference": self.reference,
+            "toe_off_fraction": self.toe_off_fraction,
         }  # fmt: skip
         if self.leg is None:
             return BipedParameters(hip_mass=hip, gravity=self.gravity, **options)
@@ -372,7 +377,8 @@ class WalkCell:
                             ("controller", biped), ("alpha", biped), ("beta", biped),
                             ("natural_frequency", biped), ("damping_ratio", biped),
                             ("graph", biped), ("torque_limit", biped),
-                            ("reference_slope_deg", biped)):  # fmt: skip
+                            ("reference_slope_deg", biped), ("reference", biped),
+                            ("toe_off_fraction", biped)):  # fmt: skip
             if self.model not in kinds and getattr(self, name) != defaults[name]:
                 raise InvalidParameterError(
                     f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
