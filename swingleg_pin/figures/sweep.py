@@ -94,16 +94,36 @@ def sweep_figure(
     return save_figure(fig, stem, formats)
 
 
+def _walk_map(df: Any, axes: list[str], out_dir: str | Path) -> list[Path]:
+    """A two-axis walk sweep's stability map (``walk_stability_map.png``)."""
+    from swingleg_pin.figures.walking import stability_map_figure
+    from swingleg_pin.walking.maps import stability_map
+
+    if len(axes) != 2:
+        return []
+    rows = df.to_dict("records")
+    return stability_map_figure(stability_map(rows, axes[0], axes[1]), out_dir)
+
+
+#: Figures over a kind's two varied axes together, drawn after the per-axis ones.
+DEFAULT_MAPS = {"walk": _walk_map}
+
+
 def default_figures(df: Any, kind: str, out_dir: str | Path) -> list[Path]:
-    """Each default metric against each numeric axis with more than one value."""
+    """Each default metric against each numeric axis with more than one value; with
+    exactly two such axes, the kind's map (:data:`DEFAULT_MAPS`) over them."""
     files: list[Path] = []
     ok = df[df["status"] == "ok"] if "status" in df.columns else df
     if ok.empty:
         return files
+    varied = []
     for axis in df.attrs.get("axes", []):
         if axis not in ok.columns or ok[axis].nunique() < 2 or not _numeric(ok[axis]):
             continue
+        varied.append(axis)
         for metric in DEFAULT_METRICS.get(kind, ()):
             if metric in ok.columns:
                 files += sweep_figure(df, axis, metric, out_dir)
+    if kind in DEFAULT_MAPS:
+        files += DEFAULT_MAPS[kind](df, varied, out_dir)
     return files

@@ -1,5 +1,6 @@
 """Figures of a walking run: the gait over one step, the phase portrait with the limit
-cycle, the bifurcation diagram and the multipliers against slope."""
+cycle, the bifurcation diagram and the multipliers against slope; a walk sweep's stability
+map."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from swingleg_pin.figures.style import DESIRED, STYLE, TRACKED, plt, save_figure
+from swingleg_pin.walking.maps import StabilityMap
 from swingleg_pin.walking.replay import WalkTrajectory
 
 
@@ -169,3 +171,59 @@ def actuation_figure(samples: Mapping[str, np.ndarray], out_dir: str | Path, tit
         axes[2].set_xlabel("time from heel strike (s)")
         files = save_figure(fig, out / "walk_actuation", formats)
     return files
+
+
+def stability_map_figure(stability: StabilityMap, out_dir: str | Path,
+                         formats: Sequence[str] = ("png",)) -> list[Path]:  # fmt: skip
+    """A walk sweep's stability map (:func:`swingleg_pin.walking.maps.stability_map`): the
+    gait's largest multiplier modulus over the two axes, each cell marked stable, unstable,
+    fell or no gait; beside it, when the cells have one, seed 001's consensus condition (its
+    largest real eigenvalue part, a cell marked where it holds)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    m = stability
+    panels = 2 if np.isfinite(m.condition).any() else 1
+    ticks_x = [f"{v:g}" for v in m.xs]
+    ticks_y = [f"{v:g}" for v in m.ys]
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 4.2), squeeze=False)
+        ax = axes[0, 0]
+        top = max(1.0, float(np.where(np.isfinite(m.multiplier), m.multiplier, 0.0).max()))
+        image = ax.imshow(m.multiplier, origin="lower", aspect="auto", interpolation="nearest",
+                          cmap="viridis", vmin=0.0, vmax=top)  # fmt: skip
+        fig.colorbar(image, ax=ax, label="max |multiplier|")
+        for (i, j), outcome in np.ndenumerate(m.outcome):
+            if outcome == "walking":
+                text = f"{m.multiplier[i, j]:.2f}" + ("" if m.stable[i, j] else "\nunstable")
+            else:
+                text = {"fell": "fell", "no_gait": "no gait", "": ""}.get(outcome, outcome)
+            value = m.multiplier[i, j]
+            ax.text(j, i, text, ha="center", va="center", fontsize=7,
+                    color=_ink(image, value) if np.isfinite(value) else "black")  # fmt: skip
+        ax.set_title("the gait: stable where max |multiplier| < 1", fontsize=9)
+        if panels == 2:
+            ax2 = axes[0, 1]
+            image2 = ax2.imshow(m.condition, origin="lower", aspect="auto",
+                                interpolation="nearest", cmap="magma")  # fmt: skip
+            fig.colorbar(image2, ax=ax2, label="max Re eig H (1/s)")
+            for (i, j), value in np.ndenumerate(m.condition):
+                if np.isfinite(value):
+                    ax2.text(j, i, f"{value:.2f}" + ("" if value < 0 else "\nfails"),
+                             ha="center", va="center", fontsize=7,
+                             color=_ink(image2, value))  # fmt: skip
+            ax2.set_title("seed 001's consensus condition: holds where < 0", fontsize=9)
+        for a in axes[0]:
+            a.grid(False)
+            a.set_xticks(range(m.xs.size), ticks_x)
+            a.set_yticks(range(m.ys.size), ticks_y)
+            a.set_xlabel(m.x)
+            a.set_ylabel(m.y)
+        fig.tight_layout()
+        files = save_figure(fig, out / "walk_stability_map", formats)
+    return files
+
+
+def _ink(image: Any, value: float) -> str:
+    """Black or white, whichever reads on ``image``'s colour at ``value``."""
+    r, g, b, _ = image.cmap(image.norm(value))
+    return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
