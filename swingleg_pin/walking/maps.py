@@ -40,7 +40,8 @@ class StabilityMap:
 
     @property
     def stable(self) -> np.ndarray:
-        """Cells whose gait is stable (largest multiplier modulus < 1) and walked its steps, (ny, nx)."""
+        """Cells whose gait is stable (largest multiplier modulus < 1) and walked its steps,
+        (ny, nx)."""
         with np.errstate(invalid="ignore"):
             return (self.outcome == "walking") & (self.multiplier < 1.0)
 
