@@ -8,7 +8,9 @@
   Newton on the coarse copy, then polished): target <= 1 s;
 - one cell of a consensus gain map (``kind = "walk"``, ``model = "biped"``: the gait, its
   sensitivity norm, a 10-step walk), and the 20 x 20 map it implies on 2 cores
-  (400 cells x the cell / 2; the map itself would take hours): target <= 5 min.
+  (400 cells x the cell / 2; the map itself would take hours): target <= 5 min;
+- the cycle and the cell again with the normal gait's swing as the targets (``reference =
+  "normal"``, push-off 0.6, on both clocks): the swing knee stays off its stop there.
 
 Best of ``--repeat`` runs each (cells once); exits non-zero when a target is missed.
 
@@ -84,6 +86,28 @@ def main(argv: list[str] | None = None) -> int:
     print(f"one gain-map cell ({row['outcome']}, |lambda| {row['max_abs_multiplier']}): "
           f"{cell:.1f} s; a 20 x 20 map on 2 cores: {implied / 60:.0f} min (target <= 5 min: "
           f"{'met' if ok else 'missed'})")  # fmt: skip
+
+    # the same on the normal gait's swing (the knee stays off its stop: no stiff phase)
+    for clock in ("phase", "time"):
+        walker = BipedWalker(BipedParameters(push_off=0.6, reference="normal", clock=clock), 0.0)
+        gait = find_gait(walker, walker.starting_guesses()[0])
+        assert gait is not None
+        t_gait = best(lambda w=walker, g=gait: find_gait(w, g.z + 1e-3), args.repeat)
+        ok = t_gait <= 1.0
+        failed |= not ok
+        print(f"normal-gait reference, {clock} clock: closed-loop cycle + Jacobian from a nearby "
+              f"guess {t_gait:.2f} s (target <= 1 s: {'met' if ok else 'missed'})")  # fmt: skip
+    start = time.perf_counter()
+    row = run_walk_cell(WalkCell(model="biped", controller="consensus", slope_deg=0.0,
+                                 push_off=0.6, beta=1000.0, reference="normal",
+                                 steps=10)).row()  # fmt: skip
+    cell = time.perf_counter() - start
+    implied = 400 * cell / 2
+    ok = implied <= 300.0
+    failed |= not ok
+    print(f"normal-gait reference, one consensus gain-map cell ({row['outcome']}, |lambda| "
+          f"{row['max_abs_multiplier']}): {cell:.1f} s; a 20 x 20 map on 2 cores: "
+          f"{implied / 60:.0f} min (target <= 5 min: {'met' if ok else 'missed'})")  # fmt: skip
     return 1 if failed else 0
 
 

@@ -19,10 +19,11 @@ from swingleg_pin.walking.biped import (
     actuation_samples,
     gait_phase_reference,
 )
-from swingleg_pin.walking.cycles import find_gait
+from swingleg_pin.walking.cycles import find_gait, newton
 from swingleg_pin.walking.knee_stop import foot_height
 from swingleg_pin.walking.kneed import KneedParameters
-from swingleg_pin.walking.run import WalkCell
+from swingleg_pin.walking.run import WalkCell, WalkSetup, gain_continuation
+from swingleg_pin.walking.walker import section_state, step_map
 
 LEGS = KneedParameters(knee="stop")
 
@@ -30,15 +31,17 @@ LEGS = KneedParameters(knee="stop")
 def test_a_gait_reference_by_its_definition() -> None:
     """The targets at the step's ends are the gait's toe-off and heel-strike poses written by
     hand (thigh ``psi_t = -`` hip flexion, knee ``theta3 =`` knee flexion, the walkers' signs);
-    mid-step is 80 % of the cycle; the heel-strike pose puts the swing foot on the ground; the
-    stance rate guessed sweeps the step in the swing's time (40 % of the stride)."""
+    mid-step is 80 % of the cycle, and past heel strike the map goes on into the next cycle's
+    loading response (10 % of the cycle later at 1.5 theta_e); the heel-strike pose puts the
+    swing foot on the ground; the stance rate guessed sweeps the step in the swing's time
+    (40 % of the stride)."""
     gait = normal_gait()
     ref = gait_phase_reference(gait, LEGS)
     assert ref.heel_strike is not None
     half, rate = ref.heel_strike
-    for theta1, s in ((-half, TOE_OFF_FRACTION), (0.0, 0.8), (half, 1.0)):
+    for theta1, s in ((-half, TOE_OFF_FRACTION), (0.0, 0.8), (half, 1.0), (1.5 * half, 1.1)):
         hip, knee = gait.angles.evaluate(s)[0]
-        np.testing.assert_allclose(ref.desired(theta1, 0.0)[0], [-hip, knee], atol=1e-5)
+        np.testing.assert_allclose(ref.desired(theta1, 0.0)[0], [-hip, knee], atol=1e-4)
     psi_t, theta3 = ref.desired(half, 0.0)[0]
     assert abs(foot_height(LEGS, np.array([half, psi_t - half, theta3, 0, 0, 0]))) < 1e-5
     stride = gait.stride_s or 1.1
@@ -92,3 +95,73 @@ def test_gait_references_refuse_what_makes_no_step(tmp_path, capsys) -> None:
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and message in err[0], err
         assert not (tmp_path / "w").exists()
+
+
+def test_the_time_clock_by_its_definition() -> None:
+    """On the time clock the targets are the gait's swing at ``s = toe-off + t / stride``
+    (hand-written), their rates and accelerations the time derivatives (central differences),
+    held at rest after a whole stride; the layer's targets follow the flow's clock."""
+    gait = normal_gait()
+    ref = gait_phase_reference(gait, LEGS, clock="time", stride_s=1.2)
+    assert ref.clock == "time"
+    for t in (0.0, 0.2, 0.48, 0.9):
+        hip, knee = gait.angles.evaluate(TOE_OFF_FRACTION + t / 1.2)[0]
+        q, v, a = ref.at_time(t)[:3]
+        np.testing.assert_allclose(q, [-hip, knee], atol=1e-4)
+        h = 1e-5
+        qp, qm = ref.at_time(t + h)[0], ref.at_time(t - h)[0] if t > 0 else q
+        if t > 0:
+            np.testing.assert_allclose(v, (qp - qm) / (2 * h), atol=1e-5)
+            vp, vm = ref.at_time(t + h)[1], ref.at_time(t - h)[1]
+            np.testing.assert_allclose(a, (vp - vm) / (2 * h), atol=1e-3 * max(1, abs(a).max()))
+    late = ref.at_time(5.0)
+    np.testing.assert_allclose(late[0], ref.at_time(1.2)[0])
+    assert not np.any(late[1]) and not np.any(late[2])
+    walker = BipedWalker(BipedParameters(reference="normal", clock="time", stride_s=1.2), 0.0)
+    control = walker.control
+    assert control is not None and walker.clock() == control.set_time
+    x = np.array([-0.1, 0.3, 0.5, 1.2, -0.8, 2.0])
+    torques = []
+    for t in (0.1, 0.3):
+        walker._flows[False].f(x, t)  # the flow's clock sets the layer's time
+        assert control.time == t
+        torques.append(control.swing_torque(x[:3], x[3:]))
+    assert not np.allclose(*torques)  # the same state, another time: another target
+
+
+def test_the_time_clocked_step_map_jacobian_equals_central_differences() -> None:
+    """The exact step-map Jacobian of the time-clocked biped (the flow's clock in the
+    variational equations and in the event's saltation, ``f`` at the event's time) against
+    central differences (steps 1e-5 of each coordinate's size)."""
+    walker = BipedWalker(BipedParameters(push_off=0.6, reference="normal", clock="time"), 0.0)
+    z = walker.starting_guesses()[0]
+    exact = step_map(walker, z, True)
+    assert exact.jacobian is not None and exact.step.outcome == "step"
+    steps = 1e-5 * np.maximum(np.abs(z), 0.05)
+    fd = np.column_stack([(step_map(walker, z + e).z_plus - step_map(walker, z - e).z_plus)
+                          / (2 * e[j]) for j, e in enumerate(np.diag(steps))])  # fmt: skip
+    np.testing.assert_allclose(exact.jacobian, fd, atol=1e-5 * np.abs(fd).max())
+    with pytest.raises(InvalidParameterError, match="--clock phase"):
+        walker.step_batch(section_state(walker, z)[None, :])
+
+
+def test_continuation_in_the_brains_speed() -> None:
+    """The time-clocked biped's gait followed over the brain's stride (1.1 to 0.86 s, 5
+    points): each point a fixed point of its own walker's step map (Newton afresh from it
+    stays put, 1e-8), stable, and the step's period shortening with the brain's stride."""
+    p = BipedParameters(push_off=0.6, reference="normal", clock="time")
+    walker = BipedWalker(p, 0.0)
+    start = find_gait(walker, walker.starting_guesses()[0])
+    assert start is not None
+    setup = WalkSetup(p, 0.0, continue_gain="stride_s", gain_to=0.86, points=5)
+    out = gain_continuation(setup, start)
+    points = out["points"]
+    assert [pt["value"] for pt in points] == pytest.approx([1.1, 1.04, 0.98, 0.92, 0.86])
+    assert all(pt.get("found", True) and pt["stable"] for pt in points)
+    periods = [pt["step_period_s"] for pt in points]
+    assert all(b < a for a, b in zip(periods, periods[1:], strict=False))
+    last = BipedWalker(BipedParameters(push_off=0.6, reference="normal", clock="time",
+                                       stride_s=0.86), 0.0)  # fmt: skip
+    again = newton(last, find_gait(last, start.z).z)
+    assert again is not None
+    assert again.step_periods_s[0] == pytest.approx(periods[-1], rel=1e-8)

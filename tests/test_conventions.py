@@ -93,3 +93,28 @@ def test_force_and_matrix_maps_are_consistent(rng):
         assert w @ m_abs @ w == pytest.approx(v @ leg.mass_matrix(q) @ v)
         np.testing.assert_allclose(amap.from_absolute(amap.to_absolute(q)), q)
         np.testing.assert_allclose(amap.velocity_from_absolute(w), v)
+
+
+def test_walker_swing_angles_from_seed000s(rng):
+    """``WALKER_SWING_FROM_ABSOLUTE``: seed 000's thigh and shank angles (distal end forward
+    positive, from the downward vertical) put the kneed walker's swing knee and foot where
+    seed 000's geometry puts them, ``(l sin theta, -l cos theta)`` from the joint, in the
+    walker's own Pinocchio model (stance leg upright on level ground)."""
+    from swingleg_pin.walking.knee_stop import KneeStopWalker
+    from swingleg_pin.walking.kneed import KneedParameters
+
+    p = KneedParameters(knee="stop")
+    leg = KneeStopWalker(p, 0.0).leg
+    model, data = leg.model, leg.model.createData()
+    knee_frame, shank_frame = model.getFrameId("knee"), model.getFrameId("swing_shank")
+    for theta in rng.uniform(-0.8, 0.8, size=(5, 2)):
+        psi_t, theta3 = cv.WALKER_SWING_FROM_ABSOLUTE @ theta
+        q = np.array([0.0, psi_t, theta3])  # theta1 = 0: psi_t = theta2
+        pin.framesForwardKinematics(model, data, q)
+        hip = data.oMi[model.getJointId("hip")].translation
+        knee = hip + p.thigh_length * np.array([np.sin(theta[0]), 0.0, -np.cos(theta[0])])
+        np.testing.assert_allclose(data.oMf[knee_frame].translation, knee, atol=1e-12)
+        # the shank's direction from the knee, along its frame's mass centre line
+        R = data.oMf[shank_frame].rotation
+        np.testing.assert_allclose(R @ np.array([0.0, 0.0, -1.0]),
+                                   [np.sin(theta[1]), 0.0, -np.cos(theta[1])], atol=1e-12)

@@ -38,7 +38,7 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--continue-gain", default=None, metavar="NAME",
                    help="powered walkers: continue the period-1 gait in this parameter (simplest: "
                    "push_off, hip_spring; biped: alpha, beta, natural_frequency, "
-                   "damping_ratio, push_off) to --gain-to")  # fmt: skip
+                   "damping_ratio, push_off, stride_s) to --gain-to")  # fmt: skip
     p.add_argument("--gain-to", type=number(), default=None,
                    help="--continue-gain: the parameter's last value")  # fmt: skip
     p.add_argument("--steps", type=number(positive=True, integer=True), default=None,
@@ -90,6 +90,12 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
                        help="biped: the brain's targets: the passive gait (default), the "
                             "package's normal gait or a gait file's mean cycle, its swing "
                             "over the step")  # fmt: skip
+    biped.add_argument("--clock", choices=("phase", "time"), default=None,
+                       help="biped: the targets as functions of the stance angle (default) or "
+                            "of the time since heel strike")  # fmt: skip
+    biped.add_argument("--stride-s", type=number(positive=True), default=None,
+                       help="biped, a gait reference: the brain's stride (s; default 1.1): on "
+                            "the time clock its swing lasts (1 - toe-off) of it")  # fmt: skip
     biped.add_argument("--toe-off-fraction", type=number(positive=True), default=None,
                        help="biped, a gait reference: where its swing starts in the cycle "
                             "(heel strike = 0; default 0.6)")  # fmt: skip
@@ -250,7 +256,7 @@ MODEL_OPTIONS = {
     "controller": ("biped",), "natural_frequency": ("biped",), "damping_ratio": ("biped",),
     "alpha": ("biped",), "beta": ("biped",), "graph": ("biped",), "torque_limit": ("biped",),
     "reference_slope_deg": ("biped",), "compensate_impact": ("biped",), "reference": ("biped",),
-    "toe_off_fraction": ("biped",),
+    "toe_off_fraction": ("biped",), "clock": ("biped",), "stride_s": ("biped",),
 }  # fmt: skip
 #: Options that need another: option -> (the one it needs, its test on the arguments).
 NEEDS = {
@@ -444,6 +450,10 @@ def walk(args: argparse.Namespace) -> int:
         g = summary["gain_continuation"]
         b = g["stability_boundary"]
         where = f"{b['kind']} at {g['parameter']} = {b['value']:.6g}" if b else "no boundary"
+        if b and not b["bisected"]:
+            lo, hi = b["bracket"]
+            where = (f"stability changes between {g['parameter']} = {lo:.6g} and {hi:.6g}, not "
+                     "located (the gait was lost inside: more --points)")  # fmt: skip
         print(f"continuation in {g['parameter']}: {len(g['points'])} points, {where}")
     if "largest_push_survived" in summary:
         lp = summary["largest_push_survived"]
@@ -477,7 +487,7 @@ def biped_parameters(legs: Any, args: argparse.Namespace) -> Any:
     options = {name: getattr(args, name) for name in (
         "controller", "natural_frequency", "damping_ratio", "alpha", "beta", "graph",
         "torque_limit", "push_off", "reference_slope_deg", "compensate_impact", "reference",
-        "toe_off_fraction")}  # fmt: skip
+        "toe_off_fraction", "clock", "stride_s")}  # fmt: skip
     return BipedParameters(**own, **{k: v for k, v in options.items() if v is not None})
 
 

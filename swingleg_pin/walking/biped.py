@@ -95,6 +95,13 @@ DEFAULT_REFERENCE_SLOPE_DEG = 2.3
 PASSIVE_REFERENCE = "passive"
 #: A gait reference's heel-strike stance angle below this (rad) is no step.
 MIN_GAIT_HALF_ANGLE = 0.05
+#: How far past toe-off and heel strike a gait reference's phase map goes on (cycle fraction).
+GAIT_MARGIN = 0.2
+#: What the brain's targets are functions of: the stance angle (``"phase"``, the default) or
+#: the time since heel strike (``"time"``).
+CLOCKS = ("phase", "time")
+#: The brain's stride (s) bounds: a gait reference's swing lasts (1 - toe-off) of it.
+STRIDE_RANGE_S = (0.3, 5.0)
 
 
 @dataclass(frozen=True)
@@ -120,6 +127,12 @@ class BipedParameters(KneedParameters):
             file (read as its mean cycle, as ``--gait`` reads it): :func:`brain_reference`.
         toe_off_fraction: where a gait cycle's swing starts (heel strike = 0; a gait
             reference's targets are its swing, toe-off to heel strike).
+        clock: the targets as functions of the stance angle (``"phase"``: the closed loop is
+            autonomous) or of the time since heel strike (``"time"``: the brain plays the
+            swing at its own pace, held at its last pose if the step lasts longer).
+        stride_s: the brain's stride (s) for a gait reference: on the time clock its swing
+            lasts ``(1 - toe_off_fraction) stride_s`` (the brain's speed); on the phase clock
+            only Newton's first guess uses it.
     """
 
     knee: str = "stop"
@@ -136,9 +149,14 @@ class BipedParameters(KneedParameters):
     reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
     reference: str = PASSIVE_REFERENCE
     toe_off_fraction: float = TOE_OFF_FRACTION
+    clock: str = "phase"
+    stride_s: float = DEFAULT_STRIDE_S
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.clock not in CLOCKS:
+            raise InvalidParameterError(f"--clock must be phase or time, got {self.clock!r}")
+        in_range(self.stride_s, STRIDE_RANGE_S, "stride_s (s)")
         if not (isinstance(self.reference, str) and self.reference.strip()):
             raise InvalidParameterError(
                 f"--reference must be passive, normal or a gait file, got {self.reference!r}"
@@ -192,8 +210,10 @@ class BipedParameters(KneedParameters):
                 "compensate_impact": str(self.compensate_impact).lower(),
                 "torque_limit_N_m": self.torque_limit if self.torque_limit else 0.0,
                 "reference": self.reference}  # fmt: skip
+        out["clock"] = self.clock
         if self.reference != PASSIVE_REFERENCE:
             out["toe_off_fraction"] = self.toe_off_fraction
+            out["stride_s"] = self.stride_s
         if self.controller == "computed-torque":
             out |= {"natural_frequency_rad_s": self.natural_frequency,
                     "damping_ratio": self.damping_ratio}  # fmt: skip
@@ -216,7 +236,9 @@ class PhaseReference:
     evaluated at every right-hand side).
 
     Attributes:
-        theta1: the phase samples (rad, increasing), (m,); targets: ``q_c`` there, (m, 2).
+        theta1: the samples of the targets' variable, increasing, (m,): the stance angle (rad)
+            on the phase clock, the time since heel strike (s) on the time clock;
+            targets: ``q_c`` there, (m, 2).
         smoothing: the splines' mean squared residual per sample (rad^2).
         gait: the section state ``z`` of the gait the samples came from, if any.
         heel_strike: a gait reference's heel strike ``(theta1, theta1')`` (rad, rad/s): the
@@ -228,6 +250,7 @@ class PhaseReference:
     smoothing: float = 1e-10
     gait: tuple[float, ...] | None = None
     heel_strike: tuple[float, float] | None = None
+    clock: str = "phase"
     _pieces: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -258,6 +281,17 @@ class PhaseReference:
         j = min(max(bisect_right(breaks, theta1) - 1, 0), len(breaks) - 1)
         return (table[j] @ ((theta1 - breaks[j]) ** _POWERS)).reshape(4, 2)
 
+    def at_time(self, t: float) -> tuple[np.ndarray, ...]:
+        """A time clock's ``(q_d, v_d, a_d)`` (2,) each at ``t`` (s from heel strike; the last
+        pose held, at rest, after the last sample), and zeros for the derivatives along the
+        phase (the targets do not depend on the state)."""
+        zero = np.zeros(2)
+        end = float(self.theta1[-1])
+        if t > end:
+            return (self.derivatives(end)[0], zero, zero, zero, zero, zero, zero, zero)
+        s0, s1, s2, _ = self.derivatives(t)
+        return (s0, s1, s2, zero, zero, zero, zero, zero)
+
     def desired(self, theta1: float, rate: float) -> tuple[np.ndarray, ...]:
         """``(q_d, v_d, a_d)`` (2,) each at stance angle ``theta1`` (rad) and rate (rad/s),
         and their derivatives ``dq_d/dtheta1, dv_d/dtheta1, dv_d/drate, da_d/dtheta1,
@@ -268,10 +302,12 @@ class PhaseReference:
 
 
 @lru_cache(maxsize=16)
-def passive_reference(legs: KneedParameters, slope_rad: float) -> PhaseReference:
+def passive_reference(legs: KneedParameters, slope_rad: float,
+                      clock: str = "phase") -> PhaseReference:  # fmt: skip
     """The passive knee-stop walker's first stable period-one gait at ``slope_rad`` as a
-    phase reference (raises :class:`NoGaitError` when it has none). Memoized (a few seconds
-    of Newton per legs and slope; the parameters are frozen, the result immutable)."""
+    phase reference, or on the ``"time"`` clock over its step's time (raises
+    :class:`NoGaitError` when it has none). Memoized (a few seconds of Newton per legs and
+    slope; the parameters are frozen, the result immutable)."""
     from swingleg_pin.walking.cycles import newton
 
     walker = KneeStopWalker(legs, slope_rad)
@@ -283,16 +319,18 @@ def passive_reference(legs: KneedParameters, slope_rad: float) -> PhaseReference
             "the brain's targets from (reference_slope_deg)"
         )
     step = walker.step(walker.embedding @ cycle.z, dense=True)
-    x = step.x
-    keep = np.concatenate([[True], np.diff(x[:, 0]) > 1e-9])
-    x = x[keep]
-    return PhaseReference(x[:, 0], np.column_stack([x[:, 0] + x[:, 1], x[:, 2]]),
-                          gait=tuple(float(v) for v in cycle.z))  # fmt: skip
+    x, t = step.x, step.t
+    along = t if clock == "time" else x[:, 0]
+    keep = np.concatenate([[True], np.diff(along) > 1e-9])
+    x, along = x[keep], along[keep]
+    return PhaseReference(along, np.column_stack([x[:, 0] + x[:, 1], x[:, 2]]),
+                          gait=tuple(float(v) for v in cycle.z), clock=clock)  # fmt: skip
 
 
 def gait_phase_reference(gait: ClinicalGait, legs: KneedParameters,
                          toe_off_fraction: float = TOE_OFF_FRACTION,
-                         samples: int = 81) -> PhaseReference:  # fmt: skip
+                         samples: int = 161, clock: str = "phase",
+                         stride_s: float | None = None) -> PhaseReference:  # fmt: skip
     """A gait cycle's swing (``toe_off_fraction`` to heel strike) as the brain's targets over
     the stance angle: the thigh's absolute angle is the hip flexion (plus the pelvis tilt, if
     the gait has one; seed 000's mapping), the shank's that minus the knee flexion, mapped to
@@ -300,44 +338,56 @@ def gait_phase_reference(gait: ClinicalGait, legs: KneedParameters,
     swing's cycle fraction maps linearly onto ``theta1`` in ``[-theta_e, theta_e]``, where
     ``theta_e`` puts the swing foot of the gait's heel-strike pose on the ground (a symmetric
     step: ``L cos theta_e = l_t cos psi_t + l_s cos psi_s``), with the guess of a stance rate
-    there that sweeps ``2 theta_e`` in the swing's time (the gait's stride, or 1.1 s; the
-    walker's Newton guess is that pose's heel strike). Raises
+    there that sweeps ``2 theta_e`` in the swing's time (``stride_s``, else the gait's stride,
+    else 1.1 s; the walker's Newton guess is that pose's heel strike). The map goes on, with
+    the cycle, :data:`GAIT_MARGIN` of the cycle past both ends (a step that starts early or
+    strikes late follows the gait's own late stance and loading response: no extrapolation).
+    On the ``"time"`` clock the swing is played over ``(1 - toe_off_fraction) stride``, and
+    the cycle on from heel strike to the next toe-off (a whole stride from toe-off). Raises
     :class:`InvalidParameterError` when the heel-strike pose makes no step (``theta_e``
     below :data:`MIN_GAIT_HALF_ANGLE`)."""
-    s = np.linspace(toe_off_fraction, 1.0, samples)
+    swing = 1.0 - toe_off_fraction
+    lo, hi = (0.0, 1.0) if clock == "time" else (-GAIT_MARGIN, swing + GAIT_MARGIN)
+    s = toe_off_fraction + np.linspace(lo, hi, samples)  # cycle fractions, toe-off at 0
     flexion = gait.angles.sample_all(s)[0]  # (hip, knee) flexion (2, m), rad
     thigh = flexion[0] + (gait.pelvis_tilt.sample_all(s)[0][0] if gait.pelvis_tilt else 0.0)
     targets = (WALKER_SWING_FROM_ABSOLUTE @ np.vstack([thigh, thigh - flexion[1]])).T
-    psi_t, knee = targets[-1]
+    hip_hs, knee_hs = gait.angles.evaluate(1.0)[0]
+    tilt_hs = gait.pelvis_tilt.evaluate(1.0)[0][0] if gait.pelvis_tilt else 0.0
+    psi_t, knee = WALKER_SWING_FROM_ABSOLUTE @ np.array([hip_hs + tilt_hs,
+                                                         hip_hs + tilt_hs - knee_hs])  # fmt: skip
     reach = (legs.thigh_length * math.cos(psi_t)
              + legs.shank_length * math.cos(psi_t + knee)) / legs.leg_length  # fmt: skip
     half = math.acos(min(reach, 1.0))
     if half < MIN_GAIT_HALF_ANGLE:
         raise InvalidParameterError(
-            f"gait {gait.name!r}: its heel-strike pose (hip flexion "
-            f"{math.degrees(flexion[0, -1]):.3g} deg, knee flexion "
-            f"{math.degrees(flexion[1, -1]):.3g} deg) puts the swing foot under the hip: "
-            f"a stance angle of {half:.3g} rad, no step"
+            f"gait {gait.name!r}: its heel-strike pose (hip flexion {math.degrees(hip_hs):.3g} "
+            f"deg, knee flexion {math.degrees(knee_hs):.3g} deg) puts the swing foot under the "
+            f"hip: a stance angle of {half:.3g} rad, no step"
         )
-    theta1 = -half + 2.0 * half * (s - toe_off_fraction) / (1.0 - toe_off_fraction)
-    swing_s = (1.0 - toe_off_fraction) * (gait.stride_s or DEFAULT_STRIDE_S)
-    return PhaseReference(theta1, targets, heel_strike=(half, 2.0 * half / swing_s))
+    swing_s = swing * (stride_s or gait.stride_s or DEFAULT_STRIDE_S)
+    if clock == "time":
+        along = (s - toe_off_fraction) / swing * swing_s
+    else:
+        along = -half + 2.0 * half * (s - toe_off_fraction) / swing
+    return PhaseReference(along, targets, heel_strike=(half, 2.0 * half / swing_s), clock=clock)
 
 
 @lru_cache(maxsize=16)
-def _gait_reference(name: str, legs: KneedParameters, toe_off_fraction: float) -> PhaseReference:
+def _gait_reference(name: str, legs: KneedParameters, toe_off_fraction: float, clock: str,
+                    stride_s: float) -> PhaseReference:  # fmt: skip
     gait = load_gait(name)
     if not isinstance(gait, ClinicalGait):  # load_gait's default follow is the cycle
         raise InvalidParameterError(f"--reference {name}: the brain's targets need a gait cycle")
-    return gait_phase_reference(gait, legs, toe_off_fraction)
+    return gait_phase_reference(gait, legs, toe_off_fraction, clock=clock, stride_s=stride_s)
 
 
 def brain_reference(p: BipedParameters) -> PhaseReference:
     """The brain's targets of the biped ``p``: the passive gait's (:func:`passive_reference`)
     or a gait's swing (:func:`gait_phase_reference`; ``"normal"`` or a gait file)."""
     if p.reference == PASSIVE_REFERENCE:
-        return passive_reference(p.legs(), math.radians(p.reference_slope_deg))
-    return _gait_reference(p.reference, p.legs(), p.toe_off_fraction)
+        return passive_reference(p.legs(), math.radians(p.reference_slope_deg), p.clock)
+    return _gait_reference(p.reference, p.legs(), p.toe_off_fraction, p.clock, p.stride_s)
 
 
 # ------------------------------------------------------------- the controller's swing leg
@@ -415,15 +465,29 @@ class SwingLegControl(ForceLayer):
         self.torque_limit = torque_limit
         self._data = leg.model.createData()
         self._last: tuple[bytes, tuple, np.ndarray] | None = None
+        self.time = 0.0  # s from the step's start: a time clock's targets
+
+    def set_time(self, t: float) -> None:
+        """The time (s from the step's start) of the next evaluations (the stance flow's
+        clock; the phase clock's targets ignore it)."""
+        self.time = float(t)
+
+    def targets(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The brain's ``(q_d, v_d, a_d)`` and their derivatives along the phase
+        (:meth:`PhaseReference.desired`) at the plant's ``(q, v)`` and the layer's time."""
+        if self.reference.clock == "time":
+            return self.reference.at_time(self.time)
+        return self.reference.desired(float(q[0]), float(v[0]))
 
     def _evaluate(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple, np.ndarray]:
-        """The targets and the limited torque at ``(q, v)``, kept for the last state (the
-        integrator asks for the torque, its Jacobian and the powers at the same state)."""
-        key = q.tobytes() + v.tobytes()
+        """The targets and the limited torque at ``(q, v)`` (and the time), kept for the last
+        state (the integrator asks for the torque, its Jacobian and the powers at the same
+        state)."""
+        key = q.tobytes() + v.tobytes() + np.float64(self.time).tobytes()
         last = self._last
         if last is not None and last[0] == key:
             return last[1], last[2]
-        desired = self.reference.desired(float(q[0]), float(v[0]))
+        desired = self.targets(q, v)
         tau = np.array(self.law(TO_SWING @ q, TO_SWING @ v, desired[:3]), dtype=float)
         if self.torque_limit is not None:
             np.clip(tau, -self.torque_limit, self.torque_limit, out=tau)
@@ -540,6 +604,23 @@ class BipedWalker(KneeStopWalker):
         """The controller's layer (none when passive)."""
         return (self.control,) if self.control is not None else ()
 
+    def clock(self) -> Callable[[float], None] | None:
+        """The controller's :meth:`SwingLegControl.set_time` on the time clock."""
+        if self.control is not None and self.reference.clock == "time":
+            return self.control.set_time
+        return None
+
+    def step_batch(self, X0: np.ndarray, max_time: float = 10.0, threads: int = 1,
+                   rtol: float = 1e-9, atol: float = 1e-11) -> Any:  # fmt: skip
+        """The knee-stop walker's batched step; refused on the time clock (the batched flow
+        has no clock)."""
+        if self.clock() is not None:
+            raise InvalidParameterError(
+                "the batched step (basins) of a biped needs --clock phase: its targets in "
+                "time need the stance flow's clock"
+            )
+        return super().step_batch(X0, max_time, threads, rtol, atol)
+
     def starting_guesses(self) -> list[np.ndarray]:
         """The brain's gait first (the passive gait the targets came from) or, for a gait
         reference, the heel strike of its last pose (the swing leg on the targets and their
@@ -547,7 +628,11 @@ class BipedWalker(KneeStopWalker):
         own = [] if self.reference.gait is None else [np.array(self.reference.gait)]
         if self.reference.heel_strike is not None:
             theta1, rate = self.reference.heel_strike
-            qd, vd = self.reference.desired(theta1, rate)[:2]
+            if self.reference.clock == "time":  # heel strike after the swing's time
+                swing_s = 2.0 * theta1 / rate
+                qd, vd = self.reference.at_time(swing_s)[:2]
+            else:
+                qd, vd = self.reference.desired(theta1, rate)[:2]
             x_minus = np.array([theta1, qd[0] - theta1, qd[1], rate, vd[0] - rate, vd[1]])
             own.append(self.selection @ self.heel(x_minus).x_plus)
         return own + super().starting_guesses()[:BIPED_GUESSES]
@@ -615,11 +700,17 @@ def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarra
     step = walker.step(walker.embedding @ np.asarray(z, dtype=float), dense=True)
     t, x = step.t, step.x
     q, v = x[:, :3], x[:, 3:]
-    targets = np.array([walker.reference.desired(float(a), 0.0)[0] for a in q[:, 0]])
-    if walker.control is None:
-        tau = np.zeros((t.size, 2))
+    ref = walker.reference
+    if ref.clock == "time":
+        targets = np.array([ref.at_time(float(ti))[0] for ti in t])
     else:
-        tau = np.array([walker.control.swing_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
+        targets = np.array([ref.desired(float(a), 0.0)[0] for a in q[:, 0]])
+    control = walker.control
+    tau = np.zeros((t.size, 2))
+    if control is not None:
+        for i, (ti, qi, vi) in enumerate(zip(t, q, v, strict=True)):
+            control.set_time(float(ti))
+            tau[i] = control.swing_torque(qi, vi)
     stop = walker.stop
     stop_torque = np.array([stop.stop_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
     penetration = np.array([stop.penetration(qi, vi)[0] for qi, vi in zip(q, v, strict=True)])

@@ -81,7 +81,9 @@ class StanceFlow:
     side, with its in-place form; with ``variational`` on ``y = (x, vec Phi)``; with an
     ``integrand`` (``(q, v) -> (k,)``, e.g. layers' powers in W) of ``integrals`` values,
     their time integrals appended to ``y`` (integrated under the same error control: a
-    phase's work and losses to the integrator's tolerance)."""
+    phase's work and losses to the integrator's tolerance); with a ``clock`` (``t -> None``),
+    told the time (s from the step's start) before each evaluation, for layers that depend on
+    it (a controller tracking targets in time)."""
 
     def __init__(
         self,
@@ -89,8 +91,10 @@ class StanceFlow:
         variational: bool = False,
         integrand: Callable[[np.ndarray, np.ndarray], Sequence[float]] | None = None,
         integrals: int = 0,
+        clock: Callable[[float], None] | None = None,
     ) -> None:
         self.leg = leg
+        self.clock = clock
         n = self.n = leg.nv
         self.variational = variational
         self.integrand = integrand
@@ -109,9 +113,11 @@ class StanceFlow:
             return pin.aba(leg.model, leg.data, x[:n], x[n : 2 * n], self._tau)
         return leg.forward_dynamics(x[:n], x[n : 2 * n], self._tau)
 
-    def f(self, x: np.ndarray) -> np.ndarray:
-        """``x'`` (2 nv,) at the state ``x``."""
+    def f(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """``x'`` (2 nv,) at the state ``x`` (and the time ``t``, s, for a clocked flow)."""
         n = self.n
+        if self.clock is not None:
+            self.clock(t)
         return np.concatenate([x[n : 2 * n], self.acceleration(x)])
 
     def _derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -131,6 +137,8 @@ class StanceFlow:
     def into(self, t: float, y: np.ndarray, out: np.ndarray) -> None:
         """Write ``y'`` into ``out``."""
         n = self.n
+        if self.clock is not None:
+            self.clock(t)
         out[:n] = y[n : 2 * n]
         if not self.variational:
             out[n : 2 * n] = self.acceleration(y)
@@ -255,10 +263,10 @@ def starts_scuffing(heel: Guard, x: np.ndarray, rate: float) -> bool:
     return g * heel.direction > 0.0
 
 
-def _rate_of(guard: Guard, flow: StanceFlow, x: np.ndarray) -> float:
-    """``dg/dt = g_x f`` at ``x``."""
+def _rate_of(guard: Guard, flow: StanceFlow, x: np.ndarray, t: float) -> float:
+    """``dg/dt = g_x f`` at ``(t, x)``."""
     assert guard.gradient is not None, f"guard {guard.name!r} needs its gradient"
-    return float(guard.gradient(x) @ flow.f(x))
+    return float(guard.gradient(x) @ flow.f(x, t))
 
 
 @dataclass
@@ -290,7 +298,7 @@ def run_to_heel_strike(
     out_of_ground = heel.reversed("scuff_end")
     y = np.array(y0, dtype=float)
     t = t0
-    scuffing = starts_scuffing(heel, y[:m], _rate_of(heel, flow, y[:m]))
+    scuffing = starts_scuffing(heel, y[:m], _rate_of(heel, flow, y[:m], t))
     ts: list[np.ndarray] = []
     xs: list[np.ndarray] = []
     step = None

@@ -154,11 +154,17 @@ class KneeStopWalker(KneedWalkerCommon):
                                                                 joints=(3,)))  # fmt: skip
         self._integral_names, integrand = self.integrand()
         size = len(self._integral_names)
-        self._flows = {v: StanceFlow(self.leg, v, integrand, size) for v in (False, True)}
+        clock = self.clock()
+        self._flows = {v: StanceFlow(self.leg, v, integrand, size, clock) for v in (False, True)}
 
     def own_layers(self) -> tuple[ForceLayer, ...]:
         """The walker's own layers besides the stop (a controller's; none when passive)."""
         return ()
+
+    def clock(self) -> Callable[[float], None] | None:
+        """What the stance flow tells the time (s from the step's start) before each
+        evaluation (a layer that tracks targets in time), or None (the passive walker)."""
+        return None
 
     def integrand(self) -> tuple[tuple[str, ...], Callable[[np.ndarray, np.ndarray], Any]]:
         """What is integrated over each step: the names and ``(q, v) -> values``:
@@ -266,7 +272,7 @@ class KneeStopWalker(KneedWalkerCommon):
         transition = time_gradient = None
         if variational:
             assert hit.jacobian is not None and end.phi is not None
-            f, h_x = flow.f(end.x), foot_height_gradient(self.parameters, end.x)
+            f, h_x = flow.f(end.x, end.t), foot_height_gradient(self.parameters, end.x)
             transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
             time_gradient = event_time_gradient(f, h_x, end.phi)
         work, lost = self.step_energies(end.integrals)

@@ -14,7 +14,7 @@ from typing import Any, cast
 import numpy as np
 
 from swingleg_pin.errors import InvalidParameterError, NoGaitError
-from swingleg_pin.reference.gait import TOE_OFF_FRACTION
+from swingleg_pin.reference.gait import DEFAULT_STRIDE_S, TOE_OFF_FRACTION
 from swingleg_pin.walking.biped import (
     DEFAULT_ALPHA,
     DEFAULT_BETA,
@@ -151,7 +151,7 @@ def walk(models: Walker, cycle: Cycle, steps: int, perturb: float) -> dict[str, 
 #: The parameters a gait can be continued in (``--continue-gain``), by walker kind.
 GAIN_PARAMETERS = {
     "simplest-powered": ("push_off", "hip_spring"),
-    "biped": ("alpha", "beta", "natural_frequency", "damping_ratio", "push_off"),
+    "biped": ("alpha", "beta", "natural_frequency", "damping_ratio", "push_off", "stride_s"),
 }
 
 
@@ -331,6 +331,8 @@ class WalkCell:
     reference_slope_deg: float = DEFAULT_REFERENCE_SLOPE_DEG
     reference: str = PASSIVE_REFERENCE
     toe_off_fraction: float = TOE_OFF_FRACTION
+    clock: str = "phase"
+    stride_s: float = DEFAULT_STRIDE_S
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell
@@ -356,7 +358,8 @@ class WalkCell:
             "natural_frequency": self.natural_frequency, "damping_ratio": self.damping_ratio,
             "graph": self.graph, "torque_limit": self.torque_limit, "push_off": self.push_off,
             "reference_slope_deg": self.reference_slope_deg, "reference": self.reference,
-            "toe_off_fraction": self.toe_off_fraction,
+            "toe_off_fraction": self.toe_off_fraction, "clock": self.clock,
+            "stride_s": self.stride_s,
         }  # fmt: skip
         if self.leg is None:
             return BipedParameters(hip_mass=hip, gravity=self.gravity, **options)
@@ -378,7 +381,8 @@ class WalkCell:
                             ("natural_frequency", biped), ("damping_ratio", biped),
                             ("graph", biped), ("torque_limit", biped),
                             ("reference_slope_deg", biped), ("reference", biped),
-                            ("toe_off_fraction", biped)):  # fmt: skip
+                            ("toe_off_fraction", biped), ("clock", biped),
+                            ("stride_s", biped)):  # fmt: skip
             if self.model not in kinds and getattr(self, name) != defaults[name]:
                 raise InvalidParameterError(
                     f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
