@@ -350,3 +350,45 @@ def test_cli_stride_starts_and_stride_refit(tmp_path, capsys):
     assert "3 stride(s) (given) of 1.100 s" in capsys.readouterr().out
     assert main([*base, "--stride-starts", "1,0.5", "--out", str(tmp_path / "x")]) == 2
     assert "argument --stride-starts: at least 2 increasing times" in capsys.readouterr().err
+
+
+def test_the_pelvis_height_is_taken_about_its_mean(tmp_path):
+    """A trial whose pelvis height is 0.9 m + 2 cm cos(2 w) over whole strides (mean 0.9 m,
+    known): followed as the trial, its height channel is the 2 cm oscillation alone (the mean
+    taken out, 1e-4 m away from the smoothing's first and last 0.1 s);
+    as the mean cycle, the pelvis series' mean is 0 and its swing the same."""
+    t, y, _ = make_trial(1.0, strides=6, variation=0.0, noise_deg=0.0, drift_deg=0.0, start=0.0)
+    w = 2 * np.pi * t / 1.0
+    height = 0.9 + 0.02 * np.cos(2 * w)
+    keep = t < 6.0  # whole strides: the sample mean of the cosine is 0
+    t, y, height = t[keep], y[:, keep], height[keep]
+    path = write_trial(tmp_path / "lab.csv", t, y, height=height)
+    trial = read_gait_file(path, GaitColumns(pelvis_up="height"))
+    followed = MeasuredGait.from_trial(trial)
+    assert followed.has_pelvis
+    channel = followed.channels.sample(t - t[0])[3]
+    inner = (t > 0.1) & (t < t[-1] - 0.1)  # the smoothing spline's ends aside
+    np.testing.assert_allclose(channel[inner], height[inner] - 0.9, atol=1e-4)
+    assert abs(float(channel.mean())) < 1e-4
+    cycle = ClinicalGait.from_trial(trial)
+    assert cycle.pelvis is not None
+    s = np.arange(200) / 200
+    up = cycle.pelvis.sample(s)[1]
+    assert abs(float(up.mean())) < 1e-4
+    assert up.max() - up.min() == pytest.approx(0.04, rel=1e-2)
+
+
+@pytest.mark.parametrize("offset", [0.1, 0.4, 0.7])
+def test_hip_events_are_placed_between_samples(offset):
+    """A 100 Hz trial whose hip flexion peaks ``offset`` of the 200 Hz detection grid's
+    spacing after a grid point, every 1.07 s: each event the parabola places is the known
+    peak time within 1e-5 s (a grid point would be up to 2.5 ms off)."""
+    from swingleg_pin.reference.strides import DETECTION_RATE_HZ, hip_events
+
+    period, dt = 1.07, 1.0 / DETECTION_RATE_HZ
+    t = np.arange(0.0, 10.0, 0.01)
+    t0 = 0.3 + offset * dt
+    events = hip_events(t, 0.4 * np.cos(2 * np.pi * (t - t0) / period), period)
+    known = t0 + period * np.arange(events.size)
+    assert events.size == 9
+    np.testing.assert_allclose(events, known, atol=1e-5)

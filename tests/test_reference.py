@@ -473,3 +473,25 @@ def test_ankle_column_errors(tmp_path):
         from swingleg_pin.experiments.tracking import TrackingSetup
 
         TrackingSetup(case="A", leg="fixed", ankle=True)
+
+
+def test_the_fit_residual_of_a_known_offset_is_max_then_rms(tmp_path):
+    """A cycle of 100 samples whose hip carries a 15th harmonic of 2 deg: the 10-harmonic fit
+    cannot take it (orthogonal on the samples), so the hip's residual is that harmonic
+    exactly, ``(max, rms) = (2, 2 / sqrt 2)`` deg, in that order; the knee's, none."""
+    n, a = 100, 2.0
+    s = np.arange(n) / n * 100.0
+    w = 2 * np.pi * s / 100.0
+    hip = 10.0 + 20.0 * np.cos(w) + a * np.cos(15 * w)
+    columns = {"cycle_percent": s, "hip_flexion_r_deg": hip,
+               "knee_angle_r_deg": -(30.0 - 28.0 * np.cos(w))}  # fmt: skip
+    gait = ClinicalGait.from_trial(read_gait_file(write_csv(tmp_path / "h15.csv", columns)))
+    assert gait.fit is not None
+    hip_max, hip_rms = gait.fit.angle_residual_deg()["hip_flexion"]
+    assert hip_max == pytest.approx(a, rel=1e-9)
+    assert hip_rms == pytest.approx(a / math.sqrt(2.0), rel=1e-9)
+    knee_max, knee_rms = gait.fit.angle_residual_deg()["knee_flexion"]
+    assert knee_max < 1e-9 and knee_rms < 1e-9
+    doc = gait.fit.as_dict()["fit_residual_deg"]["hip_flexion"]
+    assert doc == {"max": pytest.approx(a, rel=1e-9),
+                   "rms": pytest.approx(a / math.sqrt(2), rel=1e-9)}

@@ -1,0 +1,42 @@
+"""The leg a result stores (results/leg_spec.py, issue 31): a spec written and read back
+gives the same leg, its knee stop's switch and law included."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swingleg_pin.forces import SelfImpactParameters
+from swingleg_pin.models.loader import load_leg
+from swingleg_pin.results.leg_spec import leg_spec, parse_leg_spec
+
+
+@pytest.mark.parametrize(
+    "law",
+    [SelfImpactParameters(stiffness=80.0, damping=3.0, sharpness=2e5, switch="exact"),
+     SelfImpactParameters(sharpness=5e4, force_sharpness=2e3),
+     SelfImpactParameters()],
+    ids=["exact", "smooth-own-force-sharpness", "table1"],
+)  # fmt: skip
+def test_a_leg_spec_round_trip_keeps_the_stop(tmp_path, law) -> None:
+    """Written to JSON and read back, the spec loads a leg whose stop has the same law
+    (switch, k, c, r, r_force) and the same torque, also inside the smooth switch's band
+    (a penetration of 1 / r, where the exact and smooth switches differ)."""
+    original = load_leg("fixed", knee_stop=law)
+    spec = leg_spec("fixed", {"knee_stop": law}, tmp_path)
+    assert all(isinstance(v, (str, float, int)) for v in spec["options"].values())
+    name, options = parse_leg_spec(json.dumps(spec), Path(tmp_path) / "result.npz")
+    again = load_leg(name, **options)
+    assert again.layers[0].params == original.layers[0].params
+    stop = original.layers[0]
+    for pen in (0.3 / law.sharpness, 1.0 / law.sharpness, 0.02):
+        q = np.array([0.1, stop.stop_position + stop.direction * pen])
+        v = np.array([0.5, 1.5])
+        np.testing.assert_array_equal(again.layers[0].torque(q, v), stop.torque(q, v))
+    other = "smooth" if law.switch == "exact" else "exact"
+    flipped = load_leg("fixed", **{**options, "switch": other})
+    q = np.array([0.1, stop.stop_position + stop.direction * 0.3 / law.sharpness])
+    assert not np.allclose(flipped.layers[0].torque(q, np.zeros(2)), stop.torque(q, np.zeros(2)))
