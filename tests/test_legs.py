@@ -646,3 +646,62 @@ def test_any_lock_posture_reduces_exactly(haa, other, q):
     np.testing.assert_allclose(leg.mass_matrix(q), m_full[np.ix_(rows, rows)], atol=1e-14)
     g_full = pin.computeGeneralizedGravity(full, data, qf)[rows]
     np.testing.assert_allclose(leg.gravity(q), g_full, atol=1e-12)
+
+
+#: Each leg's shank line for the stop angle's geometry: the knee to its distal point (the
+#: ankle where the leg keeps or welds one, else the foot), named by the URDF's own frames.
+SHANK_ENDS = {"fixed": "foot", "human": "right_ankle_Z", "anymal": "LF_FOOT",
+              "solo12": "FL_FOOT", "talos": "leg_left_5_joint"}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(SHANK_ENDS))
+@pytest.mark.parametrize("stop_deg", [3.0, -6.0])
+def test_the_stop_angle_is_the_knees_geometry_on_every_knee(name, stop_deg):
+    """``stop_angle`` (hyperextension, rad) placed on the knee coordinate: at the stop's
+    coordinate, the angle between the thigh's line (hip to knee) and the shank's (knee to
+    its distal point) measured on Pinocchio's frames is the stop angle (1e-9 rad), on legs
+    with a knee offset at their URDF's zero (ANYmal's 0.30 rad) and mirrored knees alike;
+    there the stop's penetration is 0."""
+    h = math.radians(stop_deg)
+    leg = sl.load_leg(name, stop_angle=h)
+    model, data = leg.model, leg.model.createData()
+    hip = model.getJointId(leg.joints.names[leg.joints.hip])
+    knee = model.getJointId(leg.joints.names[leg.joints.knee])
+    q = pin.neutral(model)
+    q[model.joints[knee].idx_q] = leg.stop.stop_position
+    pin.framesForwardKinematics(model, data, q)
+    p_hip, p_knee = data.oMi[hip].translation, data.oMi[knee].translation
+    p_end = data.oMf[model.getFrameId(SHANK_ENDS[name])].translation
+
+    def angle(a, b):  # from the downward vertical, distal end forward positive
+        return math.atan2(b[0] - a[0], -(b[2] - a[2]))
+
+    assert angle(p_knee, p_end) - angle(p_hip, p_knee) == pytest.approx(h, abs=1e-9)
+    assert leg.stop.penetration(q, np.zeros(leg.nv))[0] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal", "fixed"])
+def test_with_knee_stop_is_load_leg_with_that_stop_on_legs_with_limit_stops(name):
+    """``with_knee_stop(leg, params, stop_angle)`` gives what ``load_leg(name,
+    knee_stop=params, stop_angle=...)`` builds: the same layers in the same order (the limit
+    stops that had the knee stop's parameters get the new ones), the same torques at states
+    past every limit and inside the knee stop (exactly)."""
+    from swingleg_pin.models.leg_layers import with_knee_stop
+
+    params = SelfImpactParameters(stiffness=120.0, damping=4.0, sharpness=3e5, switch="exact")
+    h = math.radians(-4.0)
+    built = sl.load_leg(name, knee_stop=params, stop_angle=h)
+    changed = with_knee_stop(sl.load_leg(name), params, stop_angle=h)
+    assert [layer.name for layer in changed.layers] == [layer.name for layer in built.layers]
+    for a, b in zip(changed.layers, built.layers, strict=True):
+        assert getattr(a, "params", None) == getattr(b, "params", None)
+    lower = np.array(built.model.lowerPositionLimit)
+    upper = np.array(built.model.upperPositionLimit)
+    finite = np.where(np.abs(lower) < 1e10, lower, -1.0), np.where(np.abs(upper) < 1e10, upper, 1.0)
+    stop_q = pin.neutral(built.model)
+    stop_q[built.stop.index] = built.stop.stop_position + built.stop.direction * 1e-3
+    states = [finite[0] - 0.01, finite[1] + 0.01, stop_q]
+    for q in states:
+        v = np.linspace(-1.0, 1.0, built.nv)
+        np.testing.assert_array_equal(changed.forward_dynamics(q, v, np.zeros(built.nv)),
+                                      built.forward_dynamics(q, v, np.zeros(built.nv)))
