@@ -1,0 +1,58 @@
+"""Seed 001's comparison of consensus with computed torque on normal gait (issue 31's older
+item): the errors it reports are the thigh's and shank's *absolute* angle errors, recomputed
+here from Pinocchio's frames of the runs' own trajectories."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from swingleg_pin.experiments.consensus import run_consensus
+from swingleg_pin.experiments.seed001 import gait_comparison
+from swingleg_pin.experiments.tracking import run_tracking
+
+
+def _absolute_angles(leg, q: np.ndarray) -> np.ndarray:
+    """The thigh's and shank's angles from the downward vertical (distal end forward
+    positive) of configurations ``q`` (m, nv), from the frames' positions, (m, 2)."""
+    model, data = leg.model, leg.model.createData()
+    hip = model.getJointId(leg.joints.names[leg.joints.hip])
+    knee = model.getJointId(leg.joints.names[leg.joints.knee])
+    foot = model.getFrameId("foot")
+    out = np.zeros((q.shape[0], 2))
+    for i, qi in enumerate(q):
+        pin.framesForwardKinematics(model, data, qi)
+        a, b, c = data.oMi[hip].translation, data.oMi[knee].translation, data.oMf[foot].translation
+        out[i] = [math.atan2(b[0] - a[0], a[2] - b[2]), math.atan2(c[0] - b[0], b[2] - c[2])]
+    return out
+
+
+def test_the_comparison_reports_absolute_angle_errors() -> None:
+    """Case A: computed torque's and each consensus mode's max |error| per link equal the
+    frames' absolute angles of the run minus its targets' (1e-9 rad); under consensus the
+    shank's differs from the knee joint's error (so joint angles would be caught; computed
+    torque tracks the gait from its own start to 1e-15)."""
+    rows, curves, _, knee = gait_comparison("A")
+    ct = run_tracking(case="A")
+    res, leg = ct.result, ct.plant
+    error = _absolute_angles(leg, res.q) - _absolute_angles(leg, res.q_des)
+    np.testing.assert_allclose(rows["computed_torque"]["max_error"], np.abs(error).max(axis=0),
+                               atol=1e-9)  # fmt: skip
+    checked = 0
+    for mode in ("exact", "relinearize"):
+        row = rows[f"consensus_{mode}"]
+        if "diverged" in row:
+            continue
+        run = run_consensus(leg="fixed", scenario="gait", mode=mode, alpha=0.3, beta=200.0)
+        q = np.array([run.agents.configuration(x) for x in run.x])
+        q_des = np.array([run.agents.configuration(d) for d in run.delta])
+        err = _absolute_angles(run.leg, q) - _absolute_angles(run.leg, q_des)
+        assert row["max_error"] == pytest.approx(list(np.abs(err).max(axis=0)), abs=1e-9)
+        joint = np.abs(q - q_des).max(axis=0)  # the knee joint's error is another number
+        assert abs(joint[knee] - np.abs(err[:, 1]).max()) > 1e-3
+        checked += 1
+    assert checked >= 1
+    assert [c[0] for c in curves][0] == "computed torque"
