@@ -390,3 +390,21 @@ def test_members_with_limit_stops_locate_them_as_their_scalar_runs_do():
     np.testing.assert_array_equal(first.q, alone.q)  # the scalar run itself
     assert first.stop_contacts == alone.stop_contacts and first.stop_contacts["hip:upper"]
     assert batch.result(1).stop_contacts == {"knee_stop": batch.result(1).activations}
+
+
+@pytest.mark.parametrize("switch", ["exact", "smooth"])
+def test_every_contact_of_a_bouncing_knee_is_timed_as_the_scalar_run_times_it(switch):
+    """A lightly damped knee stop that the swing hits again and again (5 and 6 contacts in
+    3 s): every engagement and release of each batch member (not the first alone) at the
+    scalar run's time within 1e-8 s (the two integrations' own steps differ; their states
+    agree to about 1e-8 rad)."""
+    leg = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=42.0, damping=0.3,
+                                                            switch=switch))  # fmt: skip
+    members = [BatchMember(leg, None, 3.0, q0=[0.9, 0.0], v0=[0.0, 3.0]),
+               BatchMember(leg, None, 3.0, q0=[0.6, -0.2], v0=[-2.0, 4.0])]  # fmt: skip
+    batch = simulate_batch(members)
+    for j, m in enumerate(members):
+        alone = simulate(leg, None, 3.0, q0=m.q0, v0=m.v0)
+        events = np.array(batch.result(j).activations)
+        assert len(alone.activations) >= 5 and events.shape == (len(alone.activations), 2)
+        np.testing.assert_allclose(events, np.array(alone.activations), rtol=0, atol=1e-8)
