@@ -165,3 +165,39 @@ def test_continuation_in_the_brains_speed() -> None:
     again = newton(last, find_gait(last, start.z).z)
     assert again is not None
     assert again.step_periods_s[0] == pytest.approx(periods[-1], rel=1e-8)
+
+
+def test_gains_too_fast_for_the_engine_are_refused_up_front() -> None:
+    """The commanded error dynamics' fastest mode (computed torque's ``s^2 + kd s + kp``, seed
+    001's ``H``) against the engine's limit: the defaults pass, far too stiff gains are
+    refused naming the options, before any integration."""
+    from swingleg_pin.walking.biped import MAX_CLOSED_LOOP_RATE, closed_loop_rate
+
+    assert closed_loop_rate(BipedParameters()) == pytest.approx(20.0)  # w = 20, zeta = 1
+    assert closed_loop_rate(BipedParameters(controller="passive")) == 0.0
+    p = BipedParameters(controller="consensus", alpha=0.1, beta=300.0)
+    f = 300.0 * (3 + math.sqrt(5)) / 2  # the path graph's larger eigenvalue, times beta
+    fastest = (0.1 * f + math.sqrt((0.1 * f) ** 2 - 4 * f)) / 2  # of s^2 + alpha f s + f
+    assert closed_loop_rate(p) == pytest.approx(fastest, rel=1e-12)
+    too_fast = (({"controller": "consensus", "alpha": 50.0, "beta": 1e6}, "--alpha"),
+                ({"natural_frequency": 5e3, "damping_ratio": 20.0}, "--natural"))
+    for bad, names in too_fast:
+        with pytest.raises(InvalidParameterError, match=names):
+            BipedParameters(**bad)
+    assert MAX_CLOSED_LOOP_RATE == 5e4
+
+
+def test_a_phase_over_its_budget_is_an_error_the_no_gait_message_names(monkeypatch) -> None:
+    """A stance phase that uses up the engine's budget of right-hand sides raises
+    WorkBudgetError; a walk whose every guess does says why in its one no-gait message."""
+    from swingleg_pin.errors import NoGaitError, WorkBudgetError
+    from swingleg_pin.walking import engine
+    from swingleg_pin.walking.run import run_walk
+
+    walker = BipedWalker(BipedParameters(push_off=0.6, reference="normal"), 0.0)
+    z = walker.starting_guesses()[0]
+    monkeypatch.setattr(engine, "MAX_RHS_PER_PHASE", 500)
+    with pytest.raises(WorkBudgetError, match="budget of 500"):
+        walker.step(section_state(walker, z))
+    with pytest.raises(NoGaitError, match="a step from the first guess fails: .*budget of 500"):
+        run_walk(WalkSetup(walker.parameters, 0.0))

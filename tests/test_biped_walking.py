@@ -239,6 +239,8 @@ def test_the_actuation_report_by_its_definitions(reference) -> None:
          "beta must be in"),
         (("--model", "biped", "--slope-deg", "0", "--knee", "lock"),
          "--knee applies to --model kneed"),
+        (("--model", "biped", "--slope-deg", "0", "--controller", "consensus", "--alpha", "50",
+          "--beta", "1e6"), "faster than the 5e+04 1/s"),
     ],
 )  # fmt: skip
 def test_walk_command_refuses_what_the_biped_cannot_do(tmp_path, capsys, args, message) -> None:

@@ -102,6 +102,11 @@ GAIT_MARGIN = 0.2
 CLOCKS = ("phase", "time")
 #: The brain's stride (s) bounds: a gait reference's swing lasts (1 - toe-off) of it.
 STRIDE_RANGE_S = (0.3, 5.0)
+#: The fastest commanded error mode (1/s) a biped may have: DOP853's stability interval on
+#: the negative real axis (about 6 / |lambda| a step) and the engine's budget of right-hand
+#: sides a phase (``engine.MAX_RHS_PER_PHASE``, 12 a step) allow about 1e5 1/s over a 1 s
+#: phase; half that, for the error control's own margin.
+MAX_CLOSED_LOOP_RATE = 5e4
 
 
 @dataclass(frozen=True)
@@ -186,6 +191,15 @@ class BipedParameters(KneedParameters):
             raise InvalidParameterError(
                 f"reference_slope_deg must be in (0, 20) deg, got {self.reference_slope_deg!r}"
             )
+        rate = closed_loop_rate(self)
+        if rate > MAX_CLOSED_LOOP_RATE:
+            gains = ("--natural-frequency, --damping-ratio" if self.controller == "computed-torque"
+                     else "--alpha, --beta")  # fmt: skip
+            raise InvalidParameterError(
+                f"the {self.controller} gains command an error mode of {rate:.3g} 1/s, faster "
+                f"than the {MAX_CLOSED_LOOP_RATE:.0e} 1/s the walking engine's explicit "
+                f"integrator can follow over a step: lower {gains}"
+            )
 
     @property
     def walker_kind(self) -> str:
@@ -220,6 +234,29 @@ class BipedParameters(KneedParameters):
         elif self.controller == "consensus":
             out |= {"alpha_s": self.alpha, "beta_per_s2": self.beta, "graph": self.graph}
         return out
+
+
+def commanded_error_dynamics(p: BipedParameters) -> np.ndarray | None:
+    """The error dynamics ``e'' = -Kq e - Kv e'`` the controller commands on the swing leg's
+    model, as ``[[0, I], [-Kq, -Kv]]`` (4, 4): computed torque's ``kp = w^2``, ``kd = 2 zeta
+    w``; seed 001's consensus matrix ``H = [[0, I], [-F, -alpha F]]`` on the graph (in the
+    agents' coordinates, where it is the same matrix up to similarity); None when passive."""
+    if p.controller == "passive":
+        return None
+    if p.controller == "computed-torque":
+        kq = p.natural_frequency**2 * np.eye(2)
+        kv = 2.0 * p.damping_ratio * p.natural_frequency * np.eye(2)
+    else:
+        kq = make_graph(p.graph, ("theta_thigh", "theta_shank")).grounded(p.beta)
+        kv = p.alpha * kq
+    return np.block([[np.zeros((2, 2)), np.eye(2)], [-kq, -kv]])
+
+
+def closed_loop_rate(p: BipedParameters) -> float:
+    """The fastest commanded error mode, ``max |eig|`` of :func:`commanded_error_dynamics`
+    (1/s; 0 when passive)."""
+    matrix = commanded_error_dynamics(p)
+    return 0.0 if matrix is None else float(np.abs(np.linalg.eigvals(matrix)).max())
 
 
 # ------------------------------------------------------------------ the brain's targets

@@ -40,6 +40,10 @@ GUARD_SPACING_S = 0.01
 DENSE_SPACING_S = 0.002
 #: Most phase switches (scuffs in and out) in one stance phase before it is refused.
 MAX_SWITCHES = 20
+#: Right-hand sides one phase may take before it is refused (:class:`WorkBudgetError`: a
+#: closed loop too stiff for the explicit integrator, gains far too high); a biped's step with
+#: its variational equations takes about 30 000, a passive walker's a few thousand.
+MAX_RHS_PER_PHASE = 250_000
 
 
 @dataclass(frozen=True)
@@ -228,7 +232,8 @@ def run_phase(
     tolerance: tuple[float, float] = (RTOL, ATOL),
 ) -> PhaseEnd:
     """Integrate ``flow`` from ``(t0, y0)`` to the first guard or ``t_end`` (``tolerance``:
-    the integrator's ``(rtol, atol)``)."""
+    the integrator's ``(rtol, atol)``; at most :data:`MAX_RHS_PER_PHASE` right-hand sides,
+    else :class:`~swingleg_pin.errors.WorkBudgetError`)."""
     m = 2 * flow.n
     event = _FirstGuard(guards, flow.n)
     if dense:
@@ -238,7 +243,8 @@ def run_phase(
     out = np.zeros((t_out.size, y0.size))
     end = integrate(flow, t0, y0, t_end, t_out, out, rtol=tolerance[0], atol=tolerance[1],
                     first_step=first_step, event=event, event_direction=-1.0,
-                    event_spacing=GUARD_SPACING_S, method=DOP853_METHOD)  # fmt: skip
+                    event_spacing=GUARD_SPACING_S, method=DOP853_METHOD,
+                    max_rhs=MAX_RHS_PER_PHASE)  # fmt: skip
     phi = end.y[m : flow.states].reshape(m, m).copy() if flow.variational else None
     ts, xs = np.zeros(0), np.zeros((0, m))
     if dense:

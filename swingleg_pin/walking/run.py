@@ -13,7 +13,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from swingleg_pin.errors import InvalidParameterError, NoGaitError
+from swingleg_pin.errors import InvalidParameterError, NoGaitError, SwingLegError
 from swingleg_pin.reference.gait import DEFAULT_STRIDE_S, TOE_OFF_FRACTION
 from swingleg_pin.walking.biped import (
     DEFAULT_ALPHA,
@@ -226,6 +226,16 @@ def _lower_period(c: Cycle) -> bool:
     return z1 is not None and float(np.max(np.abs(z1 - c.z))) < 1e-6
 
 
+def _first_step_outcome(models: Walker, z: np.ndarray) -> str:
+    """How one step from the first starting guess ends, for a no-gait message: a fall, or
+    the integrator's own error (a closed loop too stiff for its budget); "" for a step."""
+    try:
+        step = models.step(section_state(models, z))
+    except SwingLegError as exc:
+        return f"; a step from the first guess fails: {exc}"
+    return "" if step.outcome == "step" else f"; a step from the first guess: {step.outcome}"
+
+
 def run_walk(setup: WalkSetup) -> dict[str, Any]:
     """The summary of a walking run (raises :class:`NoGaitError` when no gait is found)."""
     p = setup.parameters
@@ -236,6 +246,7 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         raise NoGaitError(
             f"no period-{setup.period} gait found from {len(guesses)} starting guesses at slope "
             f"{setup.slope_rad:.6g} rad ({math.degrees(setup.slope_rad):.4g} deg)"
+            + _first_step_outcome(models, guesses[0])
         )
     summary: dict[str, Any] = {
         "model": p.kind,
