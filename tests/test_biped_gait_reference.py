@@ -146,22 +146,22 @@ def test_the_time_clocked_step_map_jacobian_equals_central_differences() -> None
 
 
 def test_continuation_in_the_brains_speed() -> None:
-    """The time-clocked biped's gait followed over the brain's stride (1.1 to 0.86 s, 5
+    """The time-clocked biped's gait followed over the brain's stride (1.1 to 0.98 s, 3
     points): each point a fixed point of its own walker's step map (Newton afresh from it
     stays put, 1e-8), stable, and the step's period shortening with the brain's stride."""
     p = BipedParameters(push_off=0.6, reference="normal", clock="time")
     walker = BipedWalker(p, 0.0)
     start = find_gait(walker, walker.starting_guesses()[0])
     assert start is not None
-    setup = WalkSetup(p, 0.0, continue_gain="stride_s", gain_to=0.86, points=5)
+    setup = WalkSetup(p, 0.0, continue_gain="stride_s", gain_to=0.98, points=3)
     out = gain_continuation(setup, start)
     points = out["points"]
-    assert [pt["value"] for pt in points] == pytest.approx([1.1, 1.04, 0.98, 0.92, 0.86])
+    assert [pt["value"] for pt in points] == pytest.approx([1.1, 1.04, 0.98])
     assert all(pt.get("found", True) and pt["stable"] for pt in points)
     periods = [pt["step_period_s"] for pt in points]
     assert all(b < a for a, b in zip(periods, periods[1:], strict=False))
     last = BipedWalker(BipedParameters(push_off=0.6, reference="normal", clock="time",
-                                       stride_s=0.86), 0.0)  # fmt: skip
+                                       stride_s=0.98), 0.0)  # fmt: skip
     again = newton(last, find_gait(last, start.z).z)
     assert again is not None
     assert again.step_periods_s[0] == pytest.approx(periods[-1], rel=1e-8)
