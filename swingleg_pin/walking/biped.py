@@ -556,7 +556,8 @@ class SwingLegControl(ForceLayer):
             phase += dad_dt
             rate += dad_dw
         dtau_dq, dtau_dv, M = pin.computeRNEADerivatives(leg.model, self._data, qc, vc, a_cmd)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = M.copy()
+        M[1, 0] = M[0, 1]  # Pinocchio fills the upper triangle
         jq = dtau_dq - M @ g.kq
         jv = dtau_dv - M @ g.kv
         for layer in leg.layers:
@@ -564,8 +565,12 @@ class SwingLegControl(ForceLayer):
             jq -= lq
             jv -= lv
         # q_c = (theta1 + theta2, theta3); the targets move with theta1 and theta1'
-        dq = np.column_stack([jq[:, 0] + M @ phase, jq[:, 0], jq[:, 1]])
-        dv = np.column_stack([jv[:, 0] + M @ rate, jv[:, 0], jv[:, 1]])
+        dq = np.empty((2, 3))
+        dv = np.empty((2, 3))
+        dq[:, 1:] = jq
+        dv[:, 1:] = jv
+        dq[:, 0] = jq[:, 0] + M @ phase
+        dv[:, 0] = jv[:, 0] + M @ rate
         if self.torque_limit is not None:
             clipped = np.abs(tau) >= self.torque_limit
             dq[clipped] = 0.0
@@ -583,8 +588,9 @@ class SwingLegControl(ForceLayer):
         tau, dq, dv = self._rows(q, v)
         out[1] += tau[0]
         out[2] += tau[1]
-        return tuple((i + 1, j, float(dq[i, j]), float(dv[i, j]))
-                     for i in range(2) for j in range(3))  # fmt: skip
+        a, b = dq.tolist(), dv.tolist()
+        return ((1, 0, a[0][0], b[0][0]), (1, 1, a[0][1], b[0][1]), (1, 2, a[0][2], b[0][2]),
+                (2, 0, a[1][0], b[1][0]), (2, 1, a[1][1], b[1][1]), (2, 2, a[1][2], b[1][2]))
 
 
 def controller_layer(p: BipedParameters, slope: float,
