@@ -201,3 +201,24 @@ def test_a_phase_over_its_budget_is_an_error_the_no_gait_message_names(monkeypat
         walker.step(section_state(walker, z))
     with pytest.raises(NoGaitError, match="a step from the first guess fails: .*budget of 500"):
         run_walk(WalkSetup(walker.parameters, 0.0))
+
+
+def test_a_wild_trial_state_is_quiet() -> None:
+    """Newton's wild trial states give huge torques: the integrand's squares overflow to inf
+    and the integrator's error estimate of a non-finite stage is non-finite (its step
+    rejected), without a numpy warning."""
+    import warnings
+
+    from swingleg_pin.simulation.integrator import DOP853_METHOD
+
+    walker = BipedWalker(BipedParameters(push_off=0.6, reference="normal"), 0.0)
+    _, integrand = walker.integrand()
+    q, v = np.array([0.1, -0.2, 0.3]), np.array([1e120, -1e120, 1e120])
+    K = np.zeros((13, 6))
+    K[3, 2] = np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        values = integrand(q, v)
+        norm = DOP853_METHOD.error_norm(K, 1e-3, np.ones(6))
+    assert math.isinf(values[-1]) and math.isinf(values[-2])
+    assert not math.isfinite(norm)

@@ -185,11 +185,13 @@ class Method:
         return y_new, work.K[: s + 1]
 
     def error_norm(self, K: np.ndarray, h: float, scale: np.ndarray) -> float:
-        """The scaled error estimate of a step (accept at <= 1)."""
-        if self.name == "dopri5":
-            return _rms(h * (_E @ K) / scale)
-        err = (self._E53 @ K) / scale  # both estimators in one product
-        e5, e3 = (err * err).sum(axis=1).tolist()
+        """The scaled error estimate of a step (accept at <= 1; inf or NaN, which the caller
+        rejects, when a stage went non-finite: quietly, no numpy warning)."""
+        with np.errstate(invalid="ignore", over="ignore"):
+            if self.name == "dopri5":
+                return _rms(h * (_E @ K) / scale)
+            err = (self._E53 @ K) / scale  # both estimators in one product
+            e5, e3 = (err * err).sum(axis=1).tolist()
         if e5 == 0.0 and e3 == 0.0:
             return 0.0
         return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * scale.size)

@@ -705,10 +705,11 @@ class BipedWalker(KneeStopWalker):
         stop = self.stop
 
         def integrand(q: np.ndarray, v: np.ndarray) -> tuple[float, ...]:
-            tau = control.swing_torque(q, v)
-            hip, knee = float(tau[0] * v[1]), float(tau[1] * v[2])
+            # Python floats: a wild trial state's huge torque overflows to inf, no warning
+            t_hip, t_knee = control.swing_torque(q, v).tolist()
+            hip, knee = t_hip * float(v[1]), t_knee * float(v[2])
             return (stop.dissipated_power(q, v), hip + knee, max(hip, 0.0) + max(knee, 0.0),
-                    float(tau[0] * tau[0]), float(tau[1] * tau[1]))  # fmt: skip
+                    t_hip * t_hip, t_knee * t_knee)  # fmt: skip
 
         return (*names, "actuators_net", "actuators", "hip_torque_squared",
                 "knee_torque_squared"), integrand  # fmt: skip
