@@ -103,7 +103,7 @@ CLOCKS = ("phase", "time")
 #: The brain's stride (s) bounds: a gait reference's swing lasts (1 - toe-off) of it.
 STRIDE_RANGE_S = (0.3, 5.0)
 #: The fastest commanded error mode (1/s) a biped may have: DOP853's stability interval on
-#: the negative real axis (about 6 / |lambda| a step) and the engine's budget of right-hand
+#: the negative real axis (a step of about 6 / abs(lambda)) and the engine's budget of right-hand
 #: sides a phase (``engine.MAX_RHS_PER_PHASE``, 12 a step) allow about 1e5 1/s over a 1 s
 #: phase; half that, for the error control's own margin.
 MAX_CLOSED_LOOP_RATE = 5e4
