@@ -222,3 +222,19 @@ def test_a_wild_trial_state_is_quiet() -> None:
         norm = DOP853_METHOD.error_norm(K, 1e-3, np.ones(6))
     assert math.isinf(values[-1]) and math.isinf(values[-2])
     assert not math.isfinite(norm)
+
+
+def test_the_batched_biped_step_is_the_scalar_one() -> None:
+    """The basins' batched step (the controller's layer in the lockstep flow, member by
+    member) against the scalar engine's step from the same states near the normal gait's
+    heel strike: the same outcomes, the same times and states after the heel strike (1e-6)."""
+    walker = BipedWalker(BipedParameters(push_off=0.6, reference="normal"), 0.0)
+    z = walker.starting_guesses()[0]
+    X0 = np.array([section_state(walker, z + d) for d in
+                   ([0.0, 0.0, 0.0], [0.01, -0.1, 0.05], [-0.02, 0.15, -0.1])])  # fmt: skip
+    batch = walker.step_batch(X0)
+    for j, x0 in enumerate(X0):
+        alone = walker.step(x0)
+        assert batch.outcome[j] == alone.outcome == "step"
+        assert batch.time[j] == pytest.approx(alone.time, abs=1e-6)
+        np.testing.assert_allclose(batch.x_plus[j], alone.impact.x_plus, atol=1e-6)
