@@ -77,6 +77,7 @@ from swingleg_pin.walking.knee_stop import KneeStopWalker, knee_stop_layer
 from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.models import _inertial, revolute_joint, with_slope_gravity
 from swingleg_pin.walking.powered import push_off
+from swingleg_pin.walking.walker import StepResult
 
 CONTROLLERS = ("computed-torque", "consensus", "passive")
 #: Defaults of the controllers' gains (every one here).
@@ -741,7 +742,15 @@ def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarra
     strike): ``t`` (s), ``theta1`` (rad), the swing leg's ``q_swing`` and the brain's
     ``q_target`` ``(psi_t, theta3)`` (rad, (m, 2)), the controller's ``tau`` (N m, (m, 2);
     zeros when passive), the knee stop's ``stop_torque`` (N m) and ``penetration`` (rad)."""
-    step = walker.step(walker.embedding @ np.asarray(z, dtype=float), dense=True)
+    return _samples_of(walker, _dense_step(walker, z))
+
+
+def _dense_step(walker: BipedWalker, z: np.ndarray) -> StepResult:
+    return walker.step(walker.embedding @ np.asarray(z, dtype=float), dense=True)
+
+
+def _samples_of(walker: BipedWalker, step: StepResult) -> dict[str, np.ndarray]:
+    """:func:`actuation_samples` of a densely sampled step."""
     t, x = step.t, step.x
     q, v = x[:, :3], x[:, 3:]
     ref = walker.reference
@@ -765,9 +774,9 @@ def actuation_samples(walker: BipedWalker, z: np.ndarray) -> dict[str, np.ndarra
 def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
     """The summary's ``actuation`` section of the gait at ``z`` (docs/metrics.md): the
     controller, cadence, the joints' peak and RMS torques, the knee stop's engagement."""
-    s = actuation_samples(walker, z)
+    step = _dense_step(walker, z)  # one step: its samples and its integrals
+    s = _samples_of(walker, step)
     t, tau = s["t"], s["tau"]
-    step = walker.step(walker.embedding @ np.asarray(z, dtype=float))
     squares = [step.integrals.get(f"{j}_torque_squared", 0.0) for j in ("hip", "knee")]
     engaged = np.flatnonzero(s["penetration"] > 0.0)
     period = float(t[-1])
