@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,29 @@ def best(fn, repeat: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return min(times)
+
+
+def cycle_target(label: str, seconds: float) -> bool:
+    """Print a closed-loop cycle's time against the 1 s target; whether it is met."""
+    ok = seconds <= 1.0
+    print(f"{label}: closed-loop cycle + Jacobian from a nearby guess {seconds:.2f} s "
+          f"(target <= 1 s: {'met' if ok else 'missed'})")  # fmt: skip
+    return ok
+
+
+def gain_map_cell(label: str, **cell: Any) -> bool:
+    """Time one consensus gain-map cell on level ground (``cell``: its other keys, a 10-step
+    walk), print the 20 x 20 map it implies on 2 cores against 5 min; whether it is met."""
+    start = time.perf_counter()
+    row = run_walk_cell(WalkCell(model="biped", controller="consensus", slope_deg=0.0,
+                                 steps=10, **cell)).row()
+    seconds = time.perf_counter() - start
+    implied = 400 * seconds / 2
+    ok = implied <= 300.0
+    print(f"{label}, one consensus gain-map cell ({row['outcome']}, |lambda| "
+          f"{row['max_abs_multiplier']}): {seconds:.1f} s; a 20 x 20 map on 2 cores: "
+          f"{implied / 60:.0f} min (target <= 5 min: {'met' if ok else 'missed'})")  # fmt: skip
+    return ok
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,21 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     t_cycle = best(lambda: find_gait(biped, cycle.z + 1e-3), args.repeat)
     print(f"passive knee-stop step: {t_passive:.3f} s; closed-loop step {t_step:.3f} s "
           f"({t_step / t_passive:.1f}x), with variational equations {t_var:.3f} s")  # fmt: skip
-    ok = t_cycle <= 1.0
-    failed |= not ok
-    print(f"closed-loop cycle + Jacobian from a nearby guess: {t_cycle:.2f} s (target <= 1 s: "
-          f"{'met' if ok else 'missed'})")  # fmt: skip
-
-    start = time.perf_counter()
-    row = run_walk_cell(WalkCell(model="biped", controller="consensus", slope_deg=0.0,
-                                 push_off=0.3, steps=10)).row()  # fmt: skip
-    cell = time.perf_counter() - start
-    implied = 400 * cell / 2
-    ok = implied <= 300.0
-    failed |= not ok
-    print(f"one gain-map cell ({row['outcome']}, |lambda| {row['max_abs_multiplier']}): "
-          f"{cell:.1f} s; a 20 x 20 map on 2 cores: {implied / 60:.0f} min (target <= 5 min: "
-          f"{'met' if ok else 'missed'})")  # fmt: skip
+    failed |= not cycle_target("passive reference", t_cycle)
+    failed |= not gain_map_cell("passive reference", push_off=0.3)
 
     # the same on the normal gait's swing (the knee stays off its stop: no stiff phase)
     for clock in ("phase", "time"):
@@ -93,21 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         gait = find_gait(walker, walker.starting_guesses()[0])
         assert gait is not None
         t_gait = best(lambda w=walker, g=gait: find_gait(w, g.z + 1e-3), args.repeat)
-        ok = t_gait <= 1.0
-        failed |= not ok
-        print(f"normal-gait reference, {clock} clock: closed-loop cycle + Jacobian from a nearby "
-              f"guess {t_gait:.2f} s (target <= 1 s: {'met' if ok else 'missed'})")  # fmt: skip
-    start = time.perf_counter()
-    row = run_walk_cell(WalkCell(model="biped", controller="consensus", slope_deg=0.0,
-                                 push_off=0.6, beta=1000.0, reference="normal",
-                                 steps=10)).row()  # fmt: skip
-    cell = time.perf_counter() - start
-    implied = 400 * cell / 2
-    ok = implied <= 300.0
-    failed |= not ok
-    print(f"normal-gait reference, one consensus gain-map cell ({row['outcome']}, |lambda| "
-          f"{row['max_abs_multiplier']}): {cell:.1f} s; a 20 x 20 map on 2 cores: "
-          f"{implied / 60:.0f} min (target <= 5 min: {'met' if ok else 'missed'})")  # fmt: skip
+        failed |= not cycle_target(f"normal-gait reference, {clock} clock", t_gait)
+    failed |= not gain_map_cell("normal-gait reference", push_off=0.6, beta=1000.0,
+                                reference="normal")
     return 1 if failed else 0
 
 
