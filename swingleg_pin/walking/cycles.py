@@ -510,12 +510,18 @@ def parameter_continuation(
     that differ in stability: bisected to ``tol`` in the parameter (``bisected`` False if
     Newton lost the gait inside the bracket), its kind and multiplier as
     :func:`stability_boundary`'s and the ``bracket``; or None."""
+
+    def follow(value: float, z: np.ndarray, jac: np.ndarray | None) -> Cycle | None:
+        """Newton at ``value`` from the last gait; None where it lands on another branch."""
+        cycle = newton(build(value), z, jacobian_guess=jac)
+        if cycle is None or float(np.max(np.abs(cycle.z - z))) > BRANCH_JUMP:
+            return None
+        return cycle
+
     points: list[tuple[float, Cycle | None]] = []
     z, jac = np.asarray(z0, dtype=float), None
     for value in values:
-        cycle = newton(build(value), z, jacobian_guess=jac)
-        if cycle is not None and float(np.max(np.abs(cycle.z - z))) > BRANCH_JUMP:
-            cycle = None
+        cycle = follow(value, z, jac)
         points.append((float(value), cycle))
         if cycle is not None:
             z, jac = cycle.z, cycle.jacobian
@@ -528,8 +534,8 @@ def parameter_continuation(
         bisected = True
         while abs(hi[0] - lo[0]) > tol:
             mid = 0.5 * (lo[0] + hi[0])
-            cycle = newton(build(mid), lo[1].z, jacobian_guess=lo[1].jacobian)
-            if cycle is None or float(np.max(np.abs(cycle.z - lo[1].z))) > BRANCH_JUMP:
+            cycle = follow(mid, lo[1].z, lo[1].jacobian)
+            if cycle is None:
                 bisected = False
                 break
             if cycle.stable == a.stable:
