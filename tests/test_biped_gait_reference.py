@@ -17,12 +17,12 @@ from swingleg_pin.walking.biped import (
     BipedParameters,
     BipedWalker,
     actuation_samples,
-    gait_phase_reference,
 )
 from swingleg_pin.walking.cycles import find_gait, newton
 from swingleg_pin.walking.knee_stop import foot_height
 from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.run import WalkCell, WalkSetup, gain_continuation
+from swingleg_pin.walking.targets import gait_phase_reference
 from swingleg_pin.walking.walker import section_state, step_map
 
 LEGS = KneedParameters(knee="stop")

@@ -479,15 +479,12 @@ def biped_parameters(legs: Any, args: argparse.Namespace) -> Any:
     """The biped of the legs ``legs`` (kneed parameters) and the biped options given."""
     from dataclasses import fields
 
-    from swingleg_pin.walking.biped import BipedParameters
+    from swingleg_pin.walking.biped import BIPED_OPTIONS, BipedParameters
     from swingleg_pin.walking.kneed import KneedParameters
 
     own = {f.name: getattr(legs, f.name) for f in fields(KneedParameters)}
     own |= {"knee": "stop", "kind": "biped"}
-    options = {name: getattr(args, name) for name in (
-        "controller", "natural_frequency", "damping_ratio", "alpha", "beta", "graph",
-        "torque_limit", "push_off", "reference_slope_deg", "compensate_impact", "reference",
-        "toe_off_fraction", "clock", "stride_s")}  # fmt: skip
+    options = {name: getattr(args, name) for name in BIPED_OPTIONS}
     return BipedParameters(**own, **{k: v for k, v in options.items() if v is not None})
 
 

@@ -173,9 +173,10 @@ class KneeStopWalker(KneedWalkerCommon):
         stop = self.stop
         return ("knee_stop",), lambda q, v: (stop.dissipated_power(q, v),)
 
-    def step_energies(self, integrals: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
-        """A step's ``(work, energy_lost)`` entries from its integrated powers (J)."""
-        values = dict(zip(self._integral_names, integrals.tolist(), strict=True))
+    def step_energies(
+        self, values: dict[str, float]
+    ) -> tuple[dict[str, float], dict[str, float]]:
+        """A step's ``(work, energy_lost)`` entries from its integrals by name (J)."""
         return {}, {"knee_stop": values["knee_stop"]}
 
     @property
@@ -275,8 +276,8 @@ class KneeStopWalker(KneedWalkerCommon):
             f, h_x = flow.f(end.x, end.t), foot_height_gradient(self.parameters, end.x)
             transition = hit.jacobian @ saltation_matrix(f, h_x) @ end.phi
             time_gradient = event_time_gradient(f, h_x, end.phi)
-        work, lost = self.step_energies(end.integrals)
         integrals = dict(zip(self._integral_names, end.integrals.tolist(), strict=True))
+        work, lost = self.step_energies(integrals)
         return StepResult("step" if lifts else "impact_needs_pull", end.t, end.x, hit, end.phi,
                           *samples, transition=transition, time_gradient=time_gradient,
                           energy_lost={"heel": hit.kinetic_energy_lost, **lost,

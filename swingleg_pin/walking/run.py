@@ -16,6 +16,7 @@ import numpy as np
 from swingleg_pin.errors import InvalidParameterError, NoGaitError, SwingLegError
 from swingleg_pin.reference.gait import DEFAULT_STRIDE_S, TOE_OFF_FRACTION
 from swingleg_pin.walking.biped import (
+    BIPED_OPTIONS,
     DEFAULT_ALPHA,
     DEFAULT_BETA,
     DEFAULT_DAMPING_RATIO,
@@ -364,14 +365,7 @@ class WalkCell:
                                 self.gravity)  # fmt: skip
 
     def _biped(self, hip: float) -> BipedParameters:
-        options: dict[str, Any] = {
-            "controller": self.controller, "alpha": self.alpha, "beta": self.beta,
-            "natural_frequency": self.natural_frequency, "damping_ratio": self.damping_ratio,
-            "graph": self.graph, "torque_limit": self.torque_limit, "push_off": self.push_off,
-            "reference_slope_deg": self.reference_slope_deg, "reference": self.reference,
-            "toe_off_fraction": self.toe_off_fraction, "clock": self.clock,
-            "stride_s": self.stride_s,
-        }  # fmt: skip
+        options = {name: getattr(self, name) for name in _BIPED_KEYS}
         if self.leg is None:
             return BipedParameters(hip_mass=hip, gravity=self.gravity, **options)
         from swingleg_pin.models.loader import load_leg
@@ -385,15 +379,11 @@ class WalkCell:
         """The walking run of the cell."""
         defaults = {f.name: f.default for f in dataclasses.fields(WalkCell)}
         biped = ("biped",)
+        only_biped = [(key, biped) for key in _BIPED_KEYS if key != "push_off"]
         for name, kinds in (("mass_ratio", ("simplest",)), ("leg_mass", ("compass",)),
                             ("a", ("compass",)), ("push_off", ("simplest", "biped")),
                             ("hip_spring", ("simplest",)), ("leg", biped),
-                            ("controller", biped), ("alpha", biped), ("beta", biped),
-                            ("natural_frequency", biped), ("damping_ratio", biped),
-                            ("graph", biped), ("torque_limit", biped),
-                            ("reference_slope_deg", biped), ("reference", biped),
-                            ("toe_off_fraction", biped), ("clock", biped),
-                            ("stride_s", biped)):  # fmt: skip
+                            *only_biped):  # fmt: skip
             if self.model not in kinds and getattr(self, name) != defaults[name]:
                 raise InvalidParameterError(
                     f"{name} applies to model {' or '.join(kinds)}, not {self.model!r}: it "
@@ -410,6 +400,12 @@ class WalkCell:
             )
         return WalkSetup(parameters, math.radians(self.slope_deg), steps=self.steps,
                          perturb=self.perturb, largest_push=self.largest_push)  # fmt: skip
+
+
+#: The biped's keys a walk cell has (all of :data:`BIPED_OPTIONS` but ``compensate_impact``).
+_BIPED_KEYS = tuple(
+    name for name in BIPED_OPTIONS if name in {f.name for f in dataclasses.fields(WalkCell)}
+)
 
 
 @dataclass
