@@ -86,9 +86,12 @@ def test_gait_references_refuse_what_makes_no_step(tmp_path, capsys) -> None:
         WalkCell(model="kneed", reference="normal")
     from swingleg_pin.cli import main
 
+    odd = tmp_path / "gait.txt"  # an extension walk cannot read (it has no --format)
+    odd.write_text("time,hip_flexion\n0,0\n")
     for args, message in (
         (["--model", "biped", "--reference", str(tmp_path / "no.csv")], "gait file not found"),
         (["--model", "kneed", "--knee", "stop", "--reference", "normal"], "--reference"),
+        (["--model", "biped", "--reference", str(odd)], "reads by extension alone"),
     ):
         code = main(["walk", "--slope-deg", "0", *args, "--no-figures",
                      "--out", str(tmp_path / "w")])  # fmt: skip

@@ -173,7 +173,8 @@ def _table_format(path: Path, file_format: str | None) -> bool:
         return False
     raise GaitDataError(
         f"{path}: unknown gait file type {suffix or '(no extension)'!r}: .mot, .sto, .csv or "
-        ".json; to read it as CSV or OpenSim say so (--format csv, file_format='csv')"
+        ".json; to read it as CSV or OpenSim say so (file_format='csv'; on the command "
+        "line --format csv beside --gait; walk's --reference reads by extension alone)"
     )
 
 
