@@ -35,6 +35,8 @@ MIN_STRIDE_S = 0.3
 DETECTION_RATE_HZ = 200.0
 #: Low-pass cutoff for the event search (Hz): gait angles carry little above it.
 EVENT_CUTOFF_HZ = 6.0
+#: A detrended row whose SD is below this fraction of its largest value is flat (round-off).
+FLAT_ROW = 1e-10
 #: Normalized autocorrelation below which a trial is taken as one stride.
 PERIODIC_CORRELATION = 0.5
 
@@ -86,14 +88,19 @@ def uniform_grid(
 def autocorrelation(x: np.ndarray) -> np.ndarray:
     """Normalized autocorrelation of the rows of ``x`` (c, n), summed over rows: (n,).
 
-    Each row is detrended (a least-squares line) and scaled to unit variance; lag
+    Each row is detrended (a least-squares line) and scaled to unit variance (a flat row,
+    constant or linear, is left out); lag
     ``k`` is averaged over its ``n - k`` overlapping pairs (the unbiased estimate),
     so a periodic signal has a peak near 1 at its period whatever the lag.
     """
     c, n = x.shape
+    peak = np.abs(x).max(axis=1, keepdims=True)
     x = signal.detrend(x, axis=1)
     sd = x.std(axis=1, keepdims=True)
-    x /= np.where(sd > 0, sd, 1.0)
+    # a constant (or linear) row leaves round-off after detrending, not zeros: it is flat,
+    # left out of the sum (scaled up, its round-off would correlate at any lag)
+    live = sd > FLAT_ROW * peak
+    x *= np.where(live, 1.0 / np.where(live, sd, 1.0), 0.0)
     size = 1 << int(math.ceil(math.log2(2 * n)))
     acf = np.zeros(n)
     for row in x:  # row by row, one spectrum at a time (a long trial's memory)
@@ -102,7 +109,7 @@ def autocorrelation(x: np.ndarray) -> np.ndarray:
         del spectrum
         power *= power
         acf += np.fft.irfft(power, size)[:n]
-    return acf / (n - np.arange(n)) / max(int(np.sum(sd > 0)), 1)
+    return acf / (n - np.arange(n)) / max(int(np.sum(live)), 1)
 
 
 def estimate_stride(
