@@ -81,7 +81,7 @@ def test_impulse_stays_exact_with_light_feet(beta: float) -> None:
     J = impulse.jacobian(q)
     M = pin.crba(impulse.model, impulse.model.createData(), q)
     M = np.triu(M) + np.triu(M, 1).T
-    null = np.linalg.svd(J)[2][J.shape[0]:].T  # an orthonormal basis of J's null space
+    null = np.linalg.svd(J)[2][J.shape[0] :].T  # an orthonormal basis of J's null space
     reference = null @ np.linalg.solve(null.T @ M @ null, null.T @ M @ v)
     np.testing.assert_allclose(ours, reference, rtol=0, atol=1e-13)
 
@@ -437,3 +437,59 @@ def test_a_basin_sweep_equals_the_basin_slice(tmp_path, compass_gait) -> None:
     spec.write_text('kind = "basin"\n[grid]\ntheta1 = [0.1, -0.2]\n')
     with pytest.raises(InvalidParameterError, match="outside the section"):
         read_spec(spec)
+
+
+# ------------------------------------------------------------ Phi's own tolerance
+def test_an_error_group_under_a_loose_tolerance_does_not_set_the_steps() -> None:
+    """Two copies of ``y' = -y``: with the second copy under a tolerance 1e6 looser, the
+    steps are those of the first copy alone, and the first copy is as accurate (a step's
+    error is the largest group's, each group under its own tolerance)."""
+    from swingleg_pin.simulation.integrator import (
+        DOP853_METHOD,
+        IntegrationStats,
+        integrate,
+    )
+
+    def rhs(t, y):
+        return -y
+
+    runs = {}
+    for name, y0, groups in (
+        ("alone", np.array([1.0]), None),
+        ("grouped", np.array([1.0, 1.0]),
+         ((np.array([0]), 1e-10, 1e-12), (np.array([1]), 1e-4, 1e-6))),
+        ("second tighter", np.array([1.0, 1.0]),
+         ((np.array([0]), 1e-10, 1e-12), (np.array([1]), 1e-13, 1e-15))),
+    ):  # fmt: skip
+        st = IntegrationStats()
+        end = integrate(rhs, 0.0, y0, 5.0, np.zeros(0), np.zeros((0, y0.size)), rtol=1e-10,
+                        atol=1e-12, method=DOP853_METHOD, stats=st, first_step=0.01,
+                        error_groups=groups)  # fmt: skip
+        runs[name] = (st.accepted_steps, end.y)
+    assert runs["grouped"][0] == runs["alone"][0]
+    assert runs["grouped"][1][0] == pytest.approx(runs["alone"][1][0], rel=1e-14)
+    assert abs(runs["alone"][1][0] - math.exp(-5.0)) < 1e-10
+    assert runs["second tighter"][0] > runs["alone"][0]  # the tighter group sets the steps
+    # the grouped second copy rides the same steps: it equals the first (to round-off)
+    assert runs["grouped"][1][1] == pytest.approx(runs["grouped"][1][0], rel=1e-14)
+
+
+def test_phi_under_its_own_tolerance_matches_a_tight_run(monkeypatch) -> None:
+    """A closed-loop biped step through the knee stop's sharp switch (r = 1e6): its
+    transition matrix with ``Phi`` at PHI_TOLERANCE_FACTOR times the state's tolerance is
+    within 1e-7 of the one integrated with everything at rtol 1e-13, and the state is the
+    same to 1e-10."""
+    from swingleg_pin.walking import engine
+    from swingleg_pin.walking.biped import BipedParameters, BipedWalker, passive_reference
+
+    reference = passive_reference(KneedParameters(knee="stop"), math.radians(2.3))
+    walker = BipedWalker(BipedParameters(push_off=0.3), 0.0, reference=reference)
+    x0 = section_state(walker, np.array(reference.gait))
+    step = walker.step(x0, variational=True)
+    assert engine.PHI_TOLERANCE_FACTOR > 1.0
+    monkeypatch.setattr(engine, "PHI_TOLERANCE_FACTOR", 1.0)
+    tight = BipedWalker(BipedParameters(push_off=0.3), 0.0, reference=reference,
+                        tolerance=(1e-13, 1e-14)).step(x0, variational=True)  # fmt: skip
+    assert step.outcome == tight.outcome == "step"
+    assert np.abs(step.transition - tight.transition).max() < 1e-7
+    assert np.abs(step.impact.x_plus - tight.impact.x_plus).max() < 1e-10

@@ -67,6 +67,10 @@ def _dop853_monomials() -> np.ndarray:
     return rows
 
 
+#: Groups of a state's components, each under its own tolerance: ``(indices, rtol, atol)``.
+ErrorGroups = tuple[tuple[np.ndarray, float, float], ...]
+
+
 class InPlaceRHS(Protocol):
     """A right-hand side with an in-place form: ``rhs(t, y)`` returns ``y'``, and
     ``rhs.into(t, y, out)`` writes it into ``out`` (the integrator uses it when present)."""
@@ -293,6 +297,7 @@ def integrate(
     max_rhs: int | None = None,
     method: Method = DOPRI5,
     work: StageWork | None = None,
+    error_groups: ErrorGroups | None = None,
 ) -> Outcome:
     """Integrate ``y' = rhs(t, y)`` from ``t0`` to ``t_end`` or the first event.
 
@@ -316,6 +321,10 @@ def integrate(
         method: the Runge-Kutta pair (:data:`DOPRI5` or :data:`DOP853_METHOD`).
         work: ``method.work(n)``, to reuse over many calls (a run of many control
             periods); made here if not given.
+        error_groups: ``(indices, rtol, atol)`` of groups of components, each under its
+            own tolerance (these replace ``rtol``, ``atol``; a step's error is the largest
+            group's): e.g. a state's variational equations under a looser tolerance than
+            the state. Default: every component under ``rtol``, ``atol``.
     Returns:
         an :class:`Outcome`. Raises :class:`StepSizeUnderflowError` if the step
         collapses (divergence or a singular right-hand side).
@@ -360,8 +369,13 @@ def integrate(
             raise StepSizeUnderflowError(t, y)
         y_new, stages = method.step(rhs, t, y, h, work, st)
         size_new = np.abs(y_new)
-        scale = atol + rtol * np.maximum(np.abs(y), size_new)
-        en = method.error_norm(stages, h, scale)
+        if error_groups is None:
+            scale = atol + rtol * np.maximum(np.abs(y), size_new)
+            en = method.error_norm(stages, h, scale)
+        else:
+            en = max(method.error_norm(stages[:, idx], h,
+                                       a_tol + r_tol * np.maximum(np.abs(y[idx]), size_new[idx]))
+                     for idx, r_tol, a_tol in error_groups)  # fmt: skip
         if not math.isfinite(en):
             st.rejected_steps += 1
             rejected = True

@@ -11,7 +11,15 @@ the integrator lands a step on it, so the state there is as accurate as any othe
 With ``variational`` the state carries the state transition matrix ``Phi`` (2 nv x 2 nv)
 beside it: ``Phi' = [[0, I], [da/dq, da/dv]] Phi`` with the exact derivatives of
 :meth:`~swingleg_pin.leg.Leg.forward_dynamics_derivatives` (Pinocchio's ABA derivatives plus
-the layers' Jacobians), integrated under the same error control as the state.
+the layers' Jacobians), integrated on the same steps as the state, under its own error
+control: ``Phi`` at :data:`PHI_TOLERANCE_FACTOR` (100) times the state's tolerance (rtol
+1e-9 beside the state's 1e-11; each group under its own, the ``error_groups`` of
+:func:`~swingleg_pin.simulation.integrator.integrate`). Under the state's own tolerance
+``Phi`` set the steps where the knee stop's sharp switch (r = 1e6) makes ``da/dx`` a narrow
+pulse the state hardly sees: a biped's variational step took 23 000 right-hand sides, 17 000
+this way, its transition matrix within 2e-8 of one integrated at rtol 1e-13 (a test: 1e-7);
+left with no error control at all, ``Phi`` misses that pulse by 1e-6 whatever the state's
+tolerance.
 
 The heel strike of a passive walker is a guard that counts only once the stance leg is
 past the slope normal: the swing foot passing through the slope near mid-stance (the
@@ -30,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from swingleg_pin.leg import Leg
-from swingleg_pin.simulation.integrator import DOP853_METHOD, integrate
+from swingleg_pin.simulation.integrator import DOP853_METHOD, ErrorGroups, integrate
 
 #: Integration tolerances of the stance phases.
 RTOL, ATOL = 1e-11, 1e-12
@@ -44,6 +52,8 @@ MAX_SWITCHES = 20
 #: closed loop too stiff for the explicit integrator, gains far too high); a biped's step with
 #: its variational equations takes about 30 000, a passive walker's a few thousand.
 MAX_RHS_PER_PHASE = 250_000
+#: ``Phi``'s tolerance over the state's (module docstring).
+PHI_TOLERANCE_FACTOR = 100.0
 
 
 @dataclass(frozen=True)
@@ -105,6 +115,10 @@ class StanceFlow:
         self.integrals = integrals if integrand is not None else 0
         self.states = 2 * n + (4 * n * n if variational else 0)  # y before the integrals
         self.size = self.states + self.integrals
+        #: the components of ``y`` under the phase's tolerance (the state and the
+        #: integrals) and ``Phi``'s, under :data:`PHI_TOLERANCE_FACTOR` times it
+        self.plain_components = np.r_[0 : 2 * n, self.states : self.size]
+        self.phi_components = np.arange(2 * n, self.states)
         self._tau = np.zeros(n)
         self._plain = not leg.layers  # no layer: Pinocchio's calls directly
         self._a = np.zeros((2 * n, 2 * n))  # dx'/dx, its top rows [0, I] fixed
@@ -221,6 +235,16 @@ def initial_augmented(flow: StanceFlow, x0: np.ndarray) -> np.ndarray:
     return np.concatenate([*parts, np.zeros(flow.integrals)])
 
 
+def _error_groups(flow: StanceFlow, tolerance: tuple[float, float]) -> ErrorGroups | None:
+    """The integrator's error groups of a variational flow (the state and the integrals at
+    ``tolerance``, ``Phi`` at :data:`PHI_TOLERANCE_FACTOR` times it); None otherwise."""
+    if not flow.variational or PHI_TOLERANCE_FACTOR == 1.0:
+        return None
+    rtol, atol = tolerance
+    k = PHI_TOLERANCE_FACTOR
+    return ((flow.plain_components, rtol, atol), (flow.phi_components, k * rtol, k * atol))
+
+
 def run_phase(
     flow: StanceFlow,
     y0: np.ndarray,
@@ -244,7 +268,8 @@ def run_phase(
     end = integrate(flow, t0, y0, t_end, t_out, out, rtol=tolerance[0], atol=tolerance[1],
                     first_step=first_step, event=event, event_direction=-1.0,
                     event_spacing=GUARD_SPACING_S, method=DOP853_METHOD,
-                    max_rhs=MAX_RHS_PER_PHASE)  # fmt: skip
+                    max_rhs=MAX_RHS_PER_PHASE,
+                    error_groups=_error_groups(flow, tolerance))  # fmt: skip
     phi = end.y[m : flow.states].reshape(m, m).copy() if flow.variational else None
     ts, xs = np.zeros(0), np.zeros((0, m))
     if dense:
