@@ -11,7 +11,7 @@ import pytest
 
 from swingleg_pin.errors import GaitDataError, InvalidParameterError
 from swingleg_pin.reference.files import GaitTrial
-from swingleg_pin.reference.gait import MIN_TRIAL_RATE_HZ, MeasuredGait
+from swingleg_pin.reference.gait import MIN_TRIAL_RATE_HZ, ClinicalGait, MeasuredGait
 
 
 def _trial(t: np.ndarray, **columns) -> GaitTrial:
@@ -102,3 +102,78 @@ def test_what_a_trial_to_follow_refuses() -> None:
     assert MeasuredGait.from_trial(_trial(np.arange(0.0, 3.0, 0.998 * spacing))).speed is None
     with pytest.raises(GaitDataError, match="0.0501 s apart"):
         MeasuredGait.from_trial(_trial(np.arange(0.0, 3.0, 1.002 * spacing)))
+
+
+# ------------------------------------------------------------ ClinicalGait.from_trial
+def _strided_trial(starts: np.ndarray, source: str = "lab/subject_7.csv") -> GaitTrial:
+    """Strides of different lengths, each the same cycle in its own phase: hip, knee, pelvis
+    (forward from 4 m at 1.3 m/s plus an oscillation periodic in the phase, height about
+    0.95 m), tilt and ankle; 200 Hz from 2 s."""
+    t = np.arange(starts[0] - 0.2, starts[-1] + 0.2, 0.005)
+    k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, starts.size - 2)
+    phase = 2.0 * math.pi * (t - starts[k]) / (starts[k + 1] - starts[k])
+    return GaitTrial(
+        t, 0.4 * np.cos(phase), 0.6 - 0.5 * np.cos(phase),
+        pelvis_forward=4.0 + 1.3 * (t - starts[0]) + 0.02 * np.sin(phase),
+        pelvis_up=0.95 + 0.01 * np.cos(2 * phase), cycle_time=False, source=source,
+        pelvis_tilt=0.05 * np.sin(phase), ankle_dorsiflexion=0.1 * np.cos(phase),
+        time_column="Time",
+    )  # fmt: skip
+
+
+def test_a_mean_cycle_by_hand() -> None:
+    starts = np.array([2.0, 3.0, 4.1, 5.05, 6.1])
+    trial = _strided_trial(starts)
+    gait = ClinicalGait.from_trial(trial, stride_starts=starts)
+    durations = np.diff(starts)
+    assert gait.name == "subject_7" and gait.stride_s == pytest.approx(durations.mean())
+    # the speed over whole strides: the oscillation is periodic, so it is exactly 1.3 (the
+    # forward position interpolated linearly between samples: to 1e-12)
+    assert gait.speed == pytest.approx(1.3, abs=1e-12)
+    fit = gait.fit
+    assert fit.follow == "cycle" and fit.stride_source == "given" and fit.strides_detected == 4
+    assert fit.stride_s == pytest.approx(durations.mean(), rel=1e-12)
+    assert fit.stride_sd_s == pytest.approx(durations.std(), rel=1e-12)
+    assert fit.estimate_at_edge is False and fit.speed_m_s == gait.speed
+    names = ["hip_flexion", "knee_flexion", "pelvis_forward", "pelvis_up", "pelvis_tilt",
+             "ankle_dorsiflexion"]  # fmt: skip
+    assert list(fit.residual) == names and list(fit.between_stride_sd) == names
+    # every stride is the same cycle: no spread, and the fit follows each sample closely
+    assert max(fit.between_stride_sd.values()) < 1e-3
+    assert all(mx < 5e-3 and rms <= mx for mx, rms in fit.residual.values())
+    f = np.linspace(0.0, 1.0, 11)[:-1]
+    w = 2 * math.pi * f
+    np.testing.assert_allclose(gait.angles.sample(f), [0.4 * np.cos(w), 0.6 - 0.5 * np.cos(w)],
+                               atol=2e-3)  # fmt: skip
+    # the pelvis about its mean: the forward oscillation's and the height's own
+    np.testing.assert_allclose(gait.pelvis.sample(f),
+                               [0.02 * np.sin(w), 0.01 * np.cos(2 * w)], atol=2e-3)  # fmt: skip
+    np.testing.assert_allclose(gait.pelvis_tilt.sample(f)[0], 0.05 * np.sin(w), atol=2e-3)
+    np.testing.assert_allclose(gait.ankle.sample(f)[0], 0.1 * np.cos(w), atol=2e-3)
+    assert ClinicalGait.from_trial(trial, stride_starts=starts, name="x").name == "x"
+
+
+def test_a_cycle_file_and_a_one_stride_trial() -> None:
+    f = np.linspace(0.0, 1.0, 101)  # 0 % and 100 %: the last repeats the first
+    w = 2 * math.pi * f
+    cycle = GaitTrial(f, 0.4 * np.cos(w), 0.6 - 0.5 * np.cos(w), pelvis_forward=0.02 * np.sin(w),
+                      cycle_time=True, source="")  # fmt: skip
+    gait = ClinicalGait.from_trial(cycle)
+    assert gait.name == "gait" and gait.stride_s is None and gait.speed is None
+    assert gait.fit.stride_source == "cycle" and gait.fit.strides_detected == 0
+    assert gait.fit.stride_s is None and gait.fit.between_stride_sd is None
+    assert gait.pelvis is not None and gait.pelvis_tilt is None and gait.ankle is None
+    np.testing.assert_allclose(gait.angles.sample(f[:-1]), [cycle.hip_flexion[:-1],
+                               cycle.knee_flexion[:-1]], atol=1e-9)  # fmt: skip
+    # one stride of 1.2 s from 3 s, moving at 0.8 m/s from 10 m: its speed from end to end
+    t = 3.0 + np.arange(0.0, 1.2, 0.005)
+    w = 2 * math.pi * (t - 3.0) / 1.2
+    forward = 10.0 + 0.8 * (t - 3.0)
+    one = GaitTrial(t, 0.4 * np.cos(w), 0.6 - 0.5 * np.cos(w), pelvis_forward=forward,
+                    source="one.csv")  # fmt: skip
+    gait = ClinicalGait.from_trial(one, stride_s=1.2)
+    assert gait.fit.stride_source == "one stride" and gait.fit.strides_detected == 1
+    assert gait.stride_s == 1.2 and gait.fit.stride_sd_s is None
+    assert gait.speed == pytest.approx(0.8, rel=1e-12)
+    with pytest.raises(InvalidParameterError, match=r"stride duration \(s\)"):
+        ClinicalGait.from_trial(one, stride_s=50.0)
