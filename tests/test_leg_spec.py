@@ -40,3 +40,36 @@ def test_a_leg_spec_round_trip_keeps_the_stop(tmp_path, law) -> None:
     flipped = load_leg("fixed", **{**options, "switch": other})
     q = np.array([0.1, stop.stop_position + stop.direction * 0.3 / law.sharpness])
     assert not np.allclose(flipped.layers[0].torque(q, np.zeros(2)), stop.torque(q, np.zeros(2)))
+
+
+def test_a_urdf_is_stored_relative_to_the_result_and_resolved_back(tmp_path) -> None:
+    """A URDF beside or above the result is stored as a POSIX path relative to the result's
+    folder, and read back against the folder of the result file it is read from; a built-in
+    name stays a name; plain options are kept as they are."""
+    (tmp_path / "legs").mkdir()
+    urdf = tmp_path / "legs" / "my_leg.urdf"
+    out = tmp_path / "runs" / "r1"
+    out.mkdir(parents=True)
+    spec = leg_spec(str(urdf), {"foot_mass": 0.5, "knee": "stop"}, out)
+    assert spec == {"leg": "../../legs/my_leg.urdf", "options": {"foot_mass": 0.5, "knee": "stop"}}
+    name, options = parse_leg_spec(json.dumps(spec), out / "result.npz")
+    assert Path(name).resolve() == urdf.resolve() and options == spec["options"]
+    assert leg_spec("fixed", {}, out) == {"leg": "fixed", "options": {}}
+    assert parse_leg_spec('{"leg": "fixed"}', out / "r.npz") == ("fixed", {})
+    # an absolute path in a stored spec is kept
+    absolute = json.dumps({"leg": str(urdf), "options": {}})
+    assert parse_leg_spec(absolute, out / "r.npz")[0] == str(urdf)
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["not json", "[1, 2]", '{"leg": "fixed", "extra": 1}', '{"leg": 3}', "{}",
+     '{"leg": "fixed", "options": [1]}', '{"leg": "fixed", "options": {"k": [1, 2]}}',
+     '{"leg": "fixed", "options": {"k": {"a": 1}}}'],
+)  # fmt: skip
+def test_a_malformed_spec_is_refused_naming_the_file(tmp_path, text) -> None:
+    from swingleg_pin.errors import ResultFileError
+
+    with pytest.raises(ResultFileError) as err:
+        parse_leg_spec(text, tmp_path / "result.npz")
+    assert str(err.value) == f"{tmp_path / 'result.npz'}: malformed leg spec {text[:80]!r}"

@@ -35,13 +35,22 @@ def test_the_comparison_reports_absolute_angle_errors() -> None:
     frames' absolute angles of the run minus its targets' (1e-9 rad); under consensus the
     shank's differs from the knee joint's error (so joint angles would be caught; computed
     torque tracks the gait from its own start to 1e-15)."""
-    rows, curves, _, knee = gait_comparison("A")
+    rows, curves, shading, knee = gait_comparison()  # Case A by default: the fixed leg
     ct = run_tracking(case="A")
     res, leg = ct.result, ct.plant
+    assert knee == leg.joints.knee == 1
     error = _absolute_angles(leg, res.q) - _absolute_angles(leg, res.q_des)
-    np.testing.assert_allclose(rows["computed_torque"]["max_error"], np.abs(error).max(axis=0),
-                               atol=1e-9)  # fmt: skip
+    row = rows["computed_torque"]
+    assert set(row) == {"max_error", "peak_torque", "stop_activations_s"}
+    np.testing.assert_allclose(row["max_error"], np.abs(error).max(axis=0), atol=1e-9)
+    assert row["peak_torque"] == list(np.abs(res.tau).max(axis=0))  # per joint, over time
+    assert row["stop_activations_s"] == res.activations
+    label, t, curve = curves[0]
+    np.testing.assert_array_equal(t, res.t)
+    np.testing.assert_allclose(curve, error, atol=1e-9)
+    assert set(rows) == {"computed_torque", "consensus_exact", "consensus_relinearize"}
     checked = 0
+    first = None
     for mode in ("exact", "relinearize"):
         row = rows[f"consensus_{mode}"]
         if "diverged" in row:
@@ -51,8 +60,16 @@ def test_the_comparison_reports_absolute_angle_errors() -> None:
         q_des = np.array([run.agents.configuration(d) for d in run.delta])
         err = _absolute_angles(run.leg, q) - _absolute_angles(run.leg, q_des)
         assert row["max_error"] == pytest.approx(list(np.abs(err).max(axis=0)), abs=1e-9)
+        assert set(row) == {"max_error", "peak_torque", "stop_activations_s"}
+        assert row["peak_torque"] == pytest.approx(list(np.abs(run.tau).max(axis=0)), rel=1e-12)
+        assert row["stop_activations_s"] == run.activations
+        first = run.activations if first is None else first
+        label, t, curve = next(c for c in curves if c[0] == f"consensus, {mode}")
+        np.testing.assert_array_equal(t, run.t)
+        np.testing.assert_allclose(curve, run.x - run.delta, atol=1e-12)
         joint = np.abs(q - q_des).max(axis=0)  # the knee joint's error is another number
         assert abs(joint[knee] - np.abs(err[:, 1]).max()) > 1e-3
         checked += 1
     assert checked >= 1
-    assert [c[0] for c in curves][0] == "computed torque"
+    assert [c[0] for c in curves][0] == "computed torque" and len(curves) == checked + 1
+    assert shading == first  # the first consensus run's stop activations are shaded
