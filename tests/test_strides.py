@@ -159,7 +159,8 @@ def test_a_missed_hip_event_names_the_stride_and_its_times() -> None:
     # an extra event (a stride far too short; events are searched 0.6 of the stride given
     # apart, so it needs a stride given too short) is refused too
     hip2 = _hip(t, period) + 0.6 * np.exp(-(((t - 2.4) / 0.04) ** 2))
-    with pytest.raises(GaitDataError, match=r"^stride 2 \(2\.000-2\.(39|40)\d s\) lasts 0\.(39|40)\d s"):
+    short = r"^stride 2 \(2\.000-2\.(39|40)\d s\) lasts 0\.(39|40)\d s"
+    with pytest.raises(GaitDataError, match=short):
         detect_strides(t, hip2, _knee(t, period), stride_s=0.5)
 
 
@@ -214,8 +215,8 @@ def test_the_mean_cycle_and_its_spread_by_hand() -> None:
     np.testing.assert_allclose(cycle.mean[0], amplitudes.mean() * np.sin(2 * math.pi * f),
                                atol=2e-3)  # fmt: skip
     np.testing.assert_allclose(cycle.mean[1], np.cos(2 * math.pi * f), atol=2e-3)
-    np.testing.assert_allclose(cycle.sd[0], amplitudes.std(ddof=1) * np.abs(np.sin(2 * math.pi * f)),
-                               atol=2e-3)  # fmt: skip
+    spread = amplitudes.std(ddof=1) * np.abs(np.sin(2 * math.pi * f))
+    np.testing.assert_allclose(cycle.sd[0], spread, atol=2e-3)
     np.testing.assert_allclose(cycle.sd[1], 0.0, atol=2e-3)
     single = mean_cycle(t, values, Strides(starts[:2], 0.9, 0.0, None, False, "given"), 50)
     assert single.strides == 1 and np.all(single.sd == 0.0)

@@ -1,0 +1,100 @@
+"""models/leg_layers.py by definition (issue 31): which layers ``with_knee_stop`` replaces and
+keeps, what ``load_leg``'s limit stops are made of, and every refusal's message."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import swingleg_pin as sl
+from swingleg_pin.errors import InvalidParameterError
+from swingleg_pin.forces import LimitStop, SelfImpactParameters, ViscousDamping
+from swingleg_pin.models.leg_layers import NO_LIMIT_RAD, with_knee_stop
+
+
+def test_with_knee_stop_replaces_the_stop_and_its_twins_and_keeps_the_rest() -> None:
+    """The knee stop is replaced (its name, index and direction kept; moved only when a stop
+    angle is given); limit stops with the knee stop's law follow it, those with their own law
+    and other layers are kept as they are, in their order."""
+    own = SelfImpactParameters(stiffness=7.0, damping=0.2)
+    leg = sl.load_leg("fixed", limit_stops={"hip:upper": own}, joint_damping=0.3)
+    names = [layer.name for layer in leg.layers]
+    new = SelfImpactParameters(stiffness=99.0, damping=1.0, sharpness=2e5)
+    changed = with_knee_stop(leg, new)
+    assert [layer.name for layer in changed.layers] == names
+    by_name = {layer.name: layer for layer in changed.layers}
+    old = {layer.name: layer for layer in leg.layers}
+    stop = by_name["knee_stop"]
+    assert stop.params == new and stop.name == leg.stop.name == "knee_stop"
+    assert (stop.index, stop.direction) == (leg.stop.index, leg.stop.direction)
+    assert stop.stop_position == leg.stop.stop_position and changed.stop is stop
+    assert by_name["hip:lower"].params == new and by_name["knee:lower"].params == new
+    assert isinstance(by_name["hip:lower"], LimitStop)
+    assert by_name["hip:upper"] is old["hip:upper"] and by_name["hip:upper"].params == own
+    damping = [layer for layer in changed.layers if isinstance(layer, ViscousDamping)]
+    assert damping and damping[0] is next(la for la in leg.layers if isinstance(la, ViscousDamping))
+    assert leg.stop.params == SelfImpactParameters()  # the original leg is unchanged
+    # a stop angle moves the stop by the knee's geometry (the fixed leg: q = -h)
+    moved = with_knee_stop(leg, new, stop_angle=math.radians(3.0))
+    offset = leg.absolute_map.offset[leg.joints.knee] - leg.absolute_map.offset[leg.joints.hip]
+    assert moved.stop.stop_position == pytest.approx(
+        leg.stop.direction * (math.radians(3.0) - offset), abs=1e-15)
+
+
+def test_with_knee_stop_refuses_a_leg_without_a_stop_and_a_bad_angle() -> None:
+    bare = sl.load_leg("fixed", knee_stop=False)
+    with pytest.raises(InvalidParameterError) as err:
+        with_knee_stop(bare, SelfImpactParameters())
+    assert str(err.value) == "leg 'fixed' has no knee stop to set"
+    with pytest.raises(InvalidParameterError, match=r"stop angle \(rad\)"):
+        with_knee_stop(sl.load_leg("fixed"), SelfImpactParameters(), stop_angle=math.nan)
+
+
+def test_limit_stops_are_made_of_the_finite_limits() -> None:
+    """One stop per finite URDF limit (a limit at NO_LIMIT_RAD or beyond is none), each at the
+    limit and pushing back into the range, named joint:end; the knee's own end is the knee
+    stop."""
+    leg = sl.load_leg("fixed", limit_stops=True)
+    model = leg.model
+    stops = [la for la in leg.layers if isinstance(la, LimitStop)]
+    assert [s.name for s in stops] == ["hip:lower", "hip:upper", "knee:lower"]
+    for s in stops:
+        joint, end = s.name.split(":")
+        iq = model.joints[model.getJointId(joint)].idx_q
+        limit = model.lowerPositionLimit[iq] if end == "lower" else model.upperPositionLimit[iq]
+        assert s.stop_position == float(limit) and s.direction == (-1.0 if end == "lower" else 1.0)
+        assert s.index == leg.joints.names.index(joint) and s.params == leg.stop.params
+    # a limit pushed out to "no limit" gets no stop
+    wide = sl.load_leg("fixed")
+    iq = wide.model.joints[wide.model.getJointId("hip")].idx_q
+    wide.model.upperPositionLimit[iq] = NO_LIMIT_RAD
+    from swingleg_pin.models.leg_layers import _limit_stops
+
+    names = [s.name for s in _limit_stops(wide, wide.stop, True, wide.stop.params)]
+    assert names == ["hip:lower", "knee:lower"]
+
+
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        ("yes", "load_leg option limit_stops must be True, False or a dict {stop name: "
+                "SelfImpactParameters}, got 'yes'"),
+        ({"hip:lower": 3.0}, "load_leg option limit_stops['hip:lower'] must be "
+                             "SelfImpactParameters, got 3.0"),
+        ({"ankle:upper": SelfImpactParameters()}, "load_leg option limit_stops names no stop of "
+         "leg 'fixed': ['ankle:upper']; its limit stops: ['hip:lower', 'hip:upper', 'knee:lower']"),
+    ],
+)  # fmt: skip
+def test_limit_stop_options_are_checked(option, message) -> None:
+    with pytest.raises(InvalidParameterError) as err:
+        sl.load_leg("fixed", limit_stops=option)
+    assert str(err.value) == message
+
+
+def test_the_stop_law_from_load_legs_scalar_options() -> None:
+    leg = sl.load_leg("fixed", k=50.0, c=3.0, r=2e5, r_force=1e3, switch="exact")
+    assert leg.stop.params == SelfImpactParameters(50.0, 3.0, 2e5, 1e3, "exact")
+    assert sl.load_leg("fixed").stop.params == SelfImpactParameters()
+    law = SelfImpactParameters(stiffness=11.0)
+    assert sl.load_leg("fixed", knee_stop=law, k=99.0).stop.params is law  # the object wins
