@@ -177,3 +177,26 @@ def test_a_cycle_file_and_a_one_stride_trial() -> None:
     assert gait.speed == pytest.approx(0.8, rel=1e-12)
     with pytest.raises(InvalidParameterError, match=r"stride duration \(s\)"):
         ClinicalGait.from_trial(one, stride_s=50.0)
+
+
+def test_a_strides_time_unit_is_checked_with_a_hint() -> None:
+    """A one-stride trial whose period comes out in milliseconds, in minutes, or with too few
+    samples is refused, naming the time column, the stride and the likely unit."""
+
+    def one_cycle(t: np.ndarray) -> GaitTrial:
+        w = 2 * math.pi * (t - t[0]) / (t[-1] - t[0])
+        return GaitTrial(t, 0.4 * np.cos(w), 0.6 - 0.5 * np.cos(w), source="u.csv",
+                         time_column="T")  # fmt: skip
+
+    with pytest.raises(GaitDataError, match=r"^u\.csv: time column 'T' gives a stride of "
+                       r"1\d{3}(\.\d+)? s, outside 0\.2-5 s; is 'T' in milliseconds\?$"):
+        ClinicalGait.from_trial(one_cycle(np.arange(0.0, 1200.0, 5.0)))
+    with pytest.raises(GaitDataError, match=r"outside 0\.2-5 s$"):  # 50 s: no hint
+        ClinicalGait.from_trial(one_cycle(np.arange(0.0, 50.0, 0.2)))
+    with pytest.raises(GaitDataError, match=r"outside 0\.2-5 s; is 'T' in minutes, or the "
+                       r"trial too short\?$"):  # fmt: skip
+        ClinicalGait.from_trial(one_cycle(np.arange(0.0, 0.02, 1e-4)))
+    with pytest.raises(GaitDataError, match=r"^u\.csv: time column 'T' gives 1[45]\.?\d* samples "
+                       r"per stride of 1 s, fewer than 20$"):  # fmt: skip
+        ClinicalGait.from_trial(one_cycle(np.linspace(0.0, 1.0, 15)), stride_s=1.0)
+    ClinicalGait.from_trial(one_cycle(np.linspace(0.0, 1.0, 22)), stride_s=1.0)  # 21 per stride
