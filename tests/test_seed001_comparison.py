@@ -73,3 +73,49 @@ def test_the_comparison_reports_absolute_angle_errors() -> None:
     assert checked >= 1
     assert [c[0] for c in curves][0] == "computed torque" and len(curves) == checked + 1
     assert shading == first  # the first consensus run's stop activations are shaded
+
+
+@pytest.mark.slow
+def test_seed001s_figure_runs_are_the_figures_conditions() -> None:
+    """``seed001_runs`` runs what each of seed 001's figures shows (the groups the report
+    draws): the linear closed loop at alpha 0.3 and 1 with beta 20 and 200 on step and sine;
+    the nonlinear plant from an offset and from rest; relinearized against exact, the two
+    graphs, the torque limits, the human leg's three joints; every other setting the default,
+    on the inverted double pendulum. A saturated run that diverges is its message."""
+    from swingleg_pin.experiments.consensus import ConsensusSetup
+    from swingleg_pin.experiments.seed001 import SATURATION_LIMITS, seed001_runs
+
+    runs = seed001_runs()
+    base = ConsensusSetup()
+
+    def setups(group: str) -> list[tuple]:
+        return [(r.setup.scenario, r.setup.mode, r.setup.alpha, r.setup.beta, r.setup.initial,
+                 r.setup.graph, r.setup.torque_limit, r.setup.leg, r.setup.ankle)
+                for r in runs[group]]  # fmt: skip
+
+    d = (base.alpha, base.beta, "rest", "path", None, "inverted", False)
+    assert list(runs) == ["linear_step", "linear_sine", "nonlinear_step", "nonlinear_sine",
+                          "exact_vs_relinearize", "graphs", "saturation", "three_joints"]
+    for scen in ("step", "sine"):
+        assert setups(f"linear_{scen}") == [
+            (scen, "linear", a, b, *d[2:]) for a in (0.3, 1.0) for b in (20.0, 200.0)]
+    assert setups("nonlinear_step") == [("step", base.mode, *d[:2], ic, *d[3:])
+                                        for ic in ("offset", "rest")]  # fmt: skip
+    assert setups("nonlinear_sine") == [("sine", base.mode, *d)]
+    assert setups("exact_vs_relinearize") == [
+        (s, m, *d[:2], ic, *d[3:]) for s, ic in (("step", "offset"), ("sine", "rest"))
+        for m in ("relinearize", "exact")]  # fmt: skip
+    assert setups("graphs") == [("step", base.mode, *d[:2], "offset", g, *d[4:])
+                                for g in ("path", "complete")]  # fmt: skip
+    saturation = runs["saturation"]
+    assert len(saturation) == len(SATURATION_LIMITS) == 4
+    for limit, run in zip(SATURATION_LIMITS, saturation, strict=True):
+        if isinstance(run, str):
+            assert run and limit is not None  # a message, of a limited run
+            continue
+        assert (run.setup.scenario, run.setup.initial, run.setup.torque_limit) == (
+            "step", "offset", limit)  # fmt: skip
+    human = [(s, base.mode, *d[:3], g, None, "human", True)
+             for s in ("step", "sine") for g in ("path", "complete")]  # fmt: skip
+    assert setups("three_joints") == human
+    assert all(r.x.shape[1] == 3 for r in runs["three_joints"])
