@@ -69,7 +69,7 @@ def test_a_malformed_coefficient_file_is_refused_by_name(tmp_path, doc, what) ->
     assert message.startswith(f"{path}: ")
     if what:
         assert message == (f"{path}: not a gait coefficient file as scripts/fit_gait.py writes "
-                           f"them ({what}; expected 'angles_deg' with 'mean', 'cos', 'sin')")  # fmt: skip
+                           f"them ({what}; expected 'angles_deg' with 'mean', 'cos', 'sin')")
     path.write_text(json.dumps(_coefficients(name=3)))
     with pytest.raises(GaitDataError, match=r"'name' must be a string, got 3$"):
         load_gait_coefficients(path)
