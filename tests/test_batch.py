@@ -408,3 +408,9 @@ def test_every_contact_of_a_bouncing_knee_is_timed_as_the_scalar_run_times_it(sw
         events = np.array(batch.result(j).activations)
         assert len(alone.activations) >= 5 and events.shape == (len(alone.activations), 2)
         np.testing.assert_allclose(events, np.array(alone.activations), rtol=0, atol=1e-8)
+        # the event logs too: each engagement and release, labelled, at the scalar's times
+        mine, theirs = batch.result(j).events, alone.events
+        assert [k for _, k in mine] == [k for _, k in theirs]
+        assert {k for _, k in mine} == {"engage", "release"}
+        np.testing.assert_allclose([t for t, _ in mine], [t for t, _ in theirs], atol=1e-8)
+        assert batch.result(j).stats["events"] == len(theirs) == alone.stats["events"]
