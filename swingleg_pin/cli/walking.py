@@ -99,6 +99,10 @@ def add_walk_options(p: argparse.ArgumentParser) -> None:
     biped.add_argument("--toe-off-fraction", type=number(positive=True), default=None,
                        help="biped, a gait reference: where its swing starts in the cycle "
                             "(heel strike = 0; default 0.6)")  # fmt: skip
+    biped.add_argument("--stance-knee", choices=("controller", "stop"), default=None,
+                       help="biped: who holds the stance knee straight: a stance-knee "
+                            "actuator (default; its torque reported) or the knee stop alone "
+                            "(the step falls, stance_knee_buckled, where it cannot)")  # fmt: skip
     biped.add_argument("--compensate-impact", action="store_true", default=None,
                        help="biped: the controller's model includes the knee stop")  # fmt: skip
     kneed = p.add_argument_group("kneed walker (defaults: Hsu Chen 2007; --hip-mass 0.5 kg)")
@@ -257,6 +261,7 @@ MODEL_OPTIONS = {
     "alpha": ("biped",), "beta": ("biped",), "graph": ("biped",), "torque_limit": ("biped",),
     "reference_slope_deg": ("biped",), "compensate_impact": ("biped",), "reference": ("biped",),
     "toe_off_fraction": ("biped",), "clock": ("biped",), "stride_s": ("biped",),
+    "stance_knee": ("biped",),
 }  # fmt: skip
 #: Options that need another: option -> (the one it needs, its test on the arguments).
 NEEDS = {

@@ -67,11 +67,17 @@ from swingleg_pin.reference.gait import (
 )
 from swingleg_pin.reference.spline import constant_spline
 from swingleg_pin.validation import in_range
-from swingleg_pin.walking.engine import ATOL, RTOL
+from swingleg_pin.walking.engine import ATOL, RTOL, Guard
 from swingleg_pin.walking.knee_stop import KneeStopWalker, knee_stop_layer
 from swingleg_pin.walking.kneed import KneedParameters
 from swingleg_pin.walking.models import _inertial, revolute_joint, with_slope_gravity
 from swingleg_pin.walking.powered import push_off
+from swingleg_pin.walking.stance_knee import (
+    BUCKLED,
+    STANCE_KNEE_HOLDERS,
+    StanceKnee,
+    stance_knee_report,
+)
 from swingleg_pin.walking.targets import PhaseReference, cached_gait_reference, passive_reference
 from swingleg_pin.walking.walker import StepResult
 
@@ -131,6 +137,10 @@ class BipedParameters(KneedParameters):
         stride_s: the brain's stride (s) for a gait reference: on the time clock its swing
             lasts ``(1 - toe_off_fraction) stride_s`` (the brain's speed); on the phase clock
             only Newton's first guess uses it.
+        stance_knee: who holds the stance knee straight (:mod:`~swingleg_pin.walking.
+            stance_knee`): ``"controller"`` (a stance-knee actuator, its torque reported) or
+            ``"stop"`` (the knee stop alone: the step ends as ``stance_knee_buckled`` where
+            the knee would need a torque against flexion; phase clock only).
     """
 
     knee: str = "stop"
@@ -149,9 +159,19 @@ class BipedParameters(KneedParameters):
     toe_off_fraction: float = TOE_OFF_FRACTION
     clock: str = "phase"
     stride_s: float = DEFAULT_STRIDE_S
+    stance_knee: str = "controller"
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.stance_knee not in STANCE_KNEE_HOLDERS:
+            raise InvalidParameterError(
+                f"--stance-knee must be controller or stop, got {self.stance_knee!r}"
+            )
+        if self.stance_knee == "stop" and self.clock == "time":
+            raise InvalidParameterError(
+                "--stance-knee stop needs --clock phase: the stop's holding torque is watched "
+                "as a function of the state alone"
+            )
         if self.clock not in CLOCKS:
             raise InvalidParameterError(f"--clock must be phase or time, got {self.clock!r}")
         in_range(self.stride_s, STRIDE_RANGE_S, "stride_s (s)")
@@ -218,6 +238,7 @@ class BipedParameters(KneedParameters):
                 "torque_limit_N_m": self.torque_limit if self.torque_limit else 0.0,
                 "reference": self.reference}  # fmt: skip
         out["clock"] = self.clock
+        out["stance_knee"] = self.stance_knee
         if self.reference != PASSIVE_REFERENCE:
             out["toe_off_fraction"] = self.toe_off_fraction
             out["stride_s"] = self.stride_s
@@ -484,10 +505,27 @@ class BipedWalker(KneeStopWalker):
         self.reference = reference or brain_reference(p)
         self.control = controller_layer(p, slope, self.reference)
         super().__init__(p, slope, layers, tolerance)
+        self.stance_knee = StanceKnee(p.legs(), self.slope, self.leg)
 
     def own_layers(self) -> tuple[ForceLayer, ...]:
         """The controller's layer (none when passive)."""
         return (self.control,) if self.control is not None else ()
+
+    def stance_guards(self) -> tuple[Guard, ...]:
+        """The stance knee's buckling where the stop alone holds it (``stance_knee =
+        "stop"``)."""
+        if self.parameters.stance_knee == "stop":
+            return (self.stance_knee.guard(),)
+        return ()
+
+    def step(self, x0: np.ndarray, max_time: float = 10.0, variational: bool = False,
+             dense: bool = False) -> StepResult:  # fmt: skip
+        """The knee-stop walker's step; held by the stop alone, a stance knee that needs a
+        torque against flexion already at ``x0`` buckles there (``stance_knee_buckled``)."""
+        if self.parameters.stance_knee == "stop" and self.stance_knee.holding_torque(x0) > 0:
+            x = np.array(x0, dtype=float)
+            return StepResult(BUCKLED, 0.0, x, None, None, np.zeros(1), x[None, :])
+        return super().step(x0, max_time, variational, dense)
 
     def clock(self) -> Callable[[float], None] | None:
         """The controller's :meth:`SwingLegControl.set_time` on the time clock."""
@@ -503,6 +541,11 @@ class BipedWalker(KneeStopWalker):
             raise InvalidParameterError(
                 "the batched step (basins) of a biped needs --clock phase: its targets in "
                 "time need the stance flow's clock"
+            )
+        if self.parameters.stance_knee == "stop":
+            raise InvalidParameterError(
+                "the batched step (basins) of a biped needs --stance-knee controller: it does "
+                "not watch the stop's hold on the stance knee"
             )
         return super().step_batch(X0, max_time, threads, rtol, atol)
 
@@ -606,11 +649,17 @@ def _samples_of(walker: BipedWalker, step: StepResult) -> dict[str, np.ndarray]:
         for i, (ti, qi, vi) in enumerate(zip(t, q, v, strict=True)):
             control.set_time(float(ti))
             tau[i] = control.swing_torque(qi, vi)
+    holding = np.zeros(t.size)
+    for i, (ti, xi) in enumerate(zip(t, x, strict=True)):
+        if control is not None:
+            control.set_time(float(ti))
+        holding[i] = walker.stance_knee.holding_torque(xi)
     stop = walker.stop
     stop_torque = np.array([stop.stop_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
     penetration = np.array([stop.penetration(qi, vi)[0] for qi, vi in zip(q, v, strict=True)])
     return {"t": t, "theta1": q[:, 0], "q_swing": q[:, :3] @ TO_SWING.T, "q_target": targets,
-            "tau": tau, "stop_torque": stop_torque, "penetration": penetration}  # fmt: skip
+            "tau": tau, "stop_torque": stop_torque, "penetration": penetration,
+            "stance_knee_torque": holding}  # fmt: skip
 
 
 def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
@@ -634,6 +683,9 @@ def actuation_report(walker: BipedWalker, z: np.ndarray) -> dict[str, Any]:
             "peak_torque_N_m": float(np.abs(s["stop_torque"]).max()),
             "max_penetration_rad": float(max(s["penetration"].max(), 0.0)),
         },
+        "stance_knee": stance_knee_report(s["stance_knee_torque"], t,
+                                          walker.parameters.stance_knee),
         "samples": "peaks at 2 ms samples (engine.DENSE_SPACING_S) and the heel strike; RMS "
-                   "from the torques' squares integrated with the step",
+                   "from the torques' squares integrated with the step (the stance knee's: "
+                   "the trapezoid rule over the samples)",
     }  # fmt: skip

@@ -161,6 +161,11 @@ class KneeStopWalker(KneedWalkerCommon):
         """The walker's own layers besides the stop (a controller's; none when passive)."""
         return ()
 
+    def stance_guards(self) -> tuple[Guard, ...]:
+        """Guards of the stance phase besides the heel strike and the falls (none: the
+        passive walker's stance knee is locked; a biped's stop may fail to hold it)."""
+        return ()
+
     def clock(self) -> Callable[[float], None] | None:
         """What the stance flow tells the time (s from the step's start) before each
         evaluation (a layer that tracks targets in time), or None (the passive walker)."""
@@ -262,7 +267,8 @@ class KneeStopWalker(KneedWalkerCommon):
         flow = self._flows[variational]
         stance = run_to_heel_strike(flow, initial_augmented(flow, x0), 0.0, max_time,
                                     self.heel_guard(), lambda x: bool(x[0] >= SCUFF_ANGLE_RAD),
-                                    fall_guards(3), dense, self.tolerance)  # fmt: skip
+                                    [*self.stance_guards(), *fall_guards(3)], dense,
+                                    self.tolerance)  # fmt: skip
         end = stance.end
         samples = (stance.t_samples, stance.x_samples.reshape(-1, 6))
         if end.guard is None or end.guard.name != "heel_strike":

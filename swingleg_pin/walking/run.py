@@ -345,6 +345,7 @@ class WalkCell:
     toe_off_fraction: float = TOE_OFF_FRACTION
     clock: str = "phase"
     stride_s: float = DEFAULT_STRIDE_S
+    stance_knee: str = "controller"
 
     def __post_init__(self) -> None:
         self.setup()  # refused with the cell

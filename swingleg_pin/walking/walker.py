@@ -26,6 +26,7 @@ Outcome = Literal[
     "no_heel_strike",
     "impact_needs_pull",
     "heel_strike_before_knee_lock",
+    "stance_knee_buckled",
 ]
 
 #: The section's coordinates, the same for every walker.
