@@ -372,6 +372,10 @@ def test_gait_sensitivity_norm_equals_the_nonlinear_response(compass_gait) -> No
         x = r.impact.x_plus
         total += (r.time - period) ** 2 + (2 * length * math.sin(-x[0]) - step_length) ** 2
     assert gsn["value"] == pytest.approx(math.sqrt(total) / e, rel=1e-3)
+    # given Newton's own map at the gait (as the walk summary gives it) it is the same norm
+    assert len(cycle.steps) == 1 and cycle.steps[0].step.time_gradient is not None
+    again = gait_sensitivity_norm(walker, cycle.z, cycle.jacobian, cycle.steps[0])
+    assert again["value"] == pytest.approx(gsn["value"], rel=1e-12)
 
 
 def test_an_unstable_gait_has_no_sensitivity_norm() -> None:

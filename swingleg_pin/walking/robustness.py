@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from swingleg_pin.walking.walker import Walker, step_map
+from swingleg_pin.walking.walker import MapValue, Walker, step_map
 
 #: The gait sensitivity norm's disturbance and indicators.
 DISTURBANCE = "slope change of one step (rad)"
@@ -44,15 +44,19 @@ SLOPE_STEP_RAD = 1e-6
 GSN_HORIZON = 10_000
 
 
-def gait_sensitivity_norm(walker: Walker, z: np.ndarray, jacobian: np.ndarray) -> dict[str, Any]:
+def gait_sensitivity_norm(walker: Walker, z: np.ndarray, jacobian: np.ndarray,
+                          here: MapValue | None = None) -> dict[str, Any]:  # fmt: skip
     """The gait sensitivity norm of the period-one gait at ``z`` (its map's Jacobian
-    ``jacobian``): ``{value, disturbance, indicators, units}`` (module docstring)."""
+    ``jacobian``): ``{value, disturbance, indicators, units}`` (module docstring). ``here``:
+    the map with its Jacobian at ``z`` if known already (Newton's last evaluation, a
+    :class:`~swingleg_pin.walking.cycles.Cycle`'s ``steps[0]``): it is not stepped again."""
     doc: dict[str, Any] = {"value": None, "disturbance": DISTURBANCE,
                            "indicators": list(INDICATORS), "units": GSN_UNITS}  # fmt: skip
     A = np.asarray(jacobian, dtype=float)
     if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
         return doc  # unstable: the response does not decay
-    here = step_map(walker, z, jacobian=True)
+    if here is None or here.step.time_gradient is None:
+        here = step_map(walker, z, jacobian=True)
     up = step_map(walker.on_slope(walker.slope + SLOPE_STEP_RAD), z)
     down = step_map(walker.on_slope(walker.slope - SLOPE_STEP_RAD), z)
     if here.z_plus is None or up.z_plus is None or down.z_plus is None:

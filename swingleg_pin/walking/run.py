@@ -301,7 +301,9 @@ def run_walk(setup: WalkSetup) -> dict[str, Any]:
         summary["continuation_time_s"] = time.perf_counter() - start
     one = cycles[0] if setup.period == 1 else (find_cycles(models, 1) or [cycles[0]])[0]
     if one.jacobian is not None and one.period == 1:
-        summary["gait_sensitivity_norm"] = gait_sensitivity_norm(models, one.z, one.jacobian)
+        here = one.steps[0] if len(one.steps) == 1 else None  # Newton's last map at one.z
+        summary["gait_sensitivity_norm"] = gait_sensitivity_norm(models, one.z, one.jacobian,
+                                                                 here)  # fmt: skip
     if setup.largest_push:
         summary["largest_push_survived"] = largest_push(models, one.z)
     if setup.continue_gain is not None:
