@@ -137,8 +137,9 @@ class BipedParameters(KneedParameters):
         stride_s: the brain's stride (s) for a gait reference: on the time clock its swing
             lasts ``(1 - toe_off_fraction) stride_s`` (the brain's speed); on the phase clock
             only Newton's first guess uses it.
-        stance_knee: who holds the stance knee straight (:mod:`~swingleg_pin.walking.
-            stance_knee`): ``"controller"`` (a stance-knee actuator, its torque reported) or
+        stance_knee: who holds the stance knee straight
+            (:mod:`~swingleg_pin.walking.stance_knee`): ``"controller"`` (a stance-knee
+            actuator, its torque reported) or
             ``"stop"`` (the knee stop alone: the step ends as ``stance_knee_buckled`` where
             the knee would need a torque against flexion; phase clock only).
     """

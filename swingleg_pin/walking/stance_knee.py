@@ -23,6 +23,7 @@ the knee stop's push. A stop only pushes, so it holds the stance knee only while
 from __future__ import annotations
 
 import math
+from typing import Final, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +36,7 @@ from swingleg_pin.walking.models import _inertial, revolute_joint, with_slope_gr
 #: Who holds the stance knee straight (module docstring).
 STANCE_KNEE_HOLDERS = ("controller", "stop")
 #: The outcome of a step whose stance knee the stop cannot hold.
-BUCKLED = "stance_knee_buckled"
+BUCKLED: Final[Literal["stance_knee_buckled"]] = "stance_knee_buckled"
 
 
 def stance_knee_urdf(p: KneedParameters) -> str:
@@ -96,10 +97,10 @@ class StanceKnee:
 
 def stance_knee_report(torques: np.ndarray, t: np.ndarray, held_by: str) -> dict[str, object]:
     """The actuation summary's ``stance_knee`` of one step's holding torques ``torques`` (N m)
-    at times ``t`` (s): ``held_by``, ``torque_peak_N_m`` (max |torque|), ``torque_rms_N_m``
-    (the trapezoid rule over the samples), ``flexion_resisting_peak_N_m`` (the largest
-    positive torque, 0 if none: what a stop cannot give) and ``stop_could_hold`` (no positive
-    torque in the step)."""
+    at times ``t`` (s): ``held_by``, ``torque_peak_N_m`` (the largest absolute torque),
+    ``torque_rms_N_m`` (the trapezoid rule over the samples), ``flexion_resisting_peak_N_m``
+    (the largest positive torque, 0 if none: what a stop cannot give) and ``stop_could_hold``
+    (no positive torque in the step)."""
     torques = np.asarray(torques, dtype=float)
     t = np.asarray(t, dtype=float)
     span = float(t[-1] - t[0])
