@@ -3,7 +3,10 @@
 # number (a 5 % band for 2 %, a count for a fraction, a flipped sign, a renamed key) must
 # make a test fail.
 #
-#   scripts/mutation_test.sh [GROUP]     (GROUP: metrics (default), older, optimal, walking)
+#   scripts/mutation_test.sh [GROUP [MUTANT ...]]
+#
+# GROUP: metrics (default), older, optimal, walking; MUTANT: mutmut's names of the mutants to
+# run (e.g. an earlier run's survivors, after new tests), all of the group's if none.
 #
 # A group ([tool.swingleg.mutation.GROUP] in pyproject.toml) names the modules mutated and
 # the tests run against them. The run happens in a copy of the tracked tree (under
@@ -15,6 +18,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 group="${1:-metrics}"
+shift || true
 python -m pip install --quiet "mutmut>=3.3"
 work="${MUTATION_DIR:-/tmp/swingleg-mutation}/$group"
 rm -rf "$work"
@@ -46,8 +50,10 @@ text = re.sub(r"\[tool\.mutmut\]\n.*?(?=^\[)", section + "\n", text, flags=re.S 
 open(path, "w", encoding="utf-8").write(text)
 EOF
 cd "$work"
-mutmut run --max-children "${JOBS:-2}" > /dev/null || true
-mutmut results --all true | python -c '
+mutmut run --max-children "${JOBS:-2}" "$@" > /dev/null || true
+# the mutants asked for (each name ends where its status begins), or all of them
+if [ $# -gt 0 ]; then printf '%s:\n' "$@" > asked.txt; else printf ':\n' > asked.txt; fi
+mutmut results --all true | grep -F -f asked.txt | python -c '
 import collections, sys
 rows = [line.strip().rsplit(": ", 1) for line in sys.stdin if ": " in line]
 counts = collections.Counter(status for _, status in rows)
