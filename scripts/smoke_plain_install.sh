@@ -18,9 +18,18 @@ for script in "$repo"/examples/*.py; do  # each example as it is, on the plain i
         echo "example $(basename "$script") failed on the plain install:"; cat "$work/example.log"; exit 1; }
 done
 "$sl" --help >/dev/null
-for cmd in info track demo swing study consensus optimal walk sweep sweep-plot view figures seed001; do
-    "$sl" "$cmd" --help >/dev/null
-done
+# every subcommand's --help through the console script's own entry point, in one process (each
+# process pays the imports, about 3 s)
+"$work/venv/bin/python" - <<'PY'
+from swingleg_pin.cli import main
+for cmd in ("info track demo swing study consensus optimal walk sweep sweep-plot view figures "
+            "seed001").split():
+    try:
+        code = main([cmd, "--help"])
+    except SystemExit as done:  # argparse's --help exits 0 after printing
+        code = done.code
+    assert code in (0, None), (cmd, code)
+PY
 "$sl" walk --model compass --slope-deg 3 --steps 3 --no-figures --out "$work/walk" >/dev/null
 "$sl" optimal --case A --problem effort --no-figures --out "$work/optimal" >/dev/null
 cat > "$work/track.toml" <<'TOML'
