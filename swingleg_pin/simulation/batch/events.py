@@ -214,42 +214,7 @@ class LockstepEvents(LockstepOutputs):
         start); one whose end is exactly on it, ``hi``.
         """
         g_slope = self._switching_on_steps(members, t, y, h, Q)
-        a, b = lo.copy(), hi.copy()
-        fa, _ = g_slope(a)
-        fb, _ = g_slope(b)
-        root = np.where((fb == 0.0) & (fa != 0.0), b, a)  # as the scalar _root
-        open_ = ~((fa == 0.0) | (fb == 0.0) | ((fa > 0.0) == (fb > 0.0)))
-        xtol = np.minimum(1e-13 / h, 1e-3)
-        # start from the secant through the bracket's ends
-        x = np.where(open_, b - fb * (b - a) / np.where(open_, fb - fa, 1.0), a)
-        x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
-        width = b - a
-        stale = np.zeros(lo.size, dtype=np.int8)  # iterations since the bracket last halved
-        for _ in range(100):
-            if not open_.any():
-                break
-            # every bracket each time (the converged ones too): the same arrays, so the
-            # gathered parameters and references are kept over the iterations
-            fx, slope = g_slope(x)
-            done = open_ & (fx == 0.0)
-            root = np.where(done, x, root)
-            open_ = open_ & ~done
-            near = (fx > 0.0) == (fa > 0.0)  # x replaces the end whose sign it shares
-            a = np.where(open_ & near, x, a)
-            fa = np.where(open_ & near, fx, fa)
-            b = np.where(open_ & ~near, x, b)
-            halved = b - a <= 0.5 * width
-            width = np.where(halved, b - a, width)
-            stale = np.where(halved, 0, stale + 1).astype(np.int8)
-            newton = x - fx / slope
-            inside = (newton > a) & (newton < b) & (stale < 2)
-            x_next = np.where(inside, newton, 0.5 * (a + b))
-            converged = open_ & ((np.abs(x_next - x) <= xtol) | (b - a <= xtol))
-            root = np.where(converged, x_next, root)
-            open_ = open_ & ~converged
-            stale = np.where(inside, stale, 0).astype(np.int8)
-            x = x_next
-        return np.where(open_, b, root)
+        return bracketed_roots(g_slope, lo, hi, np.minimum(1e-13 / h, 1e-3))[0]
 
     def _switching_on_steps(
         self, rows: np.ndarray, t0: np.ndarray, y: np.ndarray, h: np.ndarray, Q: np.ndarray
@@ -320,3 +285,58 @@ class LockstepEvents(LockstepOutputs):
         self._fill(one, t1, y[None], h1, Q[:, None], np.array([hit]), y_new[None])
         last = float(self.h_free[j]) if self.landings[j] else h
         self._event(j, float(t_new), y_new.copy(), last)
+
+
+#: Iterations of :func:`bracketed_roots` at most.
+ROOT_ITERATIONS = 100
+
+
+def bracketed_roots(
+    g_slope: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    lo: np.ndarray,
+    hi: np.ndarray,
+    xtol: np.ndarray,
+) -> tuple[np.ndarray, int]:
+    """Roots of ``g`` in the brackets ``[lo, hi]``, vectorized: ``(roots, iterations)``.
+
+    ``g_slope(x) -> (g(x), g'(x))`` on arrays. From the secant through each bracket's ends,
+    Newton's method kept inside the bracket (``rtsafe``, Press et al., Numerical Recipes
+    9.4): a Newton step that leaves the bracket, or is more than half the step before the
+    last (not converging fast enough), bisects instead, so the bracket shrinks to the root
+    whatever ``g``; converged when a step, or the bracket, is below ``xtol``. Each bracket
+    iterates on its own. As the scalar ``_root``: a bracket with ``g(hi) = 0`` (and
+    ``g(lo) != 0``) gives ``hi``, one with no sign change (its start already past the
+    surface) ``lo``.
+    """
+    a, b = lo.copy(), hi.copy()
+    fa, _ = g_slope(a)
+    fb, _ = g_slope(b)
+    root = np.where((fb == 0.0) & (fa != 0.0), b, a)  # as the scalar _root
+    open_ = ~((fa == 0.0) | (fb == 0.0) | ((fa > 0.0) == (fb > 0.0)))
+    # start from the secant through the bracket's ends
+    x = np.where(open_, b - fb * (b - a) / np.where(open_, fb - fa, 1.0), a)
+    x = np.where((x > a) & (x < b), x, 0.5 * (a + b))
+    step = step_before = b - a  # the last two steps' sizes (the bracket's width at first)
+    iterations = 0
+    while open_.any() and iterations < ROOT_ITERATIONS:
+        iterations += 1
+        # every bracket each time (the converged ones too): the same arrays, so the
+        # gathered parameters and references are kept over the iterations
+        fx, slope = g_slope(x)
+        done = open_ & (fx == 0.0)
+        root = np.where(done, x, root)
+        open_ = open_ & ~done
+        near = (fx > 0.0) == (fa > 0.0)  # x replaces the end whose sign it shares
+        a = np.where(open_ & near, x, a)
+        fa = np.where(open_ & near, fx, fa)
+        b = np.where(open_ & ~near, x, b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = x - fx / slope
+        inside = (newton > a) & (newton < b) & (np.abs(newton - x) <= 0.5 * np.abs(step_before))
+        x_next = np.where(inside, newton, 0.5 * (a + b))
+        step_before, step = step, x_next - x
+        converged = open_ & ((np.abs(step) <= xtol) | (b - a <= xtol))
+        root = np.where(converged, x_next, root)
+        open_ = open_ & ~converged
+        x = x_next
+    return np.where(open_, b, root), iterations
