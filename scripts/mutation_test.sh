@@ -51,11 +51,13 @@ open(path, "w", encoding="utf-8").write(text)
 EOF
 cd "$work"
 mutmut run --max-children "${JOBS:-2}" "$@" > /dev/null || true
-# the mutants asked for (each name ends where its status begins), or all of them
-if [ $# -gt 0 ]; then printf '%s:\n' "$@" > asked.txt; else printf ':\n' > asked.txt; fi
-mutmut results --all true | grep -F -f asked.txt | python -c '
-import collections, sys
+# the mutants asked for (names or fnmatch patterns, as mutmut takes them), or all of them
+printf '%s\n' "$@" > asked.txt
+mutmut results --all true | python -c '
+import collections, fnmatch, sys
+asked = [a for a in open("asked.txt").read().split() if a]
 rows = [line.strip().rsplit(": ", 1) for line in sys.stdin if ": " in line]
+rows = [(n, s) for n, s in rows if not asked or any(fnmatch.fnmatch(n, a) for a in asked)]
 counts = collections.Counter(status for _, status in rows)
 killed = counts["killed"] + counts["timeout"]
 tested = killed + counts["survived"]
