@@ -229,3 +229,17 @@ def test_phase_of_by_hand() -> None:
     mask, fraction = phase_of(t, strides)
     np.testing.assert_array_equal(mask, [False, True, True, True, True, True, False, False])
     np.testing.assert_allclose(fraction, [0.0, 0.0, 0.5, 0.0, 0.5, 0.9995, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("period", [1.1025, 0.8013, 1.3371])
+def test_the_parabola_places_the_period_between_grid_samples(period: float) -> None:
+    """On the detection grid itself (200 Hz: 5 ms samples) a pure sinusoid's period, half a
+    sample off the grid, is placed by the parabola through the peak to 0.2 ms (the nearest
+    sample alone would be up to 2.5 ms off)."""
+    t = np.arange(0.0, 8.0 * period, 1.0 / DETECTION_RATE_HZ)
+    w = 2.0 * math.pi * t / period
+    estimate, at_edge = estimate_stride(t, (np.cos(w), np.sin(w)))
+    assert estimate is not None and not at_edge
+    assert abs(estimate - period) < 2e-4
+    nearest = round(period * DETECTION_RATE_HZ) / DETECTION_RATE_HZ
+    assert abs(nearest - period) > 1e-3  # the test is about the refinement
