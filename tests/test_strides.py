@@ -103,10 +103,10 @@ def test_a_period_outside_the_range_is_at_its_edge_and_no_periodicity_is_none() 
 
 # ------------------------------------------------------------------ hip events
 def test_hip_events_are_the_hips_maxima_between_samples() -> None:
-    period, t0 = 1.05, 0.237  # maxima at 0.237 + k 1.05: never on the 100 Hz samples
-    t = np.arange(0.0, 7.0, 0.01)
+    period, t0 = 1.05, 3.237  # maxima at 3.237 + k 1.05: never on the 100 Hz samples
+    t = 3.0 + np.arange(0.0, 7.0, 0.01)  # a record that starts at 3 s
     events = hip_events(t, _hip(t, period, t0), period)
-    truth = t0 + period * np.arange(7)
+    truth = t0 + period * np.arange(-1, 7)
     truth = truth[(truth > t[1]) & (truth < t[-2])]
     assert events.size == truth.size
     np.testing.assert_allclose(events, truth, atol=2e-4)
@@ -153,9 +153,10 @@ def test_a_missed_hip_event_names_the_stride_and_its_times() -> None:
     hip[flat] = _hip(np.array([3.5]), period)[0]
     with pytest.raises(GaitDataError) as err:
         detect_strides(t, hip, _knee(t, period), stride_s=period, source="walk.mot")
-    message = str(err.value)
-    assert message.startswith("walk.mot: stride 3 (3.000-5.000 s) lasts 2.000 s"), message
-    assert "far from the typical 1.000 s" in message and "--stride-starts" in message
+    assert str(err.value) == (
+        "walk.mot: stride 3 (3.000-5.000 s) lasts 2.000 s, far from the typical 1.000 s: a "
+        "missed or extra hip event; give the strides with stride_starts (--stride-starts)"
+    )
     # an extra event (a stride far too short; events are searched 0.6 of the stride given
     # apart, so it needs a stride given too short) is refused too
     hip2 = _hip(t, period) + 0.6 * np.exp(-(((t - 2.4) / 0.04) ** 2))
