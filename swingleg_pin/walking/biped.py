@@ -166,7 +166,8 @@ class BipedParameters(KneedParameters):
         super().__post_init__()
         if self.stance_knee not in STANCE_KNEE_HOLDERS:
             raise InvalidParameterError(
-                f"--stance-knee must be controller or stop, got {self.stance_knee!r}"
+                f"--stance-knee must be {' or '.join(STANCE_KNEE_HOLDERS)}, "
+                f"got {self.stance_knee!r}"
             )
         if self.stance_knee == "stop" and self.clock == "time":
             raise InvalidParameterError(
@@ -646,14 +647,11 @@ def _samples_of(walker: BipedWalker, step: StepResult) -> dict[str, np.ndarray]:
         targets = np.array([ref.desired(float(a), 0.0)[0] for a in q[:, 0]])
     control = walker.control
     tau = np.zeros((t.size, 2))
-    if control is not None:
-        for i, (ti, qi, vi) in enumerate(zip(t, q, v, strict=True)):
-            control.set_time(float(ti))
-            tau[i] = control.swing_torque(qi, vi)
     holding = np.zeros(t.size)
     for i, (ti, xi) in enumerate(zip(t, x, strict=True)):
-        if control is not None:
+        if control is not None:  # the time once a sample: the torque and the hold share it
             control.set_time(float(ti))
+            tau[i] = control.swing_torque(xi[:3], xi[3:])
         holding[i] = walker.stance_knee.holding_torque(xi)
     stop = walker.stop
     stop_torque = np.array([stop.stop_torque(qi, vi) for qi, vi in zip(q, v, strict=True)])
