@@ -221,15 +221,14 @@ def _fit_residual(
 def _progression(t: np.ndarray, forward: np.ndarray, strides: Strides) -> tuple[float, np.ndarray]:
     """``(speed, oscillation)`` of a pelvis forward position: its mean slope over whole
     strides (from stride start to stride end, exact for a periodic oscillation) and the
-    position less that progression and its mean."""
+    position less that progression (its mean goes with the fit's constant term, which the
+    cycle's pelvis drops)."""
     a, b = strides.starts[0], strides.starts[-1]
-    if strides.source in ("one stride",):
+    if strides.source == "one stride":
         a, b = t[0], t[-1]
     xa, xb = np.interp([a, b], t, forward)
     speed = float((xb - xa) / (b - a))
-    osc = forward - speed * t
-    inside = (t >= a) & (t <= b)
-    return speed, osc - osc[inside].mean()
+    return speed, forward - speed * t
 
 
 @dataclass(frozen=True)
@@ -385,9 +384,8 @@ class ClinicalGait:
         speed = None
         if trial.pelvis_forward is not None and not trial.cycle_time:
             speed, channels[2] = _progression(t_abs, trial.pelvis_forward, strides)
-        up = channels[3]
-        if up is not None:
-            channels[3] = up - up[keep].mean()
+        # the pelvis's oscillations are about their means: the fits' constant terms, dropped
+        # below (the residuals, of fits with a constant term, do not depend on it)
         if strides.source in ("cycle", "one stride"):
             t = t_abs[keep] - t_abs[0]
             period = 1.0 if trial.cycle_time else (
@@ -419,14 +417,14 @@ class ClinicalGait:
                 mean, sd_row = next(rows)
                 fits.append(fit_fourier(cycle.fraction, mean, 1.0, n))
                 spread.append(sd_row)
-            use, fraction = None, None  # the residual finds each sample's phase, in chunks
+            use, fraction = keep, None  # the residual finds each sample's phase, in chunks
             stride, count, sd_s = strides.period_s, strides.count, strides.sd_s
             _check_time_unit(trial, stride)
         residual = {}
         for k, values in enumerate(channels):
             if values is None:
                 continue
-            if use is None or fraction is None:
+            if fraction is None:
                 residual[str(names[k])] = _stride_residual(fits[k], t_abs, strides, values)
             else:
                 residual[str(names[k])] = _fit_residual(fits[k], fraction, values, use)
