@@ -414,3 +414,30 @@ def test_every_contact_of_a_bouncing_knee_is_timed_as_the_scalar_run_times_it(sw
         assert {k for _, k in mine} == {"engage", "release"}
         np.testing.assert_allclose([t for t, _ in mine], [t for t, _ in theirs], atol=1e-8)
         assert batch.result(j).stats["events"] == len(theirs) == alone.stats["events"]
+
+
+def test_with_no_landings_left_every_event_is_interpolated_as_the_scalar_run_does(monkeypatch):
+    """With its landings used up (none allowed here) a step that crosses the stop's surface is
+    kept and the event put on its interpolant, by the batch as by the scalar integrator: each
+    member's engagements and releases at the scalar run's times (1e-8 s), its final state as
+    the scalar's (1e-7), and the run not the one that lands on its events (which redoes its
+    steps, so its states differ)."""
+    import swingleg_pin.simulation.batch.events as batch_events
+    import swingleg_pin.simulation.integrator as integrator
+
+    leg = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=42.0, damping=0.3,
+                                                            switch="exact"))  # fmt: skip
+    members = [BatchMember(leg, None, 3.0, q0=[0.9, 0.0], v0=[0.0, 3.0]),
+               BatchMember(leg, None, 3.0, q0=[0.6, -0.2], v0=[-2.0, 4.0])]  # fmt: skip
+    landed = simulate_batch(members)
+    monkeypatch.setattr(batch_events, "_MAX_LANDINGS", 0)
+    monkeypatch.setattr(integrator, "_MAX_LANDINGS", 0)
+    batch = simulate_batch(members)
+    for j, m in enumerate(members):
+        alone = simulate(leg, None, 3.0, q0=m.q0, v0=m.v0)
+        mine, theirs = batch.result(j).events, alone.events
+        assert len(theirs) >= 5 and [k for _, k in mine] == [k for _, k in theirs]
+        np.testing.assert_allclose([t for t, _ in mine], [t for t, _ in theirs], atol=1e-8)
+        np.testing.assert_allclose(batch.result(j).q[-1], alone.q[-1], atol=1e-7)
+        steps = batch.result(j).stats["accepted_steps"]
+        assert steps != landed.result(j).stats["accepted_steps"]
