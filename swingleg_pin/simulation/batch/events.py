@@ -326,9 +326,9 @@ def bracketed_roots(
         done = open_ & (fx == 0.0)
         root = np.where(done, x, root)
         open_ = open_ & ~done
-        near = (fx > 0.0) == (fa > 0.0)  # x replaces the end whose sign it shares
+        # x replaces the end whose sign it shares (g keeps its sign at a: fa's is enough)
+        near = (fx > 0.0) == (fa > 0.0)
         a = np.where(open_ & near, x, a)
-        fa = np.where(open_ & near, fx, fa)
         b = np.where(open_ & ~near, x, b)
         with np.errstate(divide="ignore", invalid="ignore"):
             newton = x - fx / slope
