@@ -14,10 +14,11 @@ import math
 import numpy as np
 import pytest
 
+import swingleg_pin.reference.gait as gait_module
 from swingleg_pin.errors import GaitDataError, InvalidParameterError
 from swingleg_pin.reference.files import GaitTrial
 from swingleg_pin.reference.gait import PELVIS_HARMONICS, ClinicalGait
-from swingleg_pin.reference.strides import detect_strides, mean_cycle
+from swingleg_pin.reference.strides import detect_strides, mean_cycle, phase_of
 
 TAU = 2.0 * math.pi
 
@@ -159,3 +160,26 @@ def test_refusals_name_the_file() -> None:
     # of the trial's) finds every other hip maximum
     double = ClinicalGait.from_trial(trial, stride_s=2.4)
     assert double.fit.stride_s == pytest.approx(2.4, abs=0.01)
+
+
+@pytest.mark.parametrize("chunk", [None, 7])
+def test_the_residuals_are_of_every_sample_in_a_stride(monkeypatch, chunk) -> None:
+    """The fit's residual (max, rms) over the samples inside the detected strides, each at
+    its own phase (``phase_of``), recomputed here in one piece: the same whether the trial
+    is taken in one chunk or in chunks of 7 samples (and a cycle file's, in chunks too)."""
+    if chunk is not None:
+        monkeypatch.setattr(gait_module, "RESIDUAL_CHUNK", chunk)
+    t = np.arange(0.0, 6.0, 0.005)
+    hip, knee = _rich(t / 1.2)
+    gait = ClinicalGait.from_trial(GaitTrial(t, hip, knee), harmonics=3)
+    mask, phase = phase_of(t, detect_strides(t, hip, knee))
+    for row, (name, y) in enumerate((("hip_flexion", hip), ("knee_flexion", knee))):
+        e = gait.angles.sample(phase[mask])[row] - y[mask]
+        want = (float(np.abs(e).max()), math.sqrt(float(np.mean(e**2))))
+        assert gait.fit.residual[name] == pytest.approx(want, rel=1e-12)
+    s = np.linspace(0.0, 1.0, 101)
+    hip, knee = _rich(s)
+    cycle = ClinicalGait.from_trial(GaitTrial(s, hip, knee, cycle_time=True), harmonics=2)
+    e = cycle.angles.sample(s[:100])[1] - knee[:100]
+    want = (float(np.abs(e).max()), math.sqrt(float(np.mean(e**2))))
+    assert cycle.fit.residual["knee_flexion"] == pytest.approx(want, rel=1e-12)

@@ -50,7 +50,8 @@ def test_a_trial_is_followed_about_its_progression_and_means() -> None:
     for row, name in enumerate(names):
         e = sampled[row] - expected[row]
         assert fit.residual[name] == pytest.approx(
-            (np.abs(e).max(), math.sqrt(np.mean(e**2))), rel=1e-6, abs=1e-15)
+            (np.abs(e).max(), math.sqrt(np.mean(e**2))), rel=1e-6, abs=1e-15
+        )
 
 
 def test_a_trial_without_pelvis_or_source_name() -> None:
@@ -188,8 +189,11 @@ def test_a_strides_time_unit_is_checked_with_a_hint() -> None:
         return GaitTrial(t, 0.4 * np.cos(w), 0.6 - 0.5 * np.cos(w), source="u.csv",
                          time_column="T")  # fmt: skip
 
-    with pytest.raises(GaitDataError, match=r"^u\.csv: time column 'T' gives a stride of "
-                       r"1\d{3}(\.\d+)? s, outside 0\.2-5 s; is 'T' in milliseconds\?$"):
+    with pytest.raises(
+        GaitDataError,
+        match=r"^u\.csv: time column 'T' gives a stride of "
+        r"1\d{3}(\.\d+)? s, outside 0\.2-5 s; is 'T' in milliseconds\?$",
+    ):
         ClinicalGait.from_trial(one_cycle(np.arange(0.0, 1200.0, 5.0)))
     with pytest.raises(GaitDataError, match=r"outside 0\.2-5 s$"):  # 50 s: no hint
         ClinicalGait.from_trial(one_cycle(np.arange(0.0, 50.0, 0.2)))
@@ -200,3 +204,26 @@ def test_a_strides_time_unit_is_checked_with_a_hint() -> None:
                        r"per stride of 1 s, fewer than 20$"):  # fmt: skip
         ClinicalGait.from_trial(one_cycle(np.linspace(0.0, 1.0, 15)), stride_s=1.0)
     ClinicalGait.from_trial(one_cycle(np.linspace(0.0, 1.0, 22)), stride_s=1.0)  # 21 per stride
+
+
+def test_the_cutoff_reaches_the_smoothing_and_refusals_read_whole() -> None:
+    """A non-default cutoff is the smoothing spline's own (the channels as
+    ``smooth_channels`` gives them at that cutoff); a zero cutoff's whole message; samples
+    1.5 s apart get the milliseconds hint (more than 1 s apart)."""
+    from swingleg_pin.reference.spline import smooth_channels
+
+    t = np.arange(0.0, 3.0, 0.01)
+    trial = _trial(t)
+    gait = MeasuredGait.from_trial(trial, cutoff_hz=3.0)
+    channels = np.vstack([trial.hip_flexion, trial.knee_flexion, 0 * t, 0 * t, 0 * t, 0 * t,
+                          1 + 0 * t])  # fmt: skip
+    mine = gait.channels.sample(t)
+    np.testing.assert_allclose(mine, smooth_channels(t, channels, 3.0).sample(t), atol=1e-12)
+    default = MeasuredGait.from_trial(trial).channels.sample(t)
+    assert not np.allclose(mine, default, atol=1e-6)
+    with pytest.raises(InvalidParameterError) as err:
+        MeasuredGait.from_trial(trial, cutoff_hz=0.0)
+    assert str(err.value) == "smoothing cutoff (Hz) must be a finite number > 0, got 0.0"
+    with pytest.raises(GaitDataError) as info:
+        MeasuredGait.from_trial(_trial(np.arange(0.0, 450.0, 1.5)))
+    assert "spaces samples 1.5 s apart (is it in milliseconds?): a trial" in str(info.value)
