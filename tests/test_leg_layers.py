@@ -39,7 +39,8 @@ def test_with_knee_stop_replaces_the_stop_and_its_twins_and_keeps_the_rest() -> 
     moved = with_knee_stop(leg, new, stop_angle=math.radians(3.0))
     offset = leg.absolute_map.offset[leg.joints.knee] - leg.absolute_map.offset[leg.joints.hip]
     assert moved.stop.stop_position == pytest.approx(
-        leg.stop.direction * (math.radians(3.0) - offset), abs=1e-15)
+        leg.stop.direction * (math.radians(3.0) - offset), abs=1e-15
+    )
 
 
 def test_with_knee_stop_refuses_a_leg_without_a_stop_and_a_bad_angle() -> None:
@@ -98,3 +99,29 @@ def test_the_stop_law_from_load_legs_scalar_options() -> None:
     assert sl.load_leg("fixed").stop.params == SelfImpactParameters()
     law = SelfImpactParameters(stiffness=11.0)
     assert sl.load_leg("fixed", knee_stop=law, k=99.0).stop.params is law  # the object wins
+
+
+def test_install_layers_directly_its_defaults_and_messages() -> None:
+    """``install_layers`` as ``load_leg`` calls it: no limit stops unless asked (a reduced
+    robot's loader asks), the knee stop's angle checked with its whole message, and a leg
+    without a knee refused when any stop option (``stop_angle`` alone too) is given."""
+    import dataclasses
+
+    from swingleg_pin.models.leg_layers import install_layers
+
+    leg = sl.load_leg("anymal")
+    signs = {leg.joints.hip: 1.0, leg.joints.knee: leg.stop.direction}
+    install_layers(leg, signs, {})
+    assert [type(la).__name__ for la in leg.layers] == ["KneeStop"]
+    install_layers(leg, signs, {}, default_limit_stops=True)
+    assert "LimitStop" in [type(la).__name__ for la in leg.layers]
+    with pytest.raises(InvalidParameterError) as info:
+        install_layers(leg, signs, {"stop_angle": "0.1"})
+    assert str(info.value) == "load_leg option stop_angle (rad) must be a real number, got '0.1'"
+    kneeless = dataclasses.replace(leg, joints=dataclasses.replace(leg.joints, knee=None))
+    for options in ({"stop_angle": 0.1}, {"k": 10.0}):
+        with pytest.raises(InvalidParameterError) as info:
+            install_layers(kneeless, signs, options)
+        assert str(info.value) == f"leg {leg.name!r} has no knee, so no knee stop to configure"
+    install_layers(kneeless, signs, {"joint_damping": 0.2})
+    assert [type(la).__name__ for la in kneeless.layers] == ["ViscousDamping"]
