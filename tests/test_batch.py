@@ -441,3 +441,58 @@ def test_with_no_landings_left_every_event_is_interpolated_as_the_scalar_run_doe
         np.testing.assert_allclose(batch.result(j).q[-1], alone.q[-1], atol=1e-7)
         steps = batch.result(j).stats["accepted_steps"]
         assert steps != landed.result(j).stats["accepted_steps"]
+
+
+def _check_slopes(monkeypatch) -> dict[str, int]:
+    """Wrap the events' ``x -> (g, dg/dx)`` on each step's interpolant: at fractions along
+    the step, the slope against central differences of ``g`` (where ``g`` is smooth there:
+    the one-sided differences agree), counting the points checked with and without the
+    knee's desired motion (error coordinates)."""
+    from swingleg_pin.simulation.batch.events import LockstepEvents
+
+    checked = {"plain": 0, "refs": 0}
+    original = LockstepEvents._switching_on_steps
+
+    def wrapped(self, rows, t0, y, h, Q):
+        g_slope = original(self, rows, t0, y, h, Q)
+
+        def five_point(at: np.ndarray, eps: float) -> np.ndarray:
+            """Exact for a quartic in ``x`` (the interpolant's; in error coordinates, nearly)."""
+            p1, p2 = g_slope(at + eps)[0], g_slope(at + 2 * eps)[0]
+            m1, m2 = g_slope(at - eps)[0], g_slope(at - 2 * eps)[0]
+            return (m2 - 8 * m1 + 8 * p1 - p2) / (12 * eps)
+
+        for x in (0.1, 0.35, 0.6, 0.85):
+            at = np.full(rows.size, x)
+            g, slope = g_slope(at)
+            wide, narrow = five_point(at, 0.04), five_point(at, 0.02)
+            scale = np.abs(slope) + 1e-12
+            # the two agree where no branch switch lies within 0.08 of x
+            # (on steps of 1e-5 s or more: a landing's last steps of 1e-12 s change g by
+            # its round-off)
+            smooth = (np.abs(wide - narrow) <= 1e-6 * scale + 1e-13) & (h >= 1e-5)
+            bound = 1e-6 * scale + 1e-13
+            bad = smooth & (np.abs(slope - narrow) > bound)
+            assert not bad.any(), (self.knee_refs.any, slope[bad], narrow[bad], h[bad], x)
+            checked["refs" if self.knee_refs.any else "plain"] += int(smooth.sum())
+        return g_slope
+
+    monkeypatch.setattr(LockstepEvents, "_switching_on_steps", wrapped)
+    return checked
+
+
+def test_the_event_search_slopes_are_the_switching_functions_derivative(monkeypatch,
+                                                                       tracking_grid):  # fmt: skip
+    """The Newton slope the event search uses (the interpolant's derivative through the
+    stop's law, both of its branches, and the knee's desired rate and acceleration in error
+    coordinates) is ``dg/dx`` of the function it searches: central differences, 1e-5."""
+    checked = _check_slopes(monkeypatch)
+    leg = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=42.0, damping=0.3,
+                                                            switch="exact"))  # fmt: skip
+    damper = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=0.0, damping=2.0,
+                                                               switch="exact"))  # fmt: skip
+    simulate_batch([BatchMember(leg, None, 3.0, q0=[0.9, 0.0], v0=[0.0, 3.0]),
+                    BatchMember(leg, None, 3.0, q0=[0.6, -0.2], v0=[-2.0, 4.0]),
+                    BatchMember(damper, None, 1.0, q0=[0.9, 0.0], v0=[0.0, 3.0])])  # fmt: skip
+    run_tracking_batch([s for s in tracking_grid if s.case == "A"])
+    assert checked["plain"] >= 20 and checked["refs"] >= 10, checked
