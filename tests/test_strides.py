@@ -175,6 +175,7 @@ def test_a_missed_hip_event_names_the_stride_and_its_times() -> None:
         ([0.5, 1.5, 1.0], "f.csv: stride starts must increase, got [0.5, 1.5, 1.0]"),
         ([-0.1, 1.5], "f.csv: stride starts -0.1-1.5 s lie outside the trial (0-3 s)"),
         ([0.5, 3.01], "f.csv: stride starts 0.5-3.01 s lie outside the trial (0-3 s)"),
+        ([0.5, 1.5, 3.5], "f.csv: stride starts 0.5-3.5 s lie outside the trial (0-3 s)"),
     ],
 )
 def test_given_stride_starts_are_checked(starts, message) -> None:
@@ -244,3 +245,69 @@ def test_the_parabola_places_the_period_between_grid_samples(period: float) -> N
     assert abs(estimate - period) < 2e-4
     nearest = round(period * DETECTION_RATE_HZ) / DETECTION_RATE_HZ
     assert abs(nearest - period) > 1e-3  # the test is about the refinement
+
+
+def test_edges_are_false_unless_an_estimate_says_so_and_two_events_make_one_stride() -> None:
+    """``at_edge`` is False (not merely falsy) for a given stride and for a trial of one
+    stride; two hip events are one detected stride between them (not the whole trial)."""
+    t = np.arange(0.0, 6.0, 0.005)
+    given = detect_strides(t, _hip(t, 1.2), _knee(t, 1.2), stride_s=1.2)
+    assert given.at_edge is False and given.source == "detected" and given.estimate_s == 1.2
+    short = np.linspace(0.0, 1.2, 241)
+    one = detect_strides(short, _hip(short, 1.2), _knee(short, 1.2))
+    assert one.at_edge is False and one.source == "one stride"
+    two = np.arange(0.0, 2.3, 0.005)  # maxima at 0.3 s and 1.5 s only
+    s = detect_strides(two, _hip(two, 1.2, 0.3), _knee(two, 1.2), stride_s=1.2)
+    assert s.source == "detected" and s.count == 1
+    np.testing.assert_allclose(s.starts, [0.3, 1.5], atol=2e-3)
+    assert s.sd_s == 0.0
+
+
+def test_a_missed_event_on_short_strides_names_that_stride() -> None:
+    """The thresholds are multiples of the typical stride (1.6 and 0.6 of 0.5 s here), so a
+    missed event on half-second strides is found and named as on second-long ones."""
+    period = 0.5
+    t = np.arange(0.0, 5.0, 0.005)
+    hip = _hip(t, period)
+    flat = (t > 1.75) & (t < 2.25)  # the maximum at 2 s held at its trough
+    hip[flat] = _hip(np.array([1.75]), period)[0]
+    with pytest.raises(GaitDataError) as err:
+        detect_strides(t, hip, _knee(t, period), stride_s=period)
+    assert str(err.value) == (
+        "stride 3 (1.500-2.500 s) lasts 1.000 s, far from the typical 0.500 s: a "
+        "missed or extra hip event; give the strides with stride_starts (--stride-starts)"
+    )
+
+
+def test_hip_events_skip_a_bump_closer_than_most_of_a_stride() -> None:
+    """A second maximum 0.45 of a stride after each true one (prominent enough to be a peak
+    of its own) is not an event: peaks are searched 0.6 of the stride apart."""
+    period = 1.2
+    t = np.arange(0.0, 6.0, 0.005)
+    phase = np.mod(t, period) / period
+    hip = _hip(t, period) + 0.4 * np.exp(-(((phase - 0.45) / 0.08) ** 2))
+    events = hip_events(t, hip, period)
+    np.testing.assert_allclose(events, period * np.arange(1, 5), atol=5e-3)
+
+
+def test_two_strides_have_a_spread() -> None:
+    """Two strides of different amplitude: the spread is their sample standard deviation
+    (ddof 1) at each fraction, not zero."""
+    t = np.linspace(0.0, 2.0, 401)
+    y = np.where(t < 1.0, 1.0, 3.0) * np.sin(2 * math.pi * t)
+    strides = Strides(np.array([0.0, 1.0, 2.0]), 1.0, 0.0, None, False, "given")
+    cycle = mean_cycle(t, [y], strides, points=50)
+    f = cycle.fraction
+    first, second = np.sin(2 * math.pi * f), 3.0 * np.sin(2 * math.pi * (1.0 + f))
+    np.testing.assert_allclose(cycle.mean[0], 0.5 * (first + second), atol=2e-3)
+    np.testing.assert_allclose(cycle.sd[0], np.abs(second - first) / math.sqrt(2.0), atol=2e-3)
+    assert cycle.strides == 2
+
+
+def test_a_constant_channel_far_from_zero_is_left_out() -> None:
+    """A constant row of 1000 (a height in millimetres) leaves round-off far above 1e-10 after
+    detrending: flat relative to its own size, it is left out, so a sinusoid's
+    autocorrelation is the sinusoid's alone."""
+    t = np.arange(0.0, 4.0, 0.01)
+    x = np.vstack([np.sin(2 * math.pi * t), np.full(t.size, 1000.0)])
+    np.testing.assert_allclose(autocorrelation(x), autocorrelation(x[:1]), atol=1e-12)

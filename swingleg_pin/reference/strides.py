@@ -169,11 +169,10 @@ def hip_events(t: np.ndarray, hip: np.ndarray, period: float) -> np.ndarray:
     prominence = 0.25 * float(np.ptp(smooth))
     peaks, _ = signal.find_peaks(smooth, distance=distance, prominence=prominence)
     times = []
-    for k in peaks:
-        if 0 < k < smooth.size - 1:
-            a, b, c = smooth[k - 1], smooth[k], smooth[k + 1]
-            den = a - 2 * b + c
-            times.append(grid[k] + (0.5 * (a - c) / den * dt if den < 0 else 0.0))
+    for k in peaks:  # find_peaks' peaks are inside the record: both neighbours exist
+        a, b, c = smooth[k - 1], smooth[k], smooth[k + 1]
+        den = a - 2 * b + c
+        times.append(grid[k] + (0.5 * (a - c) / den * dt if den < 0 else 0.0))
     return np.asarray(times)
 
 
@@ -236,7 +235,7 @@ def _strides(starts: np.ndarray, estimate: float | None, at_edge: bool, source: 
     return Strides(
         starts=starts,
         period_s=float(d.mean()),
-        sd_s=float(d.std()) if d.size > 1 else 0.0,
+        sd_s=float(d.std()),  # 0 for one stride
         estimate_s=estimate,
         at_edge=at_edge,
         source=source,
