@@ -97,7 +97,7 @@ class LockstepEvents(LockstepOutputs):
         for r in uniq[located].tolist():  # the closed loop does not switch there
             j, mine = int(rows[r]), owner == r
             for x, up in zip(x_root[mine].tolist(), rising[mine].tolist(), strict=True):
-                self.crossings[j].append((float(t[r] + x * h[r]), 1.0 if up else -1.0))
+                self.crossings[j].append((float(t[r] + x * h[r]), up))
         R = uniq[~located]
         if not R.size:
             return

@@ -203,11 +203,11 @@ class LockstepOutputs(LockstepState):
             event_log = list(self.event_log[j])
             engaged_now = bool(self.engaged[j])
             since = float(self.engaged_since[j])
-            for t_cross, sign in self.crossings[j]:
-                if sign > 0 and not engaged_now:
+            for t_cross, rising in self.crossings[j]:
+                if rising and not engaged_now:
                     event_log.append((t_cross, "engage"))
                     engaged_now, since = True, t_cross
-                elif sign < 0 and engaged_now:
+                elif not rising and engaged_now:
                     event_log.append((t_cross, "release"))
                     activations.append((since, t_cross))
                     engaged_now = False

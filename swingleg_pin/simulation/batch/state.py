@@ -176,7 +176,7 @@ class LockstepState:
         self.engaged_since = np.zeros(n_members)
         self.event_log: list[list[tuple[float, str]]] = [[] for _ in members]
         self.activations: list[list[tuple[float, float]]] = [[] for _ in members]
-        self.crossings: list[list[tuple[float, float]]] = [[] for _ in members]
+        self.crossings: list[list[tuple[float, bool]]] = [[] for _ in members]  # (t, rising)
         self.errors: dict[int, SimulationError] = {}
         self.passes = 0
 
