@@ -94,11 +94,20 @@ def test_seed001s_figure_runs_are_the_figures_conditions() -> None:
                 for r in runs[group]]  # fmt: skip
 
     d = (base.alpha, base.beta, "rest", "path", None, "inverted", False)
-    assert list(runs) == ["linear_step", "linear_sine", "nonlinear_step", "nonlinear_sine",
-                          "exact_vs_relinearize", "graphs", "saturation", "three_joints"]
+    assert list(runs) == [
+        "linear_step",
+        "linear_sine",
+        "nonlinear_step",
+        "nonlinear_sine",
+        "exact_vs_relinearize",
+        "graphs",
+        "saturation",
+        "three_joints",
+    ]
     for scen in ("step", "sine"):
         assert setups(f"linear_{scen}") == [
-            (scen, "linear", a, b, *d[2:]) for a in (0.3, 1.0) for b in (20.0, 200.0)]
+            (scen, "linear", a, b, *d[2:]) for a in (0.3, 1.0) for b in (20.0, 200.0)
+        ]
     assert setups("nonlinear_step") == [("step", base.mode, *d[:2], ic, *d[3:])
                                         for ic in ("offset", "rest")]  # fmt: skip
     assert setups("nonlinear_sine") == [("sine", base.mode, *d)]
@@ -119,3 +128,33 @@ def test_seed001s_figure_runs_are_the_figures_conditions() -> None:
              for s in ("step", "sine") for g in ("path", "complete")]  # fmt: skip
     assert setups("three_joints") == human
     assert all(r.x.shape[1] == 3 for r in runs["three_joints"])
+
+
+def test_case_b_compares_on_the_movable_leg() -> None:
+    """Case B: the movable-hip leg (4 coordinates: the hip's travel, then the thigh's and
+    shank's absolute angles from the frames, 1e-9); a consensus mode that diverges is
+    reported by the simulation's own message; the first consensus run that ran is shaded."""
+    from swingleg_pin.errors import SimulationError
+
+    rows, curves, shading, knee = gait_comparison("B")
+    ct = run_tracking(case="B")
+    res, leg = ct.result, ct.plant
+    assert leg.nv == 4 and knee == leg.joints.knee == 3
+    j = leg.joints
+    error = np.zeros((res.q.shape[0], 4))
+    error[:, [j.hip_x, j.hip_z]] = (res.q - res.q_des)[:, [j.hip_x, j.hip_z]]
+    error[:, 2:] = _absolute_angles(leg, res.q) - _absolute_angles(leg, res.q_des)
+    np.testing.assert_allclose(rows["computed_torque"]["max_error"], np.abs(error).max(axis=0),
+                               atol=1e-9)  # fmt: skip
+    first = None
+    for mode in ("exact", "relinearize"):
+        row = rows[f"consensus_{mode}"]
+        try:
+            run = run_consensus(leg="movable", scenario="gait", mode=mode, alpha=0.3, beta=200.0)
+        except SimulationError as exc:
+            assert row == {"diverged": str(exc)}
+            continue
+        assert row["peak_torque"] == pytest.approx(list(np.abs(run.tau).max(axis=0)), rel=1e-12)
+        assert row["stop_activations_s"] == run.activations
+        first = run.activations if first is None else first
+    assert first is not None and shading == first
