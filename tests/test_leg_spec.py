@@ -73,3 +73,21 @@ def test_a_malformed_spec_is_refused_naming_the_file(tmp_path, text) -> None:
     with pytest.raises(ResultFileError) as err:
         parse_leg_spec(text, tmp_path / "result.npz")
     assert str(err.value) == f"{tmp_path / 'result.npz'}: malformed leg spec {text[:80]!r}"
+
+
+def test_a_long_malformed_spec_is_quoted_to_80_characters(tmp_path) -> None:
+    """The message quotes the spec's first 80 characters, and an absolute URDF path in a
+    spec is kept as it is (a relative one is taken from the result's folder)."""
+    from swingleg_pin.errors import ResultFileError
+    from swingleg_pin.results.leg_spec import parse_leg_spec
+
+    text = '{"leg": 3, "options": {"k": "' + "x" * 100 + '"}}'
+    where = tmp_path / "run.npz"
+    with pytest.raises(ResultFileError) as err:
+        parse_leg_spec(text, where)
+    assert str(err.value) == f"{where}: malformed leg spec {text[:80]!r}"
+    assert len(text[:80]) == 80 < len(text)
+    absolute = tmp_path / "legs" / "mine.urdf"
+    assert parse_leg_spec(json.dumps({"leg": str(absolute)}), where) == (str(absolute), {})
+    relative = parse_leg_spec(json.dumps({"leg": "legs/mine.urdf"}), where)
+    assert relative == (str(tmp_path / "legs" / "mine.urdf"), {})

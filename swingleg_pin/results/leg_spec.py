@@ -69,6 +69,5 @@ def parse_leg_spec(text: str, result_path: Path) -> tuple[str, dict[str, object]
         raise ResultFileError(f"{result_path}: malformed leg spec {text[:80]!r}")
     name = spec["leg"]
     if not is_leg_name(name):
-        p = Path(name)
-        name = str(p if p.is_absolute() else result_path.parent / p)
+        name = str(result_path.parent / name)  # an absolute path stays as it is
     return name, dict(spec.get("options", {}))
