@@ -169,3 +169,15 @@ def test_a_fit_report_as_json_by_hand() -> None:
     no_sd = FitReport("trial", None, 0, None, "trial", False, {"hip_flexion": (0.1, 0.05)},
                       None, None)  # fmt: skip
     assert "between_stride_sd_deg" not in no_sd.as_dict()
+
+
+def test_the_worst_residual_is_the_largest_not_the_last_name() -> None:
+    """``worst_rms_deg`` takes the angle with the largest RMS residual (the hip's here, though
+    ``knee_flexion`` and ``pelvis_tilt`` sort after it), the pelvis's metres left out."""
+    from swingleg_pin.reference.gait import FitReport
+
+    residual = {"hip_flexion": (0.1, math.radians(2.0)), "knee_flexion": (0.1, math.radians(0.5)),
+                "pelvis_tilt": (0.1, math.radians(1.0)), "pelvis_up": (5.0, 5.0)}  # fmt: skip
+    report = FitReport("cycle", 1.1, 3, 0.01, "detected", False, residual, None, None)
+    name, value = report.worst_rms_deg()
+    assert name == "hip_flexion" and value == pytest.approx(2.0, rel=1e-12)
