@@ -125,3 +125,41 @@ def test_install_layers_directly_its_defaults_and_messages() -> None:
         assert str(info.value) == f"leg {leg.name!r} has no knee, so no knee stop to configure"
     install_layers(kneeless, signs, {"joint_damping": 0.2})
     assert [type(la).__name__ for la in kneeless.layers] == ["ViscousDamping"]
+
+
+@pytest.mark.parametrize("stop_deg", [2.0, -5.0])
+def test_the_stop_angle_on_a_leg_whose_zero_pose_is_turned_at_hip_and_knee(tmp_path, stop_deg):
+    """A URDF whose hip frame is turned 0.2 rad and knee frame 0.1 rad at zero (both
+    offsets nonzero, unlike the built-in legs' hips): at the stop's coordinate the angle
+    between the thigh's line (hip to knee) and the shank's (knee to foot), from Pinocchio's
+    frames, is the stop angle (1e-9 rad)."""
+    from pathlib import Path
+
+    import numpy as np
+    import pinocchio as pin
+
+    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
+    for child, xyz, rpy in (("thigh", "0.0 0.0 0.0", "0.0 0.2 0.0"),
+                            ("shank", "0.0 0.0 -0.55", "0.0 0.1 0.0")):  # fmt: skip
+        origin = f'<child link="{child}"/>\n    <origin xyz="{xyz}" rpy="0.0 -0.0 0.0"/>'
+        assert origin in text
+        text = text.replace(origin, origin.replace('rpy="0.0 -0.0 0.0"', f'rpy="{rpy}"'))
+    path = tmp_path / "turned.urdf"
+    path.write_text(text)
+    h = math.radians(stop_deg)
+    leg = sl.load_leg(str(path), stop_angle=h)
+    o = leg.absolute_map.offset
+    assert abs(o[leg.joints.hip]) > 0.1 and abs(o[leg.joints.knee] - o[leg.joints.hip]) > 0.05
+    model, data = leg.model, leg.model.createData()
+    q = pin.neutral(model)
+    q[model.joints[model.getJointId("knee")].idx_q] = leg.stop.stop_position
+    pin.framesForwardKinematics(model, data, q)
+    a = data.oMi[model.getJointId("hip")].translation
+    b = data.oMi[model.getJointId("knee")].translation
+    c = data.oMf[model.getFrameId("foot")].translation
+
+    def angle(p, r):  # from the downward vertical, distal end forward positive
+        return math.atan2(r[0] - p[0], -(r[2] - p[2]))
+
+    assert angle(b, c) - angle(a, b) == pytest.approx(h, abs=1e-9)
+    assert leg.stop.penetration(q, np.zeros(leg.nv))[0] == pytest.approx(0.0, abs=1e-12)
