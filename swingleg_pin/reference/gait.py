@@ -223,9 +223,7 @@ def _progression(t: np.ndarray, forward: np.ndarray, strides: Strides) -> tuple[
     strides (from stride start to stride end, exact for a periodic oscillation) and the
     position less that progression (its mean goes with the fit's constant term, which the
     cycle's pelvis drops)."""
-    a, b = strides.starts[0], strides.starts[-1]
-    if strides.source == "one stride":
-        a, b = t[0], t[-1]
+    a, b = strides.starts[0], strides.starts[-1]  # one stride: the trial's ends
     xa, xb = np.interp([a, b], t, forward)
     speed = float((xb - xa) / (b - a))
     return speed, forward - speed * t
@@ -373,20 +371,20 @@ class ClinicalGait:
             in_range(stride_s, STRIDE_RANGE_S, "stride duration (s)")
         t_abs = trial.time
         hip, knee = trial.hip_flexion, trial.knee_flexion
+        strides: Strides | None = None  # a cycle file is one cycle: no strides to find
         if trial.cycle_time:
             keep = t_abs < t_abs[0] + 1.0 - 1e-9  # a cycle listing 0 % and 100 % repeats one
-            strides = Strides(np.array([t_abs[0], t_abs[0] + 1.0]), 1.0, 0.0, None, False, "cycle")
         else:
             keep = np.ones(t_abs.size, dtype=bool)
             starts = None if stride_starts is None else np.asarray(stride_starts, dtype=float)
             strides = detect_strides(t_abs, hip, knee, stride_s, starts, trial.source)
         channels, names = _present_channels(trial)  # the file's own columns, not copied
         speed = None
-        if trial.pelvis_forward is not None and not trial.cycle_time:
+        if trial.pelvis_forward is not None and strides is not None:
             speed, channels[2] = _progression(t_abs, trial.pelvis_forward, strides)
         # the pelvis's oscillations are about their means: the fits' constant terms, dropped
         # below (the residuals, of fits with a constant term, do not depend on it)
-        if strides.source in ("cycle", "one stride"):
+        if strides is None or strides.source == "one stride":
             t = t_abs[keep] - t_abs[0]
             period = 1.0 if trial.cycle_time else (
                 stride_s if stride_s is not None
@@ -402,7 +400,7 @@ class ClinicalGait:
             stride = None if trial.cycle_time else float(period)
             use, fraction = keep, t / period
             count, sd_s, cycle = (0 if trial.cycle_time else 1), None, None
-        else:
+        else:  # several strides: their mean cycle
             present = [c for c in channels if c is not None]
             cycle = mean_cycle(t_abs, present, strides)
             n = min(harmonics, (cycle.fraction.size - 1) // 2)
@@ -424,10 +422,11 @@ class ClinicalGait:
         for k, values in enumerate(channels):
             if values is None:
                 continue
-            if fraction is None:
-                residual[str(names[k])] = _stride_residual(fits[k], t_abs, strides, values)
-            else:
+            if fraction is not None:
                 residual[str(names[k])] = _fit_residual(fits[k], fraction, values, use)
+            else:
+                assert strides is not None  # several strides: each sample at its own phase
+                residual[str(names[k])] = _stride_residual(fits[k], t_abs, strides, values)
         sd = None
         if cycle is not None:
             sd = {
@@ -440,8 +439,8 @@ class ClinicalGait:
             stride_s=stride,
             strides_detected=count,
             stride_sd_s=sd_s,
-            stride_source=strides.source,
-            estimate_at_edge=strides.at_edge,
+            stride_source="cycle" if strides is None else strides.source,
+            estimate_at_edge=strides is not None and strides.at_edge,
             residual=residual,
             between_stride_sd=sd,
             speed_m_s=speed,
