@@ -183,3 +183,19 @@ def test_the_residuals_are_of_every_sample_in_a_stride(monkeypatch, chunk) -> No
     e = cycle.angles.sample(s[:100])[1] - knee[:100]
     want = (float(np.abs(e).max()), math.sqrt(float(np.mean(e**2))))
     assert cycle.fit.residual["knee_flexion"] == pytest.approx(want, rel=1e-12)
+
+
+def test_the_first_sample_counts_when_a_stride_starts_there() -> None:
+    """Strides given from the trial's first sample: that sample (a spike, the largest error)
+    is in the residual's maximum."""
+    t = np.arange(0.0, 6.0, 0.005)
+    hip, knee = _rich(t / 1.2)
+    hip[0] += 0.5
+    starts = [0.0, 1.2, 2.4, 3.6, 4.8]
+    gait = ClinicalGait.from_trial(GaitTrial(t, hip, knee), harmonics=3, stride_starts=starts)
+    strides = detect_strides(t, hip, knee, stride_starts=np.array(starts))
+    mask, phase = phase_of(t, strides)
+    assert mask[0]
+    e = gait.angles.sample(phase[mask])[0] - hip[mask]
+    assert np.argmax(np.abs(e)) == 0
+    assert gait.fit.residual["hip_flexion"][0] == pytest.approx(np.abs(e).max(), rel=1e-12)

@@ -48,8 +48,9 @@ def test_with_knee_stop_refuses_a_leg_without_a_stop_and_a_bad_angle() -> None:
     with pytest.raises(InvalidParameterError) as err:
         with_knee_stop(bare, SelfImpactParameters())
     assert str(err.value) == "leg 'fixed' has no knee stop to set"
-    with pytest.raises(InvalidParameterError, match=r"stop angle \(rad\)"):
+    with pytest.raises(InvalidParameterError) as err:
         with_knee_stop(sl.load_leg("fixed"), SelfImpactParameters(), stop_angle=math.nan)
+    assert str(err.value) == "stop angle (rad) must be a finite number, got nan"
 
 
 def test_limit_stops_are_made_of_the_finite_limits() -> None:
@@ -163,3 +164,18 @@ def test_the_stop_angle_on_a_leg_whose_zero_pose_is_turned_at_hip_and_knee(tmp_p
 
     assert angle(b, c) - angle(a, b) == pytest.approx(h, abs=1e-9)
     assert leg.stop.penetration(q, np.zeros(leg.nv))[0] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("name", "stops"),
+    [
+        ("solo12", ["knee_stop", "FL_HFE:lower", "FL_HFE:upper", "FL_KFE:upper"]),
+        ("fixed", ["knee_stop", "hip:lower", "hip:upper", "knee:lower"]),
+    ],
+)
+def test_every_limit_but_the_knee_stops_own_end_is_a_stop(name, stops) -> None:
+    """The knee stop takes its own end of the knee's range, whichever it is (the lower one on
+    Solo's mirrored knee, listed first; the upper on the fixed leg's), and the knee's other
+    end is still a limit stop."""
+    leg = sl.load_leg(name, limit_stops=True)
+    assert [layer.name for layer in leg.layers] == stops

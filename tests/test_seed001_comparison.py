@@ -158,3 +158,17 @@ def test_case_b_compares_on_the_movable_leg() -> None:
         assert row["stop_activations_s"] == run.activations
         first = run.activations if first is None else first
     assert first is not None and shading == first
+
+
+def test_a_run_that_diverges_is_its_message() -> None:
+    """``_run_or_message``: a run, or the SimulationError's own message (a saturated or
+    unstable run of the figures is reported, not hidden)."""
+    from swingleg_pin.errors import SimulationError
+    from swingleg_pin.experiments.consensus import ConsensusSetup
+    from swingleg_pin.experiments.seed001 import _run_or_message
+
+    setup = ConsensusSetup(leg="movable", scenario="gait", mode="relinearize", alpha=0.3,
+                           beta=200.0)  # fmt: skip
+    with pytest.raises(SimulationError) as err:
+        run_consensus(setup)
+    assert _run_or_message(setup) == str(err.value) and "diverged" in str(err.value)

@@ -311,3 +311,15 @@ def test_a_constant_channel_far_from_zero_is_left_out() -> None:
     t = np.arange(0.0, 4.0, 0.01)
     x = np.vstack([np.sin(2 * math.pi * t), np.full(t.size, 1000.0)])
     np.testing.assert_allclose(autocorrelation(x), autocorrelation(x[:1]), atol=1e-12)
+
+
+def test_each_row_is_scaled_to_unit_variance_on_its_own() -> None:
+    """Rows of amplitudes 1 and 1000 (radians and millimetres) each count once: at lag 0 the
+    average of the rows' unit variances, 1 (the whole array's variance would weight the
+    large row), and the same sum as each row's autocorrelation averaged."""
+    t = np.arange(0.0, 4.0, 0.01)
+    x = np.vstack([np.sin(2 * math.pi * t), 1000.0 * np.cos(2 * math.pi * t / 1.3)])
+    acf = autocorrelation(x)
+    assert acf[0] == pytest.approx(1.0, rel=1e-12)
+    both = 0.5 * (autocorrelation(x[:1]) + autocorrelation(x[1:]))
+    np.testing.assert_allclose(acf, both, atol=1e-12)

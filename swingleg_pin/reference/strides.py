@@ -94,22 +94,21 @@ def autocorrelation(x: np.ndarray) -> np.ndarray:
     so a periodic signal has a peak near 1 at its period whatever the lag.
     """
     c, n = x.shape
-    peak = np.abs(x).max(axis=1, keepdims=True)
+    peak = np.abs(x).max(axis=1)
     x = signal.detrend(x, axis=1)
-    sd = x.std(axis=1, keepdims=True)
+    sd = x.std(axis=1)
     # a constant (or linear) row leaves round-off after detrending, not zeros: it is flat,
     # left out of the sum (scaled up, its round-off would correlate at any lag)
-    live = sd > FLAT_ROW * peak
-    x *= np.where(live, 1.0 / np.where(live, sd, 1.0), 0.0)
-    size = 1 << int(math.ceil(math.log2(2 * n)))
+    live = np.flatnonzero(sd > FLAT_ROW * peak)
+    size = 1 << int(math.ceil(math.log2(2 * n)))  # zero-padded: the linear correlation
     acf = np.zeros(n)
-    for row in x:  # row by row, one spectrum at a time (a long trial's memory)
-        spectrum = np.fft.rfft(row, size)
+    for i in live:  # row by row, one spectrum at a time (a long trial's memory)
+        spectrum = np.fft.rfft(x[i] / sd[i], size)
         power = np.abs(spectrum)
         del spectrum
         power *= power
-        acf += np.fft.irfft(power, size)[:n]
-    return acf / (n - np.arange(n)) / max(int(np.sum(live)), 1)
+        acf += np.fft.irfft(power)[:n]  # its length: size again
+    return acf / (n - np.arange(n)) / max(live.size, 1)
 
 
 def estimate_stride(
