@@ -143,6 +143,8 @@ def test_a_trial_of_about_one_stride_is_one_stride() -> None:
     # a known stride longer than half the trial: one event, one stride with the estimate
     one = detect_strides(t, _hip(t, 1.2, 0.6), _knee(t, 1.2), stride_s=1.0)
     assert one.source == "one stride" and one.estimate_s == 1.0 and one.count == 1
+    np.testing.assert_array_equal(one.starts, [t[0], t[-1]])  # the whole trial
+    assert one.at_edge is False
 
 
 def test_a_missed_hip_event_names_the_stride_and_its_times() -> None:
@@ -323,3 +325,31 @@ def test_each_row_is_scaled_to_unit_variance_on_its_own() -> None:
     assert acf[0] == pytest.approx(1.0, rel=1e-12)
     both = 0.5 * (autocorrelation(x[:1]) + autocorrelation(x[1:]))
     np.testing.assert_allclose(acf, both, atol=1e-12)
+
+
+def test_the_default_search_reaches_two_thirds_of_the_trial() -> None:
+    """Without bounds the period is searched up to 2/3 of the trial's span (measured from
+    its first sample, whatever its clock reads): a period of 0.6 span is found inside the
+    range; one of 0.7 span, on a trial starting at 10 s, lies at the range's end."""
+    for t0, fraction, edge in ((0.0, 0.6, False), (10.0, 0.7, True)):
+        t = t0 + np.arange(0.0, 4.0, 0.005)
+        period = fraction * 4.0
+        estimate, at_edge = estimate_stride(t, [_hip(t, period, t0), _knee(t - t0, period)])
+        assert bool(at_edge) is edge
+        if not edge:
+            assert estimate == pytest.approx(period, rel=2e-3)
+
+
+def test_an_estimate_within_a_sample_of_the_upper_bound_is_at_the_edge() -> None:
+    t = np.arange(0.0, 6.0, 0.005)
+    angles = [_hip(t, 1.0), _knee(t, 1.0)]
+    estimate, at_edge = estimate_stride(t, angles, (0.5, 1.002))
+    assert estimate == pytest.approx(1.0, abs=2e-3) and bool(at_edge) is True
+    estimate, at_edge = estimate_stride(t, angles, (0.5, 1.3))
+    assert bool(at_edge) is False
+
+
+def test_a_range_beyond_the_record_gives_no_estimate() -> None:
+    """Bounds past the record's last lag: ``(None, False)``, not an edge."""
+    t = np.arange(0.0, 0.2, 0.005)
+    assert estimate_stride(t, [_hip(t, 0.1), _knee(t, 0.1)], (0.215, 0.22)) == (None, False)
