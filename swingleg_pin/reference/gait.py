@@ -168,15 +168,14 @@ def _trial_channels(trial: GaitTrial) -> tuple[list[np.ndarray], list[str | None
     return channels, names
 
 
-def _present_channels(trial: GaitTrial) -> tuple[list[np.ndarray | None], list[str | None]]:
+def _present_channels(trial: GaitTrial) -> tuple[list[np.ndarray | None], tuple[str, ...]]:
     """The six channels of :func:`_trial_channels` as the trial's own arrays (not copied), None
-    where the file has no such column."""
+    where the file has no such column, and the six names (a missing channel's is not read)."""
     data = (trial.hip_flexion, trial.knee_flexion, trial.pelvis_forward, trial.pelvis_up,
             trial.pelvis_tilt, trial.ankle_dorsiflexion)  # fmt: skip
     names = ("hip_flexion", "knee_flexion", "pelvis_forward", "pelvis_up", "pelvis_tilt",
              "ankle_dorsiflexion")  # fmt: skip
-    channels = [None if v is None else np.asarray(v, dtype=float) for v in data]
-    return channels, [None if v is None else n for n, v in zip(names, data, strict=True)]
+    return [None if v is None else np.asarray(v, dtype=float) for v in data], names
 
 
 def _zero_series(harmonics: int) -> FourierSeries:
@@ -423,14 +422,14 @@ class ClinicalGait:
             if values is None:
                 continue
             if fraction is not None:
-                residual[str(names[k])] = _fit_residual(fits[k], fraction, values, use)
+                residual[names[k]] = _fit_residual(fits[k], fraction, values, use)
             else:
                 assert strides is not None  # several strides: each sample at its own phase
-                residual[str(names[k])] = _stride_residual(fits[k], t_abs, strides, values)
+                residual[names[k]] = _stride_residual(fits[k], t_abs, strides, values)
         sd = None
         if cycle is not None:
             sd = {
-                str(names[k]): float(np.sqrt(np.mean(row**2)))
+                names[k]: float(np.sqrt(np.mean(row**2)))
                 for k, row in enumerate(spread)
                 if row is not None
             }
