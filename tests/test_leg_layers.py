@@ -179,3 +179,17 @@ def test_every_limit_but_the_knee_stops_own_end_is_a_stop(name, stops) -> None:
     end is still a limit stop."""
     leg = sl.load_leg(name, limit_stops=True)
     assert [layer.name for layer in leg.layers] == stops
+
+
+def test_a_joint_limited_on_one_side_has_that_sides_stop(tmp_path) -> None:
+    """A hip whose lower limit is "none" (beyond NO_LIMIT_RAD) keeps its upper limit's stop:
+    the ends are taken one by one."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
+    hip = 'lower="-1.5707963267948966" upper="1.5707963267948966"'
+    assert text.count(hip) == 1
+    path = tmp_path / "one_sided.urdf"
+    path.write_text(text.replace(hip, 'lower="-1e12" upper="1.5707963267948966"'))
+    leg = sl.load_leg(str(path), limit_stops=True)
+    assert [layer.name for layer in leg.layers] == ["knee_stop", "hip:upper", "knee:lower"]

@@ -353,3 +353,12 @@ def test_a_range_beyond_the_record_gives_no_estimate() -> None:
     """Bounds past the record's last lag: ``(None, False)``, not an edge."""
     t = np.arange(0.0, 0.2, 0.005)
     assert estimate_stride(t, [_hip(t, 0.1), _knee(t, 0.1)], (0.215, 0.22)) == (None, False)
+
+
+def test_flatness_is_judged_row_by_row() -> None:
+    """A unit sinusoid beside a row of amplitude 1e12 is not flat: each row's spread is
+    compared with its own peak (against the array's, 1e-10 of 1e12 would drop it)."""
+    t = np.arange(0.0, 4.0, 0.01)
+    x = np.vstack([np.sin(2 * math.pi * t), 1e12 * np.cos(2 * math.pi * t / 1.3)])
+    both = 0.5 * (autocorrelation(x[:1]) + autocorrelation(x[1:]))
+    np.testing.assert_allclose(autocorrelation(x), both, atol=1e-12)
