@@ -199,3 +199,17 @@ def test_the_first_sample_counts_when_a_stride_starts_there() -> None:
     e = gait.angles.sample(phase[mask])[0] - hip[mask]
     assert np.argmax(np.abs(e)) == 0
     assert gait.fit.residual["hip_flexion"][0] == pytest.approx(np.abs(e).max(), rel=1e-12)
+
+
+def test_sample_deg_is_the_cycle_in_degrees() -> None:
+    """``sample_deg``: hip and knee flexion at cycle fractions, in degrees (for files and
+    plots), from the cycle's own series."""
+    s = np.linspace(0.0, 1.0, 101)
+    hip, knee = _rich(s)
+    gait = ClinicalGait.from_trial(GaitTrial(s, hip, knee, cycle_time=True), harmonics=5)
+    at = np.array([0.0, 0.13, 0.5, 0.91])
+    hip_deg, knee_deg = gait.sample_deg(at)
+    rad = gait.angles.sample(at)
+    np.testing.assert_allclose(hip_deg, np.degrees(rad[0]), rtol=1e-15)
+    np.testing.assert_allclose(knee_deg, np.degrees(rad[1]), rtol=1e-15)
+    assert hip_deg.shape == knee_deg.shape == (4,)
