@@ -427,18 +427,24 @@ def test_with_no_landings_left_every_event_is_interpolated_as_the_scalar_run_doe
 
     leg = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=42.0, damping=0.3,
                                                             switch="exact"))  # fmt: skip
-    members = [BatchMember(leg, None, 3.0, q0=[0.9, 0.0], v0=[0.0, 3.0]),
-               BatchMember(leg, None, 3.0, q0=[0.6, -0.2], v0=[-2.0, 4.0])]  # fmt: skip
+    from swingleg_pin.simulation.records import IntegratorOptions
+
+    fine = IntegratorOptions(output_dt=1e-4)  # samples inside the steps that cross
+    members = [
+        BatchMember(leg, None, 3.0, q0=[0.9, 0.0], v0=[0.0, 3.0], options=fine),
+        BatchMember(leg, None, 3.0, q0=[0.6, -0.2], v0=[-2.0, 4.0], options=fine),
+    ]
     landed = simulate_batch(members)
     monkeypatch.setattr(batch_events, "_MAX_LANDINGS", 0)
     monkeypatch.setattr(integrator, "_MAX_LANDINGS", 0)
     batch = simulate_batch(members)
     for j, m in enumerate(members):
-        alone = simulate(leg, None, 3.0, q0=m.q0, v0=m.v0)
+        alone = simulate(leg, None, 3.0, q0=m.q0, v0=m.v0, options=fine)
         mine, theirs = batch.result(j).events, alone.events
         assert len(theirs) >= 5 and [k for _, k in mine] == [k for _, k in theirs]
         np.testing.assert_allclose([t for t, _ in mine], [t for t, _ in theirs], atol=1e-8)
         np.testing.assert_allclose(batch.result(j).q[-1], alone.q[-1], atol=1e-7)
+        np.testing.assert_allclose(batch.result(j).q, alone.q, atol=1e-7)  # every sample
         steps = batch.result(j).stats["accepted_steps"]
         assert steps != landed.result(j).stats["accepted_steps"]
 
@@ -496,3 +502,20 @@ def test_the_event_search_slopes_are_the_switching_functions_derivative(monkeypa
                     BatchMember(damper, None, 1.0, q0=[0.9, 0.0], v0=[0.0, 3.0])])  # fmt: skip
     run_tracking_batch([s for s in tracking_grid if s.case == "A"])
     assert checked["plain"] >= 20 and checked["refs"] >= 10, checked
+
+
+def test_output_samples_inside_the_steps_that_land_on_events_are_the_scalars() -> None:
+    """On a fine output grid (every 0.1 ms) samples fall inside the steps redone to end on
+    each stop event and inside the event's own step: they are filled from those steps'
+    interpolants, as the scalar run fills them (1e-7 rad)."""
+    from swingleg_pin.simulation.records import IntegratorOptions
+
+    leg = load_leg("fixed", knee_stop=SelfImpactParameters(stiffness=42.0, damping=0.3,
+                                                            switch="exact"))  # fmt: skip
+    opts = IntegratorOptions(output_dt=1e-4)
+    m = BatchMember(leg, None, 1.5, q0=[0.9, 0.0], v0=[0.0, 3.0], options=opts)
+    batch = simulate_batch([m]).result(0)
+    alone = simulate(leg, None, 1.5, q0=m.q0, v0=m.v0, options=opts)
+    assert len(alone.events) >= 3 and batch.q.shape == alone.q.shape
+    np.testing.assert_allclose(batch.q, alone.q, atol=1e-7)
+    np.testing.assert_allclose(batch.v, alone.v, atol=1e-6)
