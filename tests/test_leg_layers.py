@@ -193,3 +193,43 @@ def test_a_joint_limited_on_one_side_has_that_sides_stop(tmp_path) -> None:
     path.write_text(text.replace(hip, 'lower="-1e12" upper="1.5707963267948966"'))
     leg = sl.load_leg(str(path), limit_stops=True)
     assert [layer.name for layer in leg.layers] == ["knee_stop", "hip:upper", "knee:lower"]
+
+
+def test_a_knee_without_a_limit_stops_at_the_straight_knee(tmp_path) -> None:
+    """A knee whose URDF limits are "none" (beyond NO_LIMIT_RAD): its stop is where the shank
+    lines up with the thigh, on a leg turned 0.2 rad at the hip and 0.1 rad at the knee (the
+    frames' angle between the two lines there is 0, 1e-12 rad)."""
+    from pathlib import Path
+
+    import pinocchio as pin
+
+    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
+    for child, xyz, rpy in (("thigh", "0.0 0.0 0.0", "0.0 0.2 0.0"),
+                            ("shank", "0.0 0.0 -0.55", "0.0 0.1 0.0")):  # fmt: skip
+        origin = f'<child link="{child}"/>\n    <origin xyz="{xyz}" rpy="0.0 -0.0 0.0"/>'
+        text = text.replace(origin, origin.replace('rpy="0.0 -0.0 0.0"', f'rpy="{rpy}"'))
+    knee_limit = 'lower="-3.141592653589793" upper="0.0"'
+    assert text.count(knee_limit) == 1
+    path = tmp_path / "free_knee.urdf"
+    path.write_text(text.replace(knee_limit, 'lower="-1e12" upper="1e12"'))
+    leg = sl.load_leg(str(path))
+    model, data = leg.model, leg.model.createData()
+    q = pin.neutral(model)
+    q[model.joints[model.getJointId("knee")].idx_q] = leg.stop.stop_position
+    pin.framesForwardKinematics(model, data, q)
+    a = data.oMi[model.getJointId("hip")].translation
+    b = data.oMi[model.getJointId("knee")].translation
+    c = data.oMf[model.getFrameId("foot")].translation
+    thigh = math.atan2(b[0] - a[0], -(b[2] - a[2]))
+    shank = math.atan2(c[0] - b[0], -(c[2] - b[2]))
+    assert shank - thigh == pytest.approx(0.0, abs=1e-12)
+    assert abs(leg.stop.stop_position) > 0.05  # not the joint's zero: the turned knee's
+
+
+def test_a_negative_joint_damping_is_refused_whole() -> None:
+    with pytest.raises(InvalidParameterError) as err:
+        sl.load_leg("fixed", joint_damping=[0.1, -1.0])
+    assert str(err.value) == (
+        "joint damping (load_leg option joint_damping, N m s/rad) must be a finite number "
+        ">= 0, got -1.0"
+    )
