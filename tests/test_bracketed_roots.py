@@ -92,6 +92,12 @@ def test_a_line_is_solved_by_the_first_secant() -> None:
                                         np.full(1, 1e-15))  # fmt: skip
     assert roots[0] == 0.25 and iterations == 1
 
+    def steep(x):  # slope 2: the secant's division by g(hi) - g(lo) = 2 matters
+        return 2.0 * x - 0.5, np.full_like(x, 2.0)
+
+    roots, iterations = bracketed_roots(steep, np.zeros(1), np.ones(1), np.full(1, 1e-15))
+    assert roots[0] == 0.25 and iterations == 1
+
 
 def test_brackets_on_negative_x_converge_to_their_root() -> None:
     """The bracket's width (not its ends' sum) ends the search: roots in [-2, -1]."""

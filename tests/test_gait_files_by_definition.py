@@ -42,6 +42,7 @@ def test_a_coefficient_file_is_read_in_radians(tmp_path) -> None:
     assert (fit.follow, fit.stride_s, fit.strides_detected, fit.stride_source) == (
         "cycle", 1.1, 1, "coefficients")  # fmt: skip
     assert fit.residual == {"hip_flexion": (math.radians(1.5), math.radians(0.5))}
+    assert fit.estimate_at_edge is False and fit.as_dict()["estimate_at_edge"] is False
     # a name of its own; no stride; fit errors that are not a table give no report
     path.write_text(json.dumps(_coefficients(name="A", fit_error_deg={"hip_flexion": 3})))
     gait = load_gait_coefficients(path)
