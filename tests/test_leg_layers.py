@@ -4,13 +4,44 @@ keeps, what ``load_leg``'s limit stops are made of, and every refusal's message.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
 import swingleg_pin as sl
 from swingleg_pin.errors import InvalidParameterError
 from swingleg_pin.forces import LimitStop, SelfImpactParameters, ViscousDamping
 from swingleg_pin.models.leg_layers import NO_LIMIT_RAD, with_knee_stop
+
+FIXED_URDF = Path(__file__).parents[1] / "urdf" / "fixed.urdf"
+
+
+def _turned_fixed_urdf() -> str:
+    """fixed.urdf with its hip frame turned 0.2 rad and its knee frame 0.1 rad at zero (both
+    of the leg's offsets nonzero)."""
+    text = FIXED_URDF.read_text()
+    for child, xyz, rpy in (("thigh", "0.0 0.0 0.0", "0.0 0.2 0.0"),
+                            ("shank", "0.0 0.0 -0.55", "0.0 0.1 0.0")):  # fmt: skip
+        origin = f'<child link="{child}"/>\n    <origin xyz="{xyz}" rpy="0.0 -0.0 0.0"/>'
+        assert origin in text
+        text = text.replace(origin, origin.replace('rpy="0.0 -0.0 0.0"', f'rpy="{rpy}"'))
+    return text
+
+
+def _links_at_the_stop(leg) -> tuple[float, float, np.ndarray]:
+    """The thigh's (hip to knee) and shank's (knee to foot) angles from the downward vertical,
+    distal end forward positive (rad), from Pinocchio's frames at the knee stop's coordinate,
+    and that configuration."""
+    model, data = leg.model, leg.model.createData()
+    q = pin.neutral(model)
+    q[model.joints[model.getJointId("knee")].idx_q] = leg.stop.stop_position
+    pin.framesForwardKinematics(model, data, q)
+    a = data.oMi[model.getJointId("hip")].translation
+    b = data.oMi[model.getJointId("knee")].translation
+    c = data.oMf[model.getFrameId("foot")].translation
+    return math.atan2(b[0] - a[0], -(b[2] - a[2])), math.atan2(c[0] - b[0], -(c[2] - b[2])), q
 
 
 def test_with_knee_stop_replaces_the_stop_and_its_twins_and_keeps_the_rest() -> None:
@@ -134,35 +165,14 @@ def test_the_stop_angle_on_a_leg_whose_zero_pose_is_turned_at_hip_and_knee(tmp_p
     offsets nonzero, unlike the built-in legs' hips): at the stop's coordinate the angle
     between the thigh's line (hip to knee) and the shank's (knee to foot), from Pinocchio's
     frames, is the stop angle (1e-9 rad)."""
-    from pathlib import Path
-
-    import numpy as np
-    import pinocchio as pin
-
-    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
-    for child, xyz, rpy in (("thigh", "0.0 0.0 0.0", "0.0 0.2 0.0"),
-                            ("shank", "0.0 0.0 -0.55", "0.0 0.1 0.0")):  # fmt: skip
-        origin = f'<child link="{child}"/>\n    <origin xyz="{xyz}" rpy="0.0 -0.0 0.0"/>'
-        assert origin in text
-        text = text.replace(origin, origin.replace('rpy="0.0 -0.0 0.0"', f'rpy="{rpy}"'))
     path = tmp_path / "turned.urdf"
-    path.write_text(text)
+    path.write_text(_turned_fixed_urdf())
     h = math.radians(stop_deg)
     leg = sl.load_leg(str(path), stop_angle=h)
     o = leg.absolute_map.offset
     assert abs(o[leg.joints.hip]) > 0.1 and abs(o[leg.joints.knee] - o[leg.joints.hip]) > 0.05
-    model, data = leg.model, leg.model.createData()
-    q = pin.neutral(model)
-    q[model.joints[model.getJointId("knee")].idx_q] = leg.stop.stop_position
-    pin.framesForwardKinematics(model, data, q)
-    a = data.oMi[model.getJointId("hip")].translation
-    b = data.oMi[model.getJointId("knee")].translation
-    c = data.oMf[model.getFrameId("foot")].translation
-
-    def angle(p, r):  # from the downward vertical, distal end forward positive
-        return math.atan2(r[0] - p[0], -(r[2] - p[2]))
-
-    assert angle(b, c) - angle(a, b) == pytest.approx(h, abs=1e-9)
+    thigh, shank, q = _links_at_the_stop(leg)
+    assert shank - thigh == pytest.approx(h, abs=1e-9)
     assert leg.stop.penetration(q, np.zeros(leg.nv))[0] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -184,9 +194,7 @@ def test_every_limit_but_the_knee_stops_own_end_is_a_stop(name, stops) -> None:
 def test_a_joint_limited_on_one_side_has_that_sides_stop(tmp_path) -> None:
     """A hip whose lower limit is "none" (beyond NO_LIMIT_RAD) keeps its upper limit's stop:
     the ends are taken one by one."""
-    from pathlib import Path
-
-    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
+    text = FIXED_URDF.read_text()
     hip = 'lower="-1.5707963267948966" upper="1.5707963267948966"'
     assert text.count(hip) == 1
     path = tmp_path / "one_sided.urdf"
@@ -199,29 +207,13 @@ def test_a_knee_without_a_limit_stops_at_the_straight_knee(tmp_path) -> None:
     """A knee whose URDF limits are "none" (beyond NO_LIMIT_RAD): its stop is where the shank
     lines up with the thigh, on a leg turned 0.2 rad at the hip and 0.1 rad at the knee (the
     frames' angle between the two lines there is 0, 1e-12 rad)."""
-    from pathlib import Path
-
-    import pinocchio as pin
-
-    text = (Path(__file__).parents[1] / "urdf" / "fixed.urdf").read_text()
-    for child, xyz, rpy in (("thigh", "0.0 0.0 0.0", "0.0 0.2 0.0"),
-                            ("shank", "0.0 0.0 -0.55", "0.0 0.1 0.0")):  # fmt: skip
-        origin = f'<child link="{child}"/>\n    <origin xyz="{xyz}" rpy="0.0 -0.0 0.0"/>'
-        text = text.replace(origin, origin.replace('rpy="0.0 -0.0 0.0"', f'rpy="{rpy}"'))
+    text = _turned_fixed_urdf()
     knee_limit = 'lower="-3.141592653589793" upper="0.0"'
     assert text.count(knee_limit) == 1
     path = tmp_path / "free_knee.urdf"
     path.write_text(text.replace(knee_limit, 'lower="-1e12" upper="1e12"'))
     leg = sl.load_leg(str(path))
-    model, data = leg.model, leg.model.createData()
-    q = pin.neutral(model)
-    q[model.joints[model.getJointId("knee")].idx_q] = leg.stop.stop_position
-    pin.framesForwardKinematics(model, data, q)
-    a = data.oMi[model.getJointId("hip")].translation
-    b = data.oMi[model.getJointId("knee")].translation
-    c = data.oMf[model.getFrameId("foot")].translation
-    thigh = math.atan2(b[0] - a[0], -(b[2] - a[2]))
-    shank = math.atan2(c[0] - b[0], -(c[2] - b[2]))
+    thigh, shank, _ = _links_at_the_stop(leg)
     assert shank - thigh == pytest.approx(0.0, abs=1e-12)
     assert abs(leg.stop.stop_position) > 0.05  # not the joint's zero: the turned knee's
 
